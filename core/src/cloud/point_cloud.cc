@@ -1,0 +1,43 @@
+#include "adpro/cloud/point_cloud.h"
+
+namespace adpro {
+
+PointCloud CloudFromXyz(const std::vector<float>& xyz) {
+  PointCloud cloud;
+  const std::size_t n = xyz.size() / 3;
+  cloud.points.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    cloud.points.emplace_back(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+  }
+  return cloud;
+}
+
+std::vector<float> XyzFromCloud(const PointCloud& cloud) {
+  std::vector<float> xyz;
+  xyz.reserve(3 * cloud.size());
+  for (const auto& p : cloud.points) {
+    xyz.push_back(p.x());
+    xyz.push_back(p.y());
+    xyz.push_back(p.z());
+  }
+  return xyz;
+}
+
+double BoundingBoxDiagonal(const PointCloud& cloud) {
+  if (cloud.empty()) return 0.0;
+  Eigen::Vector3f lo = cloud.points.front();
+  Eigen::Vector3f hi = lo;
+  for (const auto& p : cloud.points) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  return static_cast<double>((hi - lo).norm());
+}
+
+Eigen::Vector3d Centroid(const PointCloud& cloud) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const auto& p : cloud.points) sum += p.cast<double>();
+  return cloud.empty() ? sum : Eigen::Vector3d(sum / static_cast<double>(cloud.size()));
+}
+
+}  // namespace adpro

@@ -1,0 +1,1 @@
+# adpro_registration: see registration.h

@@ -1,0 +1,27 @@
+# fastddsgen runs at build time into the build tree; the generated code becomes one
+# library, adpro_idl. Nothing generated is committed.
+find_program(FASTDDSGEN_EXECUTABLE fastddsgen REQUIRED)
+
+set(idl_out ${CMAKE_CURRENT_BINARY_DIR}/generated/adpro/msg)
+set(idl_sources
+  ${idl_out}/adpro.cxx
+  ${idl_out}/adproPubSubTypes.cxx)
+set(idl_headers
+  ${idl_out}/adpro.h
+  ${idl_out}/adproPubSubTypes.h)
+
+add_custom_command(
+  OUTPUT ${idl_sources} ${idl_headers}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${idl_out}
+  COMMAND ${FASTDDSGEN_EXECUTABLE} -replace -cs -d ${idl_out} ${CMAKE_CURRENT_SOURCE_DIR}/adpro.idl
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/adpro.idl
+  COMMENT "fastddsgen: generating DDS types from adpro.idl"
+  VERBATIM)
+
+add_library(adpro_idl ${idl_sources} ${idl_headers})
+add_library(adpro::idl ALIAS adpro_idl)
+# Consumers include "adpro/msg/adpro.h" and "adpro/msg/adproPubSubTypes.h".
+target_include_directories(adpro_idl SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_include_directories(adpro_idl PRIVATE ${idl_out})
+target_link_libraries(adpro_idl PUBLIC fastcdr fastrtps)
+set_target_properties(adpro_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)

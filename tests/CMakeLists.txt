@@ -1,0 +1,40 @@
+include(GoogleTest)
+
+# Small real scans committed beside the tests (PCL's test data, tests/data/README.md).
+set(ADPRO_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
+
+# adpro_add_test(<name> SOURCES ... LIBS ...): one GoogleTest executable, its tests
+# registered with ctest one by one.
+function(adpro_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE ADPRO_TEST_DATA_DIR="${ADPRO_TEST_DATA_DIR}")
+  adpro_set_warnings(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+adpro_add_test(core_geometry_test
+  SOURCES
+    core/geometry/rotation_test.cc
+    core/geometry/pose_test.cc
+    core/geometry/interpolation_test.cc
+    core/geometry/action_normalization_test.cc
+  LIBS adpro::core)
+
+adpro_add_test(core_cloud_test
+  SOURCES
+    core/cloud/cloud_validation_test.cc
+    core/cloud/subsample_test.cc
+    core/cloud/pcd_io_test.cc
+  LIBS adpro::core)
+
+adpro_add_test(idl_serialization_test
+  SOURCES idl/serialization_test.cc
+  LIBS adpro::idl)
+
+adpro_add_test(deploy_fastdds_profile_test
+  SOURCES deploy/fastdds_profile_test.cc
+  LIBS fastrtps)
+target_compile_definitions(deploy_fastdds_profile_test PRIVATE
+  ADPRO_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
