@@ -1,0 +1,21 @@
+add_executable(adpro-register register_main.cc)
+target_link_libraries(adpro-register PRIVATE adpro::registration CLI11::CLI11 nlohmann_json::nlohmann_json)
+adpro_set_warnings(adpro-register)
+
+# Synthetic registration pairs from real scans (benchmark B1; also used by the tests).
+add_library(adpro_synthetic_pairs pairs/synthetic_pairs.cc)
+add_library(adpro::synthetic_pairs ALIAS adpro_synthetic_pairs)
+target_include_directories(adpro_synthetic_pairs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(adpro_synthetic_pairs PUBLIC adpro::core PRIVATE adpro::registration)
+adpro_set_warnings(adpro_synthetic_pairs)
+
+add_executable(adpro-make-pairs make_pairs_main.cc)
+target_link_libraries(adpro-make-pairs PRIVATE adpro::synthetic_pairs CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(adpro-make-pairs PRIVATE ADPRO_SHARED_DATA_DIR="${ADPRO_SHARED_DATA_DIR}")
+adpro_set_warnings(adpro-make-pairs)
+
+add_executable(adpro-bench-registration bench_registration_main.cc)
+target_link_libraries(adpro-bench-registration PRIVATE adpro::registration adpro::synthetic_pairs
+  CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(adpro-bench-registration PRIVATE ADPRO_SHARED_DATA_DIR="${ADPRO_SHARED_DATA_DIR}")
+adpro_set_warnings(adpro-bench-registration)

@@ -1,1 +1,18 @@
-# adpro_registration: see registration.h
+# adpro_registration: FPFH + FGR + Ceres refinement. PCL and Ceres stay private: the public
+# headers speak adpro types only.
+add_library(adpro_registration
+  point_spacing.cc
+  kdtree.cc
+  features.cc
+  feature_matching.cc
+  fgr.cc
+  refine.cc
+  feature_cache.cc
+  registration.cc)
+add_library(adpro::registration ALIAS adpro_registration)
+target_include_directories(adpro_registration PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+target_link_libraries(adpro_registration
+  PUBLIC adpro::core
+  PRIVATE Ceres::ceres Threads::Threads)
+adpro_set_warnings(adpro_registration)

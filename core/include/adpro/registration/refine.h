@@ -1,0 +1,70 @@
+// Ceres refinement of a coarse alignment (the design card's "Ceres refines the FGR
+// alignment"): ICP-style outer iterations, each re-finding nearest-neighbour
+// correspondences within a radius that shrinks from `initial` to `final`, then solving
+//
+//   min_{q, t}  sum_i rho( r_i^2 ),   x_i = R(q) s_i + t,
+//   r_i = n_i . (x_i - m_i)     point-to-plane, where the target is locally flat
+//   r_i = x_i - m_i             point-to-point, where it is not (surface variation high)
+//
+// over SE(3): the rotation is an Eigen quaternion (x, y, z, w storage) on
+// ceres::EigenQuaternionManifold, the translation a 3-vector; rho is a Cauchy loss.
+// The target's normals come from its CloudFeatures.
+#pragma once
+
+#include <string>
+
+#include <Eigen/Core>
+
+#include "adpro/registration/features.h"
+#include "adpro/status.h"
+
+namespace adpro {
+
+struct RefineOptions {
+  // Distances in meters; 0 derives them from the target's voxel-equivalent spacing v
+  // (CloudScale) times the *_voxels factor below.
+  double initial_correspondence_distance_m = 0.0;
+  double final_correspondence_distance_m = 0.0;
+  double loss_scale_m = 0.0;             // Cauchy loss scale
+  double inlier_distance_m = 0.0;        // for fitness and RMSE
+  double initial_correspondence_voxels = 4.0;
+  double final_correspondence_voxels = 0.6;
+  double loss_scale_voxels = 0.3;
+  double inlier_distance_voxels = 1.0;
+  int outer_iterations = 12;
+  int solver_iterations = 8;             // Ceres iterations per outer iteration
+  // Point-to-plane where the target's surface variation is below this, else point-to-point.
+  double max_plane_surface_variation = 0.05;
+  // Stop when an outer iteration moves the pose by less than these.
+  double convergence_rotation_rad = 1e-5;
+  double convergence_translation_m = 1e-6;
+  int min_correspondences = 6;
+  int threads = 0;                       // Ceres threads; 0 = all hardware threads
+
+  Status Validate() const;
+};
+
+struct RefineResult {
+  Eigen::Matrix4d target_T_source = Eigen::Matrix4d::Identity();
+  double fitness = 0.0;          // fraction of source points within inlier_distance_m of the target
+  double inlier_rmse_m = 0.0;    // RMSE of those distances
+  int outer_iterations = 0;
+  bool converged = false;        // the last pose change was below the thresholds
+  std::size_t correspondences = 0;  // in the last outer iteration
+  std::size_t point_to_plane = 0;   // of those, how many used the plane residual
+  double inlier_distance_m = 0.0;
+  std::string message;           // Ceres' brief report of the last solve
+};
+
+// kInvalidArgument for bad options; kFailedPrecondition when fewer than
+// min_correspondences pairs fall inside the correspondence radius.
+StatusOr<RefineResult> RefineAlignment(const PointCloud& source, const CloudFeatures& target,
+                                       const Eigen::Matrix4d& initial_target_T_source,
+                                       const RefineOptions& options);
+
+// Fitness and inlier RMSE of `target_T_source` (see RefineResult).
+void ScoreAlignment(const PointCloud& source, const PointCloud& target,
+                    const Eigen::Matrix4d& target_T_source, double inlier_distance_m,
+                    double* fitness, double* inlier_rmse_m);
+
+}  // namespace adpro

@@ -1,0 +1,82 @@
+// The whole registration of ADP's task-aware initialization: preprocess both clouds
+// (optional voxel grid, seeded random subsample to `num_points`), normals + FPFH with
+// radii derived from the clouds' scale, FGR, then Ceres refinement.
+//
+//   target_T_source = RegisterClouds(source, target).target_T_source
+// maps source points onto the target (for ADP: source = gripper cloud, target = scene).
+//
+// Both clouds' features use the same metric radii (FPFH is only comparable at equal
+// radii): derived from the larger of the two clouds' voxel-equivalent spacings unless
+// given explicitly. With a FeatureCache, a cloud seen before (same bytes, same options)
+// reuses its features.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "adpro/cloud/cloud_validation.h"
+#include "adpro/cloud/point_cloud.h"
+#include "adpro/registration/feature_cache.h"
+#include "adpro/registration/features.h"
+#include "adpro/registration/fgr.h"
+#include "adpro/registration/refine.h"
+#include "adpro/status.h"
+
+namespace adpro {
+
+struct RegistrationOptions {
+  std::size_t num_points = 4096;   // random points kept per cloud (the paper's 4096); 0 = all
+  double voxel_size_m = 0.0;       // voxel grid before subsampling; 0 = off
+  std::uint64_t seed = 1;          // subsampling and tuple test
+  // Input limits; clouds beyond them are kInvalidArgument naming "source" or "target".
+  CloudLimits limits{/*min_points=*/10, /*max_points=*/std::size_t{50'000'000},
+                     /*max_abs_coordinate_m=*/1e4};
+  FeatureOptions features;         // radii 0 = derived from both clouds' scale
+  FgrOptions fgr;
+  bool refine = true;
+  RefineOptions refinement;
+
+  Status Validate() const;
+};
+
+struct RegistrationTimingMs {
+  double features = 0.0;  // preprocessing, normals and FPFH of both clouds
+  double matching = 0.0;  // mutual feature matches and tuple test
+  double fgr = 0.0;       // FGR's Gauss-Newton
+  double refine = 0.0;    // Ceres refinement and scoring
+  double total = 0.0;
+};
+
+struct RegistrationResult {
+  Eigen::Matrix4d target_T_source = Eigen::Matrix4d::Identity();
+  double fitness = 0.0;            // fraction of source points within inlier_distance_m of the target
+  double inlier_rmse_m = 0.0;
+  double inlier_distance_m = 0.0;
+  bool refined = false;
+  bool refine_converged = false;
+  FgrResult fgr;                   // the coarse answer (its `used` list is cleared)
+  RefineResult refinement;         // valid when refined
+  std::size_t source_points = 0;   // after preprocessing
+  std::size_t target_points = 0;
+  double normal_radius_m = 0.0;
+  double feature_radius_m = 0.0;
+  bool source_features_cached = false;
+  bool target_features_cached = false;
+  RegistrationTimingMs time_ms;
+};
+
+// Errors: kInvalidArgument for bad options or input (empty, non-finite, beyond limits),
+// kFailedPrecondition for degenerate geometry (all points equal or on a line, no
+// usable normals, too few correspondences). Never returns a silent identity.
+StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const PointCloud& target,
+                                            const RegistrationOptions& options,
+                                            FeatureCache* cache = nullptr);
+
+// The preprocessing step alone (voxel grid, then subsample with `seed`).
+StatusOr<PointCloud> PreprocessCloud(const PointCloud& cloud, const RegistrationOptions& options,
+                                     std::uint64_t seed);
+
+}  // namespace adpro

@@ -1,0 +1,245 @@
+#include "adpro/registration/features.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <queue>
+#include <string>
+
+#include <Eigen/Eigenvalues>
+
+#include "kdtree.h"
+#include "parallel_for.h"
+
+namespace adpro {
+namespace {
+
+constexpr int kBins = 11;
+constexpr float kPi = 3.14159265358979f;
+
+// Darboux-frame pair features of (p1, n1) against (p2, n2), as PCL's computePairFeatures
+// and Open3D's ComputePairFeatures define them. The source of the frame is whichever of
+// the two points has its normal more aligned with the connecting line, which makes the
+// triple independent of the order of the pair. Returns false for coincident points or a
+// line parallel to the normal (no frame).
+bool PairFeatures(const Eigen::Vector3f& p1, const Eigen::Vector3f& n1, const Eigen::Vector3f& p2,
+                  const Eigen::Vector3f& n2, float* f1, float* f2, float* f3) {
+  Eigen::Vector3f dp = p2 - p1;
+  const float distance = dp.norm();
+  if (distance == 0.f) return false;
+  const float angle1 = n1.dot(dp) / distance;
+  const float angle2 = n2.dot(dp) / distance;
+  const Eigen::Vector3f* u = &n1;
+  const Eigen::Vector3f* other = &n2;
+  // acos(|a1|) > acos(|a2|)  <=>  |a1| < |a2|
+  if (std::abs(angle1) < std::abs(angle2)) {
+    u = &n2;
+    other = &n1;
+    dp = -dp;
+    *f3 = -angle2;
+  } else {
+    *f3 = angle1;
+  }
+  Eigen::Vector3f v = dp.cross(*u);
+  const float v_norm = v.norm();
+  if (v_norm == 0.f) return false;
+  v /= v_norm;
+  const Eigen::Vector3f w = u->cross(v);
+  *f2 = v.dot(*other);
+  *f1 = std::atan2(w.dot(*other), u->dot(*other));
+  return true;
+}
+
+int Bin(float normalized) {  // normalized in [0, 1]
+  const int b = static_cast<int>(std::floor(static_cast<float>(kBins) * normalized));
+  return std::clamp(b, 0, kBins - 1);
+}
+
+// Orients normals consistently along the surface, then per connected piece outward from
+// the cloud's centroid (Hoppe et al. 1992). A per-point rule such as "away from the
+// centroid" flips arbitrarily wherever the normal is nearly perpendicular to p - c, and
+// those flips differ between two partial views of one surface; propagating along a
+// minimum spanning tree of 1 - |n_i . n_j| carries each sign from where it is certain.
+// Everything here is invariant under rigid motion, so two views of a surface agree.
+void OrientNormalsConsistently(const PointCloud& cloud, const Eigen::Vector3f& centroid, float normal_r2,
+                               const std::vector<std::vector<internal::Neighbor>>& neighbors,
+                               const std::vector<std::uint8_t>& valid, std::vector<Eigen::Vector3f>* normals) {
+  const std::size_t n = cloud.size();
+  std::vector<std::uint8_t> visited(n, 0);
+  std::vector<std::uint32_t> component;
+  struct Edge {
+    float weight;
+    std::uint32_t from, to;
+    bool operator>(const Edge& o) const { return weight > o.weight; }
+  };
+  std::priority_queue<Edge, std::vector<Edge>, std::greater<Edge>> queue;
+  for (std::size_t seed = 0; seed < n; ++seed) {
+    if (!valid[seed] || visited[seed]) continue;
+    // Prim's algorithm from `seed` over neighbours within the normal radius.
+    component.clear();
+    visited[seed] = 1;
+    component.push_back(static_cast<std::uint32_t>(seed));
+    const auto push_edges = [&](std::uint32_t i) {
+      for (const auto& nb : neighbors[i]) {
+        if (nb.squared_distance > normal_r2 || nb.index == i || !valid[nb.index] || visited[nb.index]) continue;
+        queue.push({1.f - std::abs((*normals)[i].dot((*normals)[nb.index])), i, nb.index});
+      }
+    };
+    push_edges(static_cast<std::uint32_t>(seed));
+    while (!queue.empty()) {
+      const Edge e = queue.top();
+      queue.pop();
+      if (visited[e.to]) continue;
+      visited[e.to] = 1;
+      if ((*normals)[e.from].dot((*normals)[e.to]) < 0.f) (*normals)[e.to] = -(*normals)[e.to];
+      component.push_back(e.to);
+      push_edges(e.to);
+    }
+    // One sign for the whole piece: outward from the centroid on balance.
+    double vote = 0.0;
+    for (std::uint32_t i : component) vote += static_cast<double>((*normals)[i].dot(cloud.points[i] - centroid));
+    if (vote < 0.0) {
+      for (std::uint32_t i : component) (*normals)[i] = -(*normals)[i];
+    }
+  }
+}
+
+}  // namespace
+
+Status FeatureOptions::Validate() const {
+  if (!(normal_radius_m >= 0.0) || !(feature_radius_m >= 0.0)) {
+    return InvalidArgument("features: radii must be >= 0 (0 = derived from the cloud's scale)");
+  }
+  if (!(normal_radius_voxels > 0.0) || !(feature_radius_voxels > 0.0)) {
+    return InvalidArgument("features: radius factors must be > 0");
+  }
+  if (max_feature_neighbors < 3) {
+    return InvalidArgument("features: max_feature_neighbors must be >= 3");
+  }
+  if (threads < 0) return InvalidArgument("features: threads must be >= 0 (0 = all)");
+  return Status::Ok();
+}
+
+std::size_t CloudFeatures::ValidCount() const {
+  return static_cast<std::size_t>(std::count(valid.begin(), valid.end(), std::uint8_t{1}));
+}
+
+std::size_t CloudFeatures::MemoryBytes() const {
+  return cloud.size() * (sizeof(Eigen::Vector3f) * 2 + sizeof(float) + 1) +
+         static_cast<std::size_t>(fpfh.size()) * sizeof(float);
+}
+
+StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOptions& options) {
+  if (Status s = options.Validate(); !s.ok()) return s;
+  if (cloud.size() < 3) {
+    return FailedPrecondition("features: need at least 3 points, got " + std::to_string(cloud.size()));
+  }
+  const std::size_t n = cloud.size();
+  CloudFeatures out;
+  out.cloud = cloud;
+  out.scale = EstimateCloudScale(cloud);
+  const double voxel = out.scale.voxel_equivalent_m();
+  out.normal_radius_m = options.normal_radius_m > 0.0 ? options.normal_radius_m
+                                                      : options.normal_radius_voxels * voxel;
+  out.feature_radius_m = options.feature_radius_m > 0.0 ? options.feature_radius_m
+                                                        : options.feature_radius_voxels * voxel;
+  if (!(out.normal_radius_m > 0.0) || !(out.feature_radius_m > 0.0)) {
+    return FailedPrecondition("features: the points coincide (zero spacing); no radius can be derived");
+  }
+  const int threads = internal::ResolveThreadCount(options.threads);
+  const internal::PointKdTree tree(cloud);
+  const Eigen::Vector3f centroid = Centroid(cloud).cast<float>();
+  const float normal_r2 = static_cast<float>(out.normal_radius_m * out.normal_radius_m);
+  const double search_radius = std::max(out.feature_radius_m, out.normal_radius_m);
+
+  // Pass 1: neighbourhoods and normals.
+  std::vector<std::vector<internal::Neighbor>> neighbors(n);
+  out.normals.assign(n, Eigen::Vector3f::Zero());
+  out.surface_variation.assign(n, 1.f);
+  out.valid.assign(n, 0);
+  internal::ParallelFor(n, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      tree.Radius(cloud.points[i], search_radius, options.max_feature_neighbors, &neighbors[i]);
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      int count = 0;
+      // One pass: sums of p and p p^T over the neighbours inside the normal radius,
+      // relative to the query point (keeps the covariance well conditioned far from the origin).
+      Eigen::Matrix3d second = Eigen::Matrix3d::Zero();
+      for (const auto& nb : neighbors[i]) {
+        if (nb.squared_distance > normal_r2) continue;
+        const Eigen::Vector3d d = (cloud.points[nb.index] - cloud.points[i]).cast<double>();
+        mean += d;
+        second.noalias() += d * d.transpose();
+        ++count;
+      }
+      if (count < 3) continue;
+      mean /= count;
+      const Eigen::Matrix3d cov = second / count - mean * mean.transpose();
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+      eig.computeDirect(cov);
+      const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
+      const double sum = lambda.sum();
+      if (!(sum > 0.0) || !eig.eigenvectors().allFinite()) continue;
+      Eigen::Vector3f normal = eig.eigenvectors().col(0).cast<float>().normalized();
+      out.normals[i] = normal;
+      out.surface_variation[i] = static_cast<float>(lambda[0] / sum);
+      out.valid[i] = 1;
+    }
+  });
+
+  OrientNormalsConsistently(cloud, centroid, normal_r2, neighbors, out.valid, &out.normals);
+
+  // Pass 2: SPFH of every valid point against its valid neighbours.
+  Eigen::MatrixXf spfh = Eigen::MatrixXf::Zero(kFpfhDimension, static_cast<Eigen::Index>(n));
+  internal::ParallelFor(n, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      if (!out.valid[i]) continue;
+      int pairs = 0;
+      float* h = spfh.col(static_cast<Eigen::Index>(i)).data();
+      for (const auto& nb : neighbors[i]) {
+        if (nb.index == i || !out.valid[nb.index]) continue;
+        float f1, f2, f3;
+        if (!PairFeatures(cloud.points[i], out.normals[i], cloud.points[nb.index],
+                          out.normals[nb.index], &f1, &f2, &f3)) {
+          continue;
+        }
+        h[Bin((f1 + kPi) / (2.f * kPi))] += 1.f;
+        h[kBins + Bin((f2 + 1.f) * 0.5f)] += 1.f;
+        h[2 * kBins + Bin((f3 + 1.f) * 0.5f)] += 1.f;
+        ++pairs;
+      }
+      if (pairs == 0) {
+        out.valid[i] = 0;  // isolated point: no feature
+        continue;
+      }
+      const float increment = 100.f / static_cast<float>(pairs);
+      for (int k = 0; k < kFpfhDimension; ++k) h[k] *= increment;
+    }
+  });
+
+  // Pass 3: FPFH = own SPFH + distance-weighted, block-normalized neighbour SPFHs.
+  out.fpfh = Eigen::MatrixXf::Zero(kFpfhDimension, static_cast<Eigen::Index>(n));
+  internal::ParallelFor(n, threads, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      if (!out.valid[i]) continue;
+      Eigen::Matrix<float, kFpfhDimension, 1> acc = Eigen::Matrix<float, kFpfhDimension, 1>::Zero();
+      for (const auto& nb : neighbors[i]) {
+        if (nb.index == i || nb.squared_distance == 0.f || !out.valid[nb.index]) continue;
+        acc += spfh.col(nb.index) / nb.squared_distance;
+      }
+      for (int b = 0; b < 3; ++b) {
+        const float sum = acc.segment<kBins>(b * kBins).sum();
+        if (sum > 0.f) acc.segment<kBins>(b * kBins) *= 100.f / sum;
+      }
+      out.fpfh.col(static_cast<Eigen::Index>(i)) = acc + spfh.col(static_cast<Eigen::Index>(i));
+    }
+  });
+
+  if (out.ValidCount() == 0) {
+    return FailedPrecondition("features: no point has 3 neighbours within the normal radius " +
+                              std::to_string(out.normal_radius_m) + " m");
+  }
+  return out;
+}
+
+}  // namespace adpro

@@ -1,0 +1,89 @@
+#include "kdtree.h"
+
+#include <algorithm>
+#include <limits>
+#include <utility>
+
+#include <nanoflann.hpp>
+
+namespace adpro::internal {
+namespace {
+
+// nanoflann's dataset interface over an adpro cloud (the cloud must outlive the tree).
+struct CloudAdaptor {
+  const PointCloud* cloud;
+  std::size_t kdtree_get_point_count() const { return cloud->size(); }
+  float kdtree_get_pt(std::size_t i, std::size_t dim) const { return cloud->points[i][static_cast<Eigen::Index>(dim)]; }
+  template <class BBox>
+  bool kdtree_get_bbox(BBox&) const {
+    return false;
+  }
+};
+
+using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, CloudAdaptor>, CloudAdaptor,
+                                                 3, std::uint32_t>;
+
+}  // namespace
+
+// nanoflann rather than PCL's KdTreeFLANN: FLANN opens an OpenMP region for every single
+// query, which cost more than the search itself in the per-point feature passes.
+struct PointKdTree::Impl {
+  explicit Impl(const PointCloud& c) : cloud(c), adaptor{&cloud}, tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10)) {
+    if (!cloud.empty()) tree.buildIndex();
+  }
+  PointCloud cloud;  // owned copy: the caller's cloud may move or die
+  CloudAdaptor adaptor;
+  Tree tree;
+};
+
+PointKdTree::PointKdTree(const PointCloud& cloud) : impl_(std::make_unique<Impl>(cloud)) {}
+
+PointKdTree::~PointKdTree() = default;
+
+std::vector<Neighbor> PointKdTree::Nearest(const Eigen::Vector3f& query, int k) const {
+  std::vector<Neighbor> out;
+  if (impl_->cloud.empty() || k <= 0) return out;
+  const std::size_t kk = std::min<std::size_t>(static_cast<std::size_t>(k), impl_->cloud.size());
+  std::vector<std::uint32_t> idx(kk);
+  std::vector<float> d2(kk);
+  nanoflann::KNNResultSet<float, std::uint32_t> results(kk);
+  results.init(idx.data(), d2.data());
+  impl_->tree.findNeighbors(results, query.data(), nanoflann::SearchParams());
+  out.reserve(results.size());
+  for (std::size_t i = 0; i < results.size(); ++i) out.push_back({idx[i], d2[i]});
+  return out;
+}
+
+Neighbor PointKdTree::Nearest1(const Eigen::Vector3f& query) const {
+  std::uint32_t idx = 0;
+  float d2 = std::numeric_limits<float>::infinity();
+  if (impl_->cloud.empty()) return {0, d2};
+  nanoflann::KNNResultSet<float, std::uint32_t> results(1);
+  results.init(&idx, &d2);
+  impl_->tree.findNeighbors(results, query.data(), nanoflann::SearchParams());
+  return {idx, d2};
+}
+
+void PointKdTree::Radius(const Eigen::Vector3f& query, double radius, int max_neighbors,
+                         std::vector<Neighbor>* out) const {
+  out->clear();
+  if (impl_->cloud.empty()) return;
+  // nanoflann's unsorted radius search, then a partial sort to the closest max_neighbors:
+  // much cheaper than a k-nearest result set, whose insertion sort is O(k) per point.
+  thread_local std::vector<std::pair<std::uint32_t, float>> matches;
+  matches.clear();
+  nanoflann::SearchParams params;
+  params.sorted = false;
+  impl_->tree.radiusSearch(query.data(), static_cast<float>(radius * radius), matches, params);
+  const auto closer = [](const auto& a, const auto& b) { return a.second < b.second; };
+  const std::size_t cap = max_neighbors > 0 ? static_cast<std::size_t>(max_neighbors) : matches.size();
+  if (matches.size() > cap) {
+    std::nth_element(matches.begin(), matches.begin() + static_cast<std::ptrdiff_t>(cap), matches.end(), closer);
+    matches.resize(cap);
+  }
+
+  out->reserve(matches.size());
+  for (const auto& m : matches) out->push_back({m.first, m.second});
+}
+
+}  // namespace adpro::internal

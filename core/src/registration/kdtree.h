@@ -1,0 +1,42 @@
+// internal: a thin kd-tree over an adpro::PointCloud (nanoflann underneath), so that the
+// algorithm files speak in adpro types only.
+// Thread-safety: const queries may run concurrently once constructed.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "adpro/cloud/point_cloud.h"
+
+namespace adpro::internal {
+
+struct Neighbor {
+  std::uint32_t index = 0;
+  float squared_distance = 0.f;
+};
+
+class PointKdTree {
+ public:
+  explicit PointKdTree(const PointCloud& cloud);
+  ~PointKdTree();
+  PointKdTree(const PointKdTree&) = delete;
+  PointKdTree& operator=(const PointKdTree&) = delete;
+
+  // The k nearest points, closest first.
+  std::vector<Neighbor> Nearest(const Eigen::Vector3f& query, int k) const;
+  // The nearest point (squared distance infinity for an empty tree); no allocation.
+  Neighbor Nearest1(const Eigen::Vector3f& query) const;
+  // Points within `radius`, in no particular order; when more than `max_neighbors` (> 0)
+  // lie inside, the closest max_neighbors of them.
+  void Radius(const Eigen::Vector3f& query, double radius, int max_neighbors,
+              std::vector<Neighbor>* out) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace adpro::internal

@@ -1,0 +1,38 @@
+// internal: split [0, n) into contiguous chunks, one per thread. Used by the per-point
+// passes of feature computation; each pass writes only its own points' slots, so no locks.
+#pragma once
+
+#include <algorithm>
+#include <cstddef>
+#include <thread>
+#include <vector>
+
+namespace adpro::internal {
+
+inline int ResolveThreadCount(int requested) {
+  if (requested > 0) return requested;
+  const unsigned hw = std::thread::hardware_concurrency();
+  return hw == 0 ? 1 : static_cast<int>(hw);
+}
+
+// Calls body(begin, end) on `threads` threads (the calling thread takes the first chunk).
+template <typename Body>
+void ParallelFor(std::size_t n, int threads, const Body& body) {
+  const std::size_t t = std::max<std::size_t>(1, std::min<std::size_t>(static_cast<std::size_t>(threads), n / 64 + 1));
+  if (t == 1) {
+    body(std::size_t{0}, n);
+    return;
+  }
+  const std::size_t chunk = (n + t - 1) / t;
+  std::vector<std::thread> workers;
+  workers.reserve(t - 1);
+  for (std::size_t k = 1; k < t; ++k) {
+    const std::size_t begin = std::min(n, k * chunk);
+    const std::size_t end = std::min(n, begin + chunk);
+    workers.emplace_back([&body, begin, end] { body(begin, end); });
+  }
+  body(std::size_t{0}, std::min(n, chunk));
+  for (auto& w : workers) w.join();
+}
+
+}  // namespace adpro::internal

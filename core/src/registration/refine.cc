@@ -1,0 +1,251 @@
+#include "adpro/registration/refine.h"
+
+#include <cmath>
+#include <memory>
+#include <string>
+
+#include <ceres/ceres.h>
+#include <ceres/manifold.h>
+#include <Eigen/Geometry>
+
+#include "alignment_score.h"
+#include "kdtree.h"
+#include "parallel_for.h"
+
+namespace adpro {
+namespace {
+
+// d(R(q) s)/dq for a unit quaternion stored as Eigen's (x, y, z, w), in the ambient 4-D
+// coordinates Ceres expects (the manifold projects onto the tangent space). With q = (v, w),
+// R s = s + 2w (v x s) + 2 v x (v x s) (ALGORITHMS.md §5):
+//   d/dv = -2w [s]x + 2((v.s) I + v s^T - 2 s v^T),   d/dw = 2 (v x s).
+Eigen::Matrix<double, 3, 4> RotatedPointJacobian(const double* q_xyzw, const Eigen::Vector3d& s) {
+  const Eigen::Vector3d v(q_xyzw[0], q_xyzw[1], q_xyzw[2]);
+  const double w = q_xyzw[3];
+  Eigen::Matrix3d s_cross;
+  s_cross << 0, -s.z(), s.y(), s.z(), 0, -s.x(), -s.y(), s.x(), 0;
+  Eigen::Matrix<double, 3, 4> j;
+  j.leftCols<3>() = -2.0 * w * s_cross +
+                    2.0 * (v.dot(s) * Eigen::Matrix3d::Identity() + v * s.transpose() - 2.0 * s * v.transpose());
+  j.col(3) = 2.0 * v.cross(s);
+  return j;
+}
+
+Eigen::Vector3d RotatedPoint(const double* q_xyzw, const Eigen::Vector3d& s) {
+  const Eigen::Vector3d v(q_xyzw[0], q_xyzw[1], q_xyzw[2]);
+  const double w = q_xyzw[3];
+  const Eigen::Vector3d vxs = v.cross(s);
+  return s + 2.0 * w * vxs + 2.0 * v.cross(vxs);
+}
+
+// r = n . (R(q) s + t - m), analytic Jacobians (autodiff cost 3x more in this hot loop).
+class PointToPlaneCost final : public ceres::SizedCostFunction<1, 4, 3> {
+ public:
+  PointToPlaneCost(const Eigen::Vector3d& s, const Eigen::Vector3d& m, const Eigen::Vector3d& n)
+      : s_(s), m_(m), n_(n) {}
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const double* q = parameters[0];
+    const Eigen::Vector3d t(parameters[1][0], parameters[1][1], parameters[1][2]);
+    residuals[0] = n_.dot(RotatedPoint(q, s_) + t - m_);
+    if (jacobians != nullptr) {
+      if (jacobians[0] != nullptr) {
+        Eigen::Map<Eigen::Matrix<double, 1, 4>> d_q(jacobians[0]);
+        d_q = n_.transpose() * RotatedPointJacobian(q, s_);
+      }
+      if (jacobians[1] != nullptr) {
+        Eigen::Map<Eigen::Matrix<double, 1, 3>> d_t(jacobians[1]);
+        d_t = n_.transpose();
+      }
+    }
+    return true;
+  }
+
+ private:
+  Eigen::Vector3d s_, m_, n_;
+};
+
+// r = R(q) s + t - m.
+class PointToPointCost final : public ceres::SizedCostFunction<3, 4, 3> {
+ public:
+  PointToPointCost(const Eigen::Vector3d& s, const Eigen::Vector3d& m) : s_(s), m_(m) {}
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const double* q = parameters[0];
+    const Eigen::Vector3d t(parameters[1][0], parameters[1][1], parameters[1][2]);
+    Eigen::Map<Eigen::Vector3d> r(residuals);
+    r = RotatedPoint(q, s_) + t - m_;
+    if (jacobians != nullptr) {
+      if (jacobians[0] != nullptr) {
+        Eigen::Map<Eigen::Matrix<double, 3, 4, Eigen::RowMajor>> d_q(jacobians[0]);
+        d_q = RotatedPointJacobian(q, s_);
+      }
+      if (jacobians[1] != nullptr) {
+        Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> d_t(jacobians[1]);
+        d_t.setIdentity();
+      }
+    }
+    return true;
+  }
+
+ private:
+  Eigen::Vector3d s_, m_;
+};
+
+}  // namespace
+
+Status RefineOptions::Validate() const {
+  for (double d : {initial_correspondence_distance_m, final_correspondence_distance_m, loss_scale_m,
+                   inlier_distance_m}) {
+    if (!(d >= 0.0)) return InvalidArgument("refine: distances must be >= 0 (0 = derived)");
+  }
+  for (double f : {initial_correspondence_voxels, final_correspondence_voxels, loss_scale_voxels,
+                   inlier_distance_voxels}) {
+    if (!(f > 0.0)) return InvalidArgument("refine: *_voxels factors must be > 0");
+  }
+  if (outer_iterations < 1 || outer_iterations > 1000) {
+    return InvalidArgument("refine: outer_iterations must be in [1, 1000]");
+  }
+  if (solver_iterations < 1 || solver_iterations > 1000) {
+    return InvalidArgument("refine: solver_iterations must be in [1, 1000]");
+  }
+  if (min_correspondences < 3) return InvalidArgument("refine: min_correspondences must be >= 3");
+  if (threads < 0) return InvalidArgument("refine: threads must be >= 0");
+  return Status::Ok();
+}
+
+namespace internal {
+
+void ScoreWithTree(const PointCloud& source, const internal::PointKdTree& tree,
+                   const Eigen::Matrix4d& target_T_source, double inlier_distance_m, double* fitness,
+                   double* inlier_rmse_m) {
+  *fitness = 0.0;
+  *inlier_rmse_m = 0.0;
+  if (source.empty()) return;
+  const Eigen::Matrix3f r = target_T_source.topLeftCorner<3, 3>().cast<float>();
+  const Eigen::Vector3f t = target_T_source.topRightCorner<3, 1>().cast<float>();
+  const double limit2 = inlier_distance_m * inlier_distance_m;
+  std::size_t inliers = 0;
+  double sum2 = 0.0;
+  for (const auto& s : source.points) {
+    const double d2 = tree.Nearest1(r * s + t).squared_distance;
+    if (d2 <= limit2) {
+      ++inliers;
+      sum2 += d2;
+    }
+  }
+  *fitness = static_cast<double>(inliers) / static_cast<double>(source.size());
+  *inlier_rmse_m = inliers > 0 ? std::sqrt(sum2 / static_cast<double>(inliers)) : 0.0;
+}
+
+}  // namespace internal
+
+void ScoreAlignment(const PointCloud& source, const PointCloud& target,
+                    const Eigen::Matrix4d& target_T_source, double inlier_distance_m, double* fitness,
+                    double* inlier_rmse_m) {
+  const internal::PointKdTree tree(target);
+  internal::ScoreWithTree(source, tree, target_T_source, inlier_distance_m, fitness, inlier_rmse_m);
+}
+
+StatusOr<RefineResult> RefineAlignment(const PointCloud& source, const CloudFeatures& target,
+                                       const Eigen::Matrix4d& initial_target_T_source,
+                                       const RefineOptions& options) {
+  if (Status s = options.Validate(); !s.ok()) return s;
+  if (!initial_target_T_source.allFinite()) return InvalidArgument("refine: initial transform is not finite");
+  const double voxel = target.scale.voxel_equivalent_m();
+  const auto derived = [voxel](double given, double factor) { return given > 0.0 ? given : factor * voxel; };
+  const double initial_distance = derived(options.initial_correspondence_distance_m, options.initial_correspondence_voxels);
+  const double final_distance = derived(options.final_correspondence_distance_m, options.final_correspondence_voxels);
+  const double loss_scale = derived(options.loss_scale_m, options.loss_scale_voxels);
+  const double inlier_distance = derived(options.inlier_distance_m, options.inlier_distance_voxels);
+  if (!(initial_distance > 0.0) || !(final_distance > 0.0) || !(loss_scale > 0.0)) {
+    return FailedPrecondition("refine: target spacing is zero; no correspondence radius can be derived");
+  }
+
+  const internal::PointKdTree tree(target.cloud);
+  Eigen::Quaterniond q(Eigen::Matrix3d(initial_target_T_source.topLeftCorner<3, 3>()));
+  q.normalize();
+  Eigen::Vector3d t = initial_target_T_source.topRightCorner<3, 1>();
+  const int threads = internal::ResolveThreadCount(options.threads);
+
+  RefineResult result;
+  for (int outer = 0; outer < options.outer_iterations; ++outer) {
+    // Geometric shrink of the correspondence radius over the first half of the iterations.
+    const double progress =
+        options.outer_iterations > 1 ? std::min(1.0, 2.0 * outer / (options.outer_iterations - 1)) : 1.0;
+    const double radius = initial_distance * std::pow(final_distance / initial_distance, progress);
+    const float radius2 = static_cast<float>(radius * radius);
+
+    ceres::Problem::Options problem_options;
+    problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(problem_options);
+    // The loss scale shrinks with the radius: far pairs count while the radius is wide.
+    ceres::CauchyLoss loss(loss_scale * radius / final_distance);
+    double q_xyzw[4] = {q.x(), q.y(), q.z(), q.w()};
+    double translation[3] = {t.x(), t.y(), t.z()};
+    problem.AddParameterBlock(q_xyzw, 4, new ceres::EigenQuaternionManifold);
+    problem.AddParameterBlock(translation, 3);
+
+    const Eigen::Matrix3f rf = q.toRotationMatrix().cast<float>();
+    const Eigen::Vector3f tf = t.cast<float>();
+    std::size_t pairs = 0, planes = 0;
+    for (const auto& s : source.points) {
+      const internal::Neighbor nn = tree.Nearest1(rf * s + tf);
+      if (nn.squared_distance > radius2) continue;
+      const std::uint32_t m = nn.index;
+      const Eigen::Vector3d sd = s.cast<double>();
+      const Eigen::Vector3d md = target.cloud.points[m].cast<double>();
+      if (target.valid[m] && static_cast<double>(target.surface_variation[m]) < options.max_plane_surface_variation) {
+        problem.AddResidualBlock(new PointToPlaneCost(sd, md, target.normals[m].cast<double>()), &loss,
+                                 q_xyzw, translation);
+        ++planes;
+      } else {
+        problem.AddResidualBlock(new PointToPointCost(sd, md), &loss, q_xyzw, translation);
+      }
+      ++pairs;
+    }
+    if (pairs < static_cast<std::size_t>(options.min_correspondences)) {
+      return FailedPrecondition("refine: " + std::to_string(pairs) + " source points within " +
+                                std::to_string(radius) + " m of the target after outer iteration " +
+                                std::to_string(outer) + " (need " + std::to_string(options.min_correspondences) +
+                                "); the coarse alignment is too far off");
+    }
+
+    ceres::Solver::Options solver_options;
+    solver_options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // 7 unknowns: normal equations are cheap and well conditioned
+    solver_options.max_num_iterations = options.solver_iterations;
+    solver_options.num_threads = threads;
+    solver_options.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver_options, &problem, &summary);
+    if (!summary.IsSolutionUsable()) {
+      return Internal("refine: Ceres produced no usable solution: " + summary.message);
+    }
+
+    Eigen::Quaterniond q_new(q_xyzw[3], q_xyzw[0], q_xyzw[1], q_xyzw[2]);
+    q_new.normalize();
+    const Eigen::Vector3d t_new(translation[0], translation[1], translation[2]);
+    const double rotation_change = q.angularDistance(q_new);
+    const double translation_change = (t_new - t).norm();
+    q = q_new;
+    t = t_new;
+    result.outer_iterations = outer + 1;
+    result.correspondences = pairs;
+    result.point_to_plane = planes;
+    result.message = summary.BriefReport();
+    // Only converged once the radius has finished shrinking.
+    if (progress >= 1.0 && rotation_change < options.convergence_rotation_rad &&
+        translation_change < options.convergence_translation_m) {
+      result.converged = true;
+      break;
+    }
+  }
+
+  result.target_T_source.setIdentity();
+  result.target_T_source.topLeftCorner<3, 3>() = q.toRotationMatrix();
+  result.target_T_source.topRightCorner<3, 1>() = t;
+  result.inlier_distance_m = inlier_distance;
+  internal::ScoreWithTree(source, tree, result.target_T_source, inlier_distance, &result.fitness,
+                          &result.inlier_rmse_m);
+  return result;
+}
+
+}  // namespace adpro

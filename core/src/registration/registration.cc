@@ -1,0 +1,210 @@
+#include "adpro/registration/registration.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <functional>
+#include <string>
+#include <string_view>
+
+#include <Eigen/Eigenvalues>
+
+#include "adpro/cloud/subsample.h"
+#include "adpro/cloud/voxel_grid.h"
+
+namespace adpro {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+// Relative size of the second principal axis below which a cloud counts as a line (or a
+// point): FGR and point-to-plane ICP have no unique answer for such input.
+constexpr double kLineRatio = 1e-4;
+
+Status CheckGeometry(const PointCloud& cloud, const char* field) {
+  const Eigen::Vector3d mean = Centroid(cloud);
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : cloud.points) {
+    const Eigen::Vector3d d = p.cast<double>() - mean;
+    cov.noalias() += d * d.transpose();
+  }
+  cov /= static_cast<double>(cloud.size());
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov, Eigen::EigenvaluesOnly);
+  const Eigen::Vector3d lambda = eig.eigenvalues().cwiseMax(0.0);  // ascending
+  if (!(lambda[2] > 0.0)) {
+    return FailedPrecondition(std::string(field) + ": all " + std::to_string(cloud.size()) +
+                              " points coincide; there is nothing to register");
+  }
+  if (std::sqrt(lambda[1]) < kLineRatio * std::sqrt(lambda[2])) {
+    return FailedPrecondition(std::string(field) +
+                              ": all points lie on a line; the rotation about it is undetermined");
+  }
+  return Status::Ok();
+}
+
+// FNV-1a over bytes, then mixed with further words: stable within a process, cheap.
+struct KeyHasher {
+  std::uint64_t h = 1469598103934665603ull;
+  void Bytes(const void* data, std::size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < n; ++i) {
+      h ^= p[i];
+      h *= 1099511628211ull;
+    }
+  }
+  template <typename T>
+  void Value(const T& v) {
+    Bytes(&v, sizeof(T));
+  }
+};
+
+std::uint64_t FeatureKey(const PointCloud& prepared, const FeatureOptions& f) {
+  KeyHasher k;
+  const std::size_t n = prepared.size();
+  k.Value(n);
+  if (n > 0) k.Bytes(prepared.points.data(), n * sizeof(Eigen::Vector3f));
+  k.Value(f.normal_radius_m);
+  k.Value(f.feature_radius_m);
+  k.Value(f.max_feature_neighbors);
+  return k.h;
+}
+
+StatusOr<std::shared_ptr<const CloudFeatures>> FeaturesFor(const PointCloud& prepared,
+                                                           const FeatureOptions& options,
+                                                           FeatureCache* cache, bool* cached) {
+  *cached = false;
+  std::uint64_t key = 0;
+  if (cache != nullptr) {
+    key = FeatureKey(prepared, options);
+    if (auto hit = cache->Find(key)) {
+      *cached = true;
+      return hit;
+    }
+  }
+  auto computed = ComputeFeatures(prepared, options);
+  if (!computed.ok()) return computed.status();
+  auto shared = std::make_shared<const CloudFeatures>(std::move(computed).value());
+  if (cache != nullptr) cache->Insert(key, shared);
+  return shared;
+}
+
+Status Prefix(const Status& s, const char* field) {
+  return Status(s.code(), std::string(field) + ": " + s.message());
+}
+
+}  // namespace
+
+Status RegistrationOptions::Validate() const {
+  if (!(voxel_size_m >= 0.0) || !std::isfinite(voxel_size_m)) {
+    return InvalidArgument("registration: voxel_size_m must be >= 0 (0 = off)");
+  }
+  if (num_points != 0 && num_points < limits.min_points) {
+    return InvalidArgument("registration: num_points must be 0 (all) or >= " + std::to_string(limits.min_points));
+  }
+  if (Status s = limits.Validate(); !s.ok()) return s;
+  if (Status s = features.Validate(); !s.ok()) return s;
+  if (Status s = fgr.Validate(); !s.ok()) return s;
+  if (refine) {
+    if (Status s = refinement.Validate(); !s.ok()) return s;
+  }
+  return Status::Ok();
+}
+
+StatusOr<PointCloud> PreprocessCloud(const PointCloud& cloud, const RegistrationOptions& options,
+                                     std::uint64_t seed) {
+  PointCloud prepared = cloud;
+  if (options.voxel_size_m > 0.0) {
+    auto voxelized = VoxelDownsample(cloud, options.voxel_size_m);
+    if (!voxelized.ok()) return voxelized.status();
+    prepared = std::move(voxelized).value();
+  }
+  if (options.num_points > 0) prepared = RandomSubsample(prepared, options.num_points, seed);
+  return prepared;
+}
+
+StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const PointCloud& target,
+                                            const RegistrationOptions& options, FeatureCache* cache) {
+  if (Status s = options.Validate(); !s.ok()) return s;
+  if (Status s = ValidateCloud(source, options.limits, "source"); !s.ok()) return s;
+  if (Status s = ValidateCloud(target, options.limits, "target"); !s.ok()) return s;
+  if (Status s = CheckGeometry(source, "source"); !s.ok()) return s;
+  if (Status s = CheckGeometry(target, "target"); !s.ok()) return s;
+
+  const auto start = Clock::now();
+  RegistrationResult result;
+
+  // Preprocessing. The two clouds draw from different streams of the same seed.
+  auto source_prepared = PreprocessCloud(source, options, options.seed);
+  if (!source_prepared.ok()) return Prefix(source_prepared.status(), "source");
+  auto target_prepared = PreprocessCloud(target, options, options.seed ^ 0x9E3779B97F4A7C15ull);
+  if (!target_prepared.ok()) return Prefix(target_prepared.status(), "target");
+  for (const auto* c : {&*source_prepared, &*target_prepared}) {
+    if (c->size() < options.limits.min_points) {
+      return FailedPrecondition(std::string(c == &*source_prepared ? "source" : "target") + ": " +
+                                std::to_string(c->size()) + " points after the voxel grid, need " +
+                                std::to_string(options.limits.min_points));
+    }
+  }
+  result.source_points = source_prepared->size();
+  result.target_points = target_prepared->size();
+
+  // Shared radii: from the sparser of the two clouds, unless given.
+  FeatureOptions feature_options = options.features;
+  if (feature_options.normal_radius_m == 0.0 || feature_options.feature_radius_m == 0.0) {
+    const double voxel = std::max(EstimateCloudScale(*source_prepared).voxel_equivalent_m(),
+                                  EstimateCloudScale(*target_prepared).voxel_equivalent_m());
+    if (!(voxel > 0.0)) return FailedPrecondition("registration: zero point spacing; no radius can be derived");
+    if (feature_options.normal_radius_m == 0.0) {
+      feature_options.normal_radius_m = feature_options.normal_radius_voxels * voxel;
+    }
+    if (feature_options.feature_radius_m == 0.0) {
+      feature_options.feature_radius_m = feature_options.feature_radius_voxels * voxel;
+    }
+  }
+  result.normal_radius_m = feature_options.normal_radius_m;
+  result.feature_radius_m = feature_options.feature_radius_m;
+
+  auto source_features = FeaturesFor(*source_prepared, feature_options, cache, &result.source_features_cached);
+  if (!source_features.ok()) return Prefix(source_features.status(), "source");
+  auto target_features = FeaturesFor(*target_prepared, feature_options, cache, &result.target_features_cached);
+  if (!target_features.ok()) return Prefix(target_features.status(), "target");
+  result.time_ms.features = MsSince(start);
+
+  const CloudFeatures& sf = **source_features;
+  const CloudFeatures& tf = **target_features;
+  auto fgr = RegisterFgr(sf, tf, options.fgr);
+  if (!fgr.ok()) return fgr.status();
+  result.fgr = std::move(fgr).value();
+  result.fgr.used.clear();  // not needed past this point; keeps the result small
+  result.time_ms.matching = result.fgr.matching_ms;
+  result.time_ms.fgr = result.fgr.optimization_ms;
+  result.target_T_source = result.fgr.target_T_source;
+
+  const auto refine_start = Clock::now();
+  if (options.refine) {
+    auto refined = RefineAlignment(sf.cloud, tf, result.fgr.target_T_source, options.refinement);
+    if (!refined.ok()) return refined.status();
+    result.refinement = *refined;
+    result.refined = true;
+    result.refine_converged = refined->converged;
+    result.target_T_source = refined->target_T_source;
+    result.fitness = refined->fitness;
+    result.inlier_rmse_m = refined->inlier_rmse_m;
+    result.inlier_distance_m = refined->inlier_distance_m;
+  } else {
+    result.inlier_distance_m = options.refinement.inlier_distance_m > 0.0
+                                   ? options.refinement.inlier_distance_m
+                                   : options.refinement.inlier_distance_voxels * tf.scale.voxel_equivalent_m();
+    ScoreAlignment(sf.cloud, tf.cloud, result.target_T_source, result.inlier_distance_m, &result.fitness,
+                   &result.inlier_rmse_m);
+  }
+  result.time_ms.refine = MsSince(refine_start);
+  result.time_ms.total = MsSince(start);
+  return result;
+}
+
+}  // namespace adpro
