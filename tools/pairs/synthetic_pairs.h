@@ -34,7 +34,7 @@ struct PairOptions {
   // (p centred and scaled to unit radius). Near 0 the crop can slide or spin without
   // changing its surface (a plane, a cylinder, a table with a flat box): such a crop has no
   // unique registration and is not an "asymmetric shape". 0 disables the check.
-  double min_crop_stability = 0.0;
+  double min_crop_stability = 0.02;
   int max_crop_attempts = 200;
 };
 

@@ -24,80 +24,124 @@ void CompactValid(const CloudFeatures& f, Eigen::MatrixXf* columns, std::vector<
 
 }  // namespace
 
+namespace {
+
+constexpr int kQueriesPerPass = 4;
+
+// out_q[t] = ||targets[:, t] - query_q||^2 for kQueriesPerPass queries at once, targets
+// stored dimension-major (row k holds coordinate k of every target, stride nt). Plain
+// loops the compiler vectorizes, built for AVX2 and for the baseline and picked at run
+// time (GCC function multi-versioning). No Eigen in here: Eigen code compiled for two
+// SIMD widths in one binary would break the one-definition rule (FASTDDS.md, "Eigen, PCL
+// and SIMD").
+__attribute__((target_clones("avx2", "default"), optimize("O3")))
+void SquaredDistances(const float* targets, int dims, int nt, const float* const* queries, float* const* out) {
+  float* __restrict o0 = out[0];
+  float* __restrict o1 = out[1];
+  float* __restrict o2 = out[2];
+  float* __restrict o3 = out[3];
+  for (int t = 0; t < nt; ++t) o0[t] = o1[t] = o2[t] = o3[t] = 0.f;
+  for (int k = 0; k < dims; ++k) {
+    const float* __restrict row = targets + static_cast<std::ptrdiff_t>(k) * nt;
+    const float q0 = queries[0][k], q1 = queries[1][k], q2 = queries[2][k], q3 = queries[3][k];
+    for (int t = 0; t < nt; ++t) {
+      const float r = row[t];
+      const float d0 = r - q0, d1 = r - q1, d2 = r - q2, d3 = r - q3;
+      o0[t] += d0 * d0;
+      o1[t] += d1 * d1;
+      o2[t] += d2 * d2;
+      o3[t] += d3 * d3;
+    }
+  }
+}
+
+// best[t] = min(best[t], d[t]), remembering `source` where d wins (strictly, so the lower
+// source index keeps ties).
+__attribute__((target_clones("avx2", "default"), optimize("O3")))
+void UpdateMinima(const float* __restrict d, int nt, int source, float* __restrict best, int* __restrict best_source) {
+  for (int t = 0; t < nt; ++t) {
+    const bool better = d[t] < best[t];
+    best[t] = better ? d[t] : best[t];
+    best_source[t] = better ? source : best_source[t];
+  }
+}
+
+// argmin_t d[t], the first on ties. The values are finite squared distances, so the
+// min reduction may be reordered (finite-math lets the compiler vectorize it).
+__attribute__((target_clones("avx2", "default"), optimize("O3", "finite-math-only", "no-signed-zeros")))
+int ArgMin(const float* d, int nt) {
+  float m = d[0];
+  for (int t = 0; t < nt; ++t) m = d[t] < m ? d[t] : m;
+  int arg = 0;
+  while (d[arg] != m) ++arg;
+  return arg;
+}
+
+}  // namespace
+
 std::vector<Correspondence> MutualFeatureMatches(const CloudFeatures& source,
                                                  const CloudFeatures& target, int threads) {
   Eigen::MatrixXf fs, ft;
   std::vector<std::uint32_t> source_index, target_index;
   CompactValid(source, &fs, &source_index);
   CompactValid(target, &ft, &target_index);
-  const Eigen::Index ns = fs.cols();
-  const Eigen::Index nt = ft.cols();
+  const int ns = static_cast<int>(fs.cols());
+  const int nt = static_cast<int>(ft.cols());
   if (ns == 0 || nt == 0) return {};
+  const int dims = static_cast<int>(ft.rows());
+  // Dimension-major copy of the targets: row k = coordinate k of every target.
+  const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> targets_by_dim = ft;
 
-  // ||a - b||^2 = ||a||^2 + ||b||^2 - 2 a.b; ||a||^2 is constant along each argmin it joins.
-  const Eigen::VectorXf source_sq = fs.colwise().squaredNorm().transpose();
-  const Eigen::VectorXf target_sq = ft.colwise().squaredNorm().transpose();
-  std::vector<Eigen::Index> best_target_of_source(static_cast<std::size_t>(ns), -1);
-
-  // Blocks of source columns; each thread keeps its own running minimum per target.
-  constexpr Eigen::Index kBlock = 256;
-  const int t = std::max(1, internal::ResolveThreadCount(threads));
-  std::vector<Eigen::VectorXf> thread_best_value(static_cast<std::size_t>(t),
-                                                 Eigen::VectorXf::Constant(nt, std::numeric_limits<float>::infinity()));
-  std::vector<Eigen::VectorXi> thread_best_source(static_cast<std::size_t>(t), Eigen::VectorXi::Constant(nt, -1));
-  const Eigen::Index blocks = (ns + kBlock - 1) / kBlock;
-  std::vector<std::thread> workers;
+  // Each thread scans a contiguous range of sources and keeps its own per-target minima.
+  const int workers_count =
+      std::max(1, std::min(internal::ResolveThreadCount(threads), ns / kQueriesPerPass + 1));
+  const std::size_t unt = static_cast<std::size_t>(nt);
+  std::vector<std::vector<float>> thread_best(static_cast<std::size_t>(workers_count),
+                                              std::vector<float>(unt, std::numeric_limits<float>::infinity()));
+  std::vector<std::vector<int>> thread_best_source(static_cast<std::size_t>(workers_count), std::vector<int>(unt, -1));
+  std::vector<int> target_of_source(static_cast<std::size_t>(ns), -1);
+  const int chunk = (ns + workers_count - 1) / workers_count;
   auto work = [&](int worker) {
-    Eigen::MatrixXf dots;
-    Eigen::VectorXf& best_value = thread_best_value[static_cast<std::size_t>(worker)];
-    Eigen::VectorXi& best_source = thread_best_source[static_cast<std::size_t>(worker)];
-    for (Eigen::Index b = worker; b < blocks; b += t) {
-      const Eigen::Index begin = b * kBlock;
-      const Eigen::Index width = std::min(kBlock, ns - begin);
-      dots.noalias() = ft.transpose() * fs.middleCols(begin, width);  // nt x width
-      for (Eigen::Index c = 0; c < width; ++c) {
-        const Eigen::Index s = begin + c;
-        // Nearest target of source s: min over rows of ||t||^2 - 2 t.s.
-        Eigen::Index row;
-        (target_sq - 2.f * dots.col(c)).minCoeff(&row);
-        best_target_of_source[static_cast<std::size_t>(s)] = row;
-        // Running nearest source of every target: ||s||^2 - 2 t.s.
-        const float s_sq = source_sq[s];
-        const float* d = dots.col(c).data();
-        float* bv = best_value.data();
-        int* bs = best_source.data();
-        for (Eigen::Index r = 0; r < nt; ++r) {
-          const float v = s_sq - 2.f * d[r];
-          if (v < bv[r]) {
-            bv[r] = v;
-            bs[r] = static_cast<int>(s);
-          }
-        }
+    const int begin = worker * chunk;
+    const int end = std::min(ns, begin + chunk);
+    std::vector<float> buffer(static_cast<std::size_t>(kQueriesPerPass) * unt);
+    float* out[kQueriesPerPass];
+    for (int q = 0; q < kQueriesPerPass; ++q) out[q] = buffer.data() + static_cast<std::ptrdiff_t>(q) * nt;
+    float* best = thread_best[static_cast<std::size_t>(worker)].data();
+    int* best_source = thread_best_source[static_cast<std::size_t>(worker)].data();
+    for (int s = begin; s < end; s += kQueriesPerPass) {
+      const int count = std::min(kQueriesPerPass, end - s);
+      const float* queries[kQueriesPerPass];
+      for (int q = 0; q < kQueriesPerPass; ++q) queries[q] = fs.col(s + std::min(q, count - 1)).data();
+      SquaredDistances(targets_by_dim.data(), dims, nt, queries, out);
+      for (int q = 0; q < count; ++q) {
+        UpdateMinima(out[q], nt, s + q, best, best_source);
+        target_of_source[static_cast<std::size_t>(s + q)] = ArgMin(out[q], nt);
       }
     }
   };
-  for (int w = 1; w < t; ++w) workers.emplace_back(work, w);
+  std::vector<std::thread> workers;
+  for (int w = 1; w < workers_count; ++w) workers.emplace_back(work, w);
   work(0);
   for (auto& w : workers) w.join();
 
-  // Merge the per-thread minima (ties go to the lower source index, as a serial scan would).
-  Eigen::VectorXi best_source_of_target = thread_best_source[0];
-  Eigen::VectorXf best_value = thread_best_value[0];
-  for (int w = 1; w < t; ++w) {
-    for (Eigen::Index r = 0; r < nt; ++r) {
-      const float v = thread_best_value[static_cast<std::size_t>(w)][r];
-      const int s = thread_best_source[static_cast<std::size_t>(w)][r];
-      if (v < best_value[r] || (v == best_value[r] && s < best_source_of_target[r])) {
-        best_value[r] = v;
-        best_source_of_target[r] = s;
+  // Merge the per-thread minima; workers scan increasing source ranges, so keeping the
+  // earlier worker on ties matches one serial scan.
+  std::vector<float> best = thread_best[0];
+  std::vector<int> source_of_target = thread_best_source[0];
+  for (int w = 1; w < workers_count; ++w) {
+    for (std::size_t r = 0; r < unt; ++r) {
+      if (thread_best[static_cast<std::size_t>(w)][r] < best[r]) {
+        best[r] = thread_best[static_cast<std::size_t>(w)][r];
+        source_of_target[r] = thread_best_source[static_cast<std::size_t>(w)][r];
       }
     }
   }
 
   std::vector<Correspondence> matches;
-  for (Eigen::Index s = 0; s < ns; ++s) {
-    const Eigen::Index r = best_target_of_source[static_cast<std::size_t>(s)];
-    if (r >= 0 && best_source_of_target[r] == s) {
+  for (int s = 0; s < ns; ++s) {
+    const int r = target_of_source[static_cast<std::size_t>(s)];
+    if (r >= 0 && source_of_target[static_cast<std::size_t>(r)] == s) {
       matches.push_back({source_index[static_cast<std::size_t>(s)], target_index[static_cast<std::size_t>(r)]});
     }
   }

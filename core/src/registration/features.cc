@@ -1,12 +1,14 @@
 #include "adpro/registration/features.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <queue>
 #include <string>
 
 #include <Eigen/Eigenvalues>
+#include <spdlog/spdlog.h>
 
 #include "kdtree.h"
 #include "parallel_for.h"
@@ -15,7 +17,24 @@ namespace adpro {
 namespace {
 
 constexpr int kBins = 11;
+constexpr std::size_t kMstNeighbors = 10;
 constexpr float kPi = 3.14159265358979f;
+
+// atan2 to within ~1e-5 rad (a minimax polynomial for atan on [0, 1] plus octant
+// folding): ample for 11 histogram bins and several times cheaper than std::atan2, which
+// dominated the SPFH pass.
+float FastAtan2(float y, float x) {
+  const float ax = std::abs(x), ay = std::abs(y);
+  const float hi = std::max(ax, ay);
+  if (hi == 0.f) return 0.f;
+  const float z = std::min(ax, ay) / hi;
+  const float z2 = z * z;
+  float a = z * (0.99997726f + z2 * (-0.33262347f + z2 * (0.19354346f + z2 * (-0.11643287f +
+                                     z2 * (0.05265332f + z2 * -0.01172120f)))));
+  if (ay > ax) a = 1.57079633f - a;
+  if (x < 0.f) a = 3.14159265f - a;
+  return y < 0.f ? -a : a;
+}
 
 // Darboux-frame pair features of (p1, n1) against (p2, n2), as PCL's computePairFeatures
 // and Open3D's ComputePairFeatures define them. The source of the frame is whichever of
@@ -46,7 +65,7 @@ bool PairFeatures(const Eigen::Vector3f& p1, const Eigen::Vector3f& n1, const Ei
   v /= v_norm;
   const Eigen::Vector3f w = u->cross(v);
   *f2 = v.dot(*other);
-  *f1 = std::atan2(w.dot(*other), u->dot(*other));
+  *f1 = FastAtan2(w.dot(*other), u->dot(*other));
   return true;
 }
 
@@ -79,9 +98,21 @@ void OrientNormalsConsistently(const PointCloud& cloud, const Eigen::Vector3f& c
     component.clear();
     visited[seed] = 1;
     component.push_back(static_cast<std::uint32_t>(seed));
+    // Edges to the kMstNeighbors nearest valid neighbours inside the normal radius: enough
+    // to connect the surface, and a fraction of the queue traffic of all of them.
     const auto push_edges = [&](std::uint32_t i) {
+      thread_local std::vector<internal::Neighbor> near;
+      near.clear();
       for (const auto& nb : neighbors[i]) {
-        if (nb.squared_distance > normal_r2 || nb.index == i || !valid[nb.index] || visited[nb.index]) continue;
+        if (nb.squared_distance <= normal_r2 && nb.index != i && valid[nb.index]) near.push_back(nb);
+      }
+      if (near.size() > kMstNeighbors) {
+        std::nth_element(near.begin(), near.begin() + kMstNeighbors, near.end(),
+                         [](const auto& a, const auto& b) { return a.squared_distance < b.squared_distance; });
+        near.resize(kMstNeighbors);
+      }
+      for (const auto& nb : near) {
+        if (visited[nb.index]) continue;
         queue.push({1.f - std::abs((*normals)[i].dot((*normals)[nb.index])), i, nb.index});
       }
     };
@@ -129,7 +160,8 @@ std::size_t CloudFeatures::MemoryBytes() const {
          static_cast<std::size_t>(fpfh.size()) * sizeof(float);
 }
 
-StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOptions& options) {
+StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOptions& options,
+                                        const CloudScale* known_scale) {
   if (Status s = options.Validate(); !s.ok()) return s;
   if (cloud.size() < 3) {
     return FailedPrecondition("features: need at least 3 points, got " + std::to_string(cloud.size()));
@@ -137,7 +169,7 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
   const std::size_t n = cloud.size();
   CloudFeatures out;
   out.cloud = cloud;
-  out.scale = EstimateCloudScale(cloud);
+  out.scale = known_scale != nullptr ? *known_scale : EstimateCloudScale(cloud);
   const double voxel = out.scale.voxel_equivalent_m();
   out.normal_radius_m = options.normal_radius_m > 0.0 ? options.normal_radius_m
                                                       : options.normal_radius_voxels * voxel;
@@ -147,6 +179,11 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
     return FailedPrecondition("features: the points coincide (zero spacing); no radius can be derived");
   }
   const int threads = internal::ResolveThreadCount(options.threads);
+  using Clock = std::chrono::steady_clock;
+  const auto ms_since = [](Clock::time_point t) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+  };
+  auto phase_start = Clock::now();
   const internal::PointKdTree tree(cloud);
   const Eigen::Vector3f centroid = Centroid(cloud).cast<float>();
   const float normal_r2 = static_cast<float>(out.normal_radius_m * out.normal_radius_m);
@@ -187,7 +224,11 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
     }
   });
 
+  const double search_ms = ms_since(phase_start);
+  phase_start = Clock::now();
   OrientNormalsConsistently(cloud, centroid, normal_r2, neighbors, out.valid, &out.normals);
+  const double orient_ms = ms_since(phase_start);
+  phase_start = Clock::now();
 
   // Pass 2: SPFH of every valid point against its valid neighbours.
   Eigen::MatrixXf spfh = Eigen::MatrixXf::Zero(kFpfhDimension, static_cast<Eigen::Index>(n));
@@ -217,6 +258,8 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
     }
   });
 
+  const double spfh_ms = ms_since(phase_start);
+  phase_start = Clock::now();
   // Pass 3: FPFH = own SPFH + distance-weighted, block-normalized neighbour SPFHs.
   out.fpfh = Eigen::MatrixXf::Zero(kFpfhDimension, static_cast<Eigen::Index>(n));
   internal::ParallelFor(n, threads, [&](std::size_t begin, std::size_t end) {
@@ -235,6 +278,8 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
     }
   });
 
+  spdlog::debug("features: {} points, scale+search+normals {:.1f} ms, orient {:.1f} ms, spfh {:.1f} ms, fpfh {:.1f} ms",
+                n, search_ms, orient_ms, spfh_ms, ms_since(phase_start));
   if (out.ValidCount() == 0) {
     return FailedPrecondition("features: no point has 3 neighbours within the normal radius " +
                               std::to_string(out.normal_radius_m) + " m");

@@ -6,6 +6,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
+#include <spdlog/spdlog.h>
 
 namespace adpro {
 namespace {
@@ -125,8 +126,10 @@ StatusOr<FgrResult> OptimizeFgr(const PointCloud& source, const PointCloud& targ
 
 std::vector<Correspondence> FgrCorrespondences(const CloudFeatures& source, const CloudFeatures& target,
                                                const FgrOptions& options, std::size_t* mutual_count) {
+  const auto start = std::chrono::steady_clock::now();
   std::vector<Correspondence> mutual = MutualFeatureMatches(source, target, options.threads);
   if (mutual_count != nullptr) *mutual_count = mutual.size();
+  spdlog::debug("fgr: {} mutual matches in {:.1f} ms", mutual.size(), MsSince(start));
   if (!options.tuple_test) return mutual;
   TupleTestOptions tuple;
   tuple.tuple_scale = options.tuple_scale;

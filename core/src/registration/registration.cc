@@ -73,7 +73,7 @@ std::uint64_t FeatureKey(const PointCloud& prepared, const FeatureOptions& f) {
   return k.h;
 }
 
-StatusOr<std::shared_ptr<const CloudFeatures>> FeaturesFor(const PointCloud& prepared,
+StatusOr<std::shared_ptr<const CloudFeatures>> FeaturesFor(const PointCloud& prepared, const CloudScale& scale,
                                                            const FeatureOptions& options,
                                                            FeatureCache* cache, bool* cached) {
   *cached = false;
@@ -85,7 +85,7 @@ StatusOr<std::shared_ptr<const CloudFeatures>> FeaturesFor(const PointCloud& pre
       return hit;
     }
   }
-  auto computed = ComputeFeatures(prepared, options);
+  auto computed = ComputeFeatures(prepared, options, &scale);
   if (!computed.ok()) return computed.status();
   auto shared = std::make_shared<const CloudFeatures>(std::move(computed).value());
   if (cache != nullptr) cache->Insert(key, shared);
@@ -154,9 +154,10 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
 
   // Shared radii: from the sparser of the two clouds, unless given.
   FeatureOptions feature_options = options.features;
+  const CloudScale source_scale = EstimateCloudScale(*source_prepared);
+  const CloudScale target_scale = EstimateCloudScale(*target_prepared);
   if (feature_options.normal_radius_m == 0.0 || feature_options.feature_radius_m == 0.0) {
-    const double voxel = std::max(EstimateCloudScale(*source_prepared).voxel_equivalent_m(),
-                                  EstimateCloudScale(*target_prepared).voxel_equivalent_m());
+    const double voxel = std::max(source_scale.voxel_equivalent_m(), target_scale.voxel_equivalent_m());
     if (!(voxel > 0.0)) return FailedPrecondition("registration: zero point spacing; no radius can be derived");
     if (feature_options.normal_radius_m == 0.0) {
       feature_options.normal_radius_m = feature_options.normal_radius_voxels * voxel;
@@ -168,9 +169,9 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
   result.normal_radius_m = feature_options.normal_radius_m;
   result.feature_radius_m = feature_options.feature_radius_m;
 
-  auto source_features = FeaturesFor(*source_prepared, feature_options, cache, &result.source_features_cached);
+  auto source_features = FeaturesFor(*source_prepared, source_scale, feature_options, cache, &result.source_features_cached);
   if (!source_features.ok()) return Prefix(source_features.status(), "source");
-  auto target_features = FeaturesFor(*target_prepared, feature_options, cache, &result.target_features_cached);
+  auto target_features = FeaturesFor(*target_prepared, target_scale, feature_options, cache, &result.target_features_cached);
   if (!target_features.ok()) return Prefix(target_features.status(), "target");
   result.time_ms.features = MsSince(start);
 

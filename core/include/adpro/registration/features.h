@@ -39,7 +39,7 @@ struct FeatureOptions {
   // feature_radius_voxels. An explicit radius overrides the derived one.
   double normal_radius_m = 0.0;
   double feature_radius_m = 0.0;
-  double normal_radius_voxels = 2.5;
+  double normal_radius_voxels = 4.0;
   double feature_radius_voxels = 6.0;
   // Nearest neighbours kept inside the feature radius (caps the cost on dense clouds).
   int max_feature_neighbors = 100;
@@ -66,6 +66,8 @@ struct CloudFeatures {
 
 // Fails with kInvalidArgument on invalid options and kFailedPrecondition when the cloud
 // has fewer than 3 points or no point has a usable neighbourhood.
-StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOptions& options);
+// `known_scale`, when given, is the cloud's EstimateCloudScale (saves recomputing it).
+StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOptions& options,
+                                        const CloudScale* known_scale = nullptr);
 
 }  // namespace adpro
