@@ -3,6 +3,7 @@
 add_library(adpro_registration
   point_spacing.cc
   kdtree.cc
+  radius_grid.cc
   features.cc
   feature_matching.cc
   fgr.cc

@@ -11,6 +11,7 @@
 #include <spdlog/spdlog.h>
 
 #include "kdtree.h"
+#include "radius_grid.h"
 #include "parallel_for.h"
 
 namespace adpro {
@@ -18,6 +19,31 @@ namespace {
 
 constexpr int kBins = 11;
 constexpr std::size_t kMstNeighbors = 10;
+
+// Every point's neighbour list in one flat buffer of n x capacity slots: one allocation
+// instead of one growing vector per point (which, from two threads, made malloc the
+// bottleneck of the search pass).
+class NeighborLists {
+ public:
+  struct Range {
+    const internal::Neighbor* first;
+    const internal::Neighbor* last;
+    const internal::Neighbor* begin() const { return first; }
+    const internal::Neighbor* end() const { return last; }
+  };
+  NeighborLists(std::size_t n, std::size_t capacity) : capacity_(capacity), flat_(n * capacity), count_(n, 0) {}
+  Range Of(std::size_t i) const { return {flat_.data() + i * capacity_, flat_.data() + i * capacity_ + count_[i]}; }
+  void Set(std::size_t i, const std::vector<internal::Neighbor>& found) {
+    const std::size_t k = std::min(found.size(), capacity_);
+    std::copy(found.begin(), found.begin() + static_cast<std::ptrdiff_t>(k), flat_.begin() + static_cast<std::ptrdiff_t>(i * capacity_));
+    count_[i] = static_cast<std::uint32_t>(k);
+  }
+
+ private:
+  std::size_t capacity_;
+  std::vector<internal::Neighbor> flat_;
+  std::vector<std::uint32_t> count_;
+};
 constexpr float kPi = 3.14159265358979f;
 
 // atan2 to within ~1e-5 rad (a minimax polynomial for atan on [0, 1] plus octant
@@ -81,7 +107,7 @@ int Bin(float normalized) {  // normalized in [0, 1]
 // minimum spanning tree of 1 - |n_i . n_j| carries each sign from where it is certain.
 // Everything here is invariant under rigid motion, so two views of a surface agree.
 void OrientNormalsConsistently(const PointCloud& cloud, const Eigen::Vector3f& centroid, float normal_r2,
-                               const std::vector<std::vector<internal::Neighbor>>& neighbors,
+                               const NeighborLists& neighbors,
                                const std::vector<std::uint8_t>& valid, std::vector<Eigen::Vector3f>* normals) {
   const std::size_t n = cloud.size();
   std::vector<std::uint8_t> visited(n, 0);
@@ -103,7 +129,7 @@ void OrientNormalsConsistently(const PointCloud& cloud, const Eigen::Vector3f& c
     const auto push_edges = [&](std::uint32_t i) {
       thread_local std::vector<internal::Neighbor> near;
       near.clear();
-      for (const auto& nb : neighbors[i]) {
+      for (const auto& nb : neighbors.Of(i)) {
         if (nb.squared_distance <= normal_r2 && nb.index != i && valid[nb.index]) near.push_back(nb);
       }
       if (near.size() > kMstNeighbors) {
@@ -184,25 +210,26 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
     return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
   };
   auto phase_start = Clock::now();
-  const internal::PointKdTree tree(cloud);
+  const internal::RadiusGrid grid(cloud, std::max(out.feature_radius_m, out.normal_radius_m));
   const Eigen::Vector3f centroid = Centroid(cloud).cast<float>();
   const float normal_r2 = static_cast<float>(out.normal_radius_m * out.normal_radius_m);
-  const double search_radius = std::max(out.feature_radius_m, out.normal_radius_m);
 
   // Pass 1: neighbourhoods and normals.
-  std::vector<std::vector<internal::Neighbor>> neighbors(n);
+  NeighborLists neighbors(n, static_cast<std::size_t>(options.max_feature_neighbors));
   out.normals.assign(n, Eigen::Vector3f::Zero());
   out.surface_variation.assign(n, 1.f);
   out.valid.assign(n, 0);
   internal::ParallelFor(n, threads, [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) {
-      tree.Radius(cloud.points[i], search_radius, options.max_feature_neighbors, &neighbors[i]);
+      thread_local std::vector<internal::Neighbor> found;
+      grid.Neighbors(cloud.points[i], options.max_feature_neighbors, &found);
+      neighbors.Set(i, found);
       Eigen::Vector3d mean = Eigen::Vector3d::Zero();
       int count = 0;
       // One pass: sums of p and p p^T over the neighbours inside the normal radius,
       // relative to the query point (keeps the covariance well conditioned far from the origin).
       Eigen::Matrix3d second = Eigen::Matrix3d::Zero();
-      for (const auto& nb : neighbors[i]) {
+      for (const auto& nb : neighbors.Of(i)) {
         if (nb.squared_distance > normal_r2) continue;
         const Eigen::Vector3d d = (cloud.points[nb.index] - cloud.points[i]).cast<double>();
         mean += d;
@@ -237,7 +264,7 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
       if (!out.valid[i]) continue;
       int pairs = 0;
       float* h = spfh.col(static_cast<Eigen::Index>(i)).data();
-      for (const auto& nb : neighbors[i]) {
+      for (const auto& nb : neighbors.Of(i)) {
         if (nb.index == i || !out.valid[nb.index]) continue;
         float f1, f2, f3;
         if (!PairFeatures(cloud.points[i], out.normals[i], cloud.points[nb.index],
@@ -266,7 +293,7 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
     for (std::size_t i = begin; i < end; ++i) {
       if (!out.valid[i]) continue;
       Eigen::Matrix<float, kFpfhDimension, 1> acc = Eigen::Matrix<float, kFpfhDimension, 1>::Zero();
-      for (const auto& nb : neighbors[i]) {
+      for (const auto& nb : neighbors.Of(i)) {
         if (nb.index == i || nb.squared_distance == 0.f || !out.valid[nb.index]) continue;
         acc += spfh.col(nb.index) / nb.squared_distance;
       }

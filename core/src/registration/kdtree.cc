@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <limits>
-#include <utility>
 
 #include <nanoflann.hpp>
 
@@ -62,28 +61,6 @@ Neighbor PointKdTree::Nearest1(const Eigen::Vector3f& query) const {
   results.init(&idx, &d2);
   impl_->tree.findNeighbors(results, query.data(), nanoflann::SearchParams());
   return {idx, d2};
-}
-
-void PointKdTree::Radius(const Eigen::Vector3f& query, double radius, int max_neighbors,
-                         std::vector<Neighbor>* out) const {
-  out->clear();
-  if (impl_->cloud.empty()) return;
-  // nanoflann's unsorted radius search, then a partial sort to the closest max_neighbors:
-  // much cheaper than a k-nearest result set, whose insertion sort is O(k) per point.
-  thread_local std::vector<std::pair<std::uint32_t, float>> matches;
-  matches.clear();
-  nanoflann::SearchParams params;
-  params.sorted = false;
-  impl_->tree.radiusSearch(query.data(), static_cast<float>(radius * radius), matches, params);
-  const auto closer = [](const auto& a, const auto& b) { return a.second < b.second; };
-  const std::size_t cap = max_neighbors > 0 ? static_cast<std::size_t>(max_neighbors) : matches.size();
-  if (matches.size() > cap) {
-    std::nth_element(matches.begin(), matches.begin() + static_cast<std::ptrdiff_t>(cap), matches.end(), closer);
-    matches.resize(cap);
-  }
-
-  out->reserve(matches.size());
-  for (const auto& m : matches) out->push_back({m.first, m.second});
 }
 
 }  // namespace adpro::internal

@@ -29,11 +29,6 @@ class PointKdTree {
   std::vector<Neighbor> Nearest(const Eigen::Vector3f& query, int k) const;
   // The nearest point (squared distance infinity for an empty tree); no allocation.
   Neighbor Nearest1(const Eigen::Vector3f& query) const;
-  // Points within `radius`, in no particular order; when more than `max_neighbors` (> 0)
-  // lie inside, the closest max_neighbors of them.
-  void Radius(const Eigen::Vector3f& query, double radius, int max_neighbors,
-              std::vector<Neighbor>* out) const;
-
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

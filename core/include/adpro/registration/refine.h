@@ -31,13 +31,13 @@ struct RefineOptions {
   double final_correspondence_voxels = 0.6;
   double loss_scale_voxels = 0.3;
   double inlier_distance_voxels = 1.0;
-  int outer_iterations = 8;
+  int outer_iterations = 16;
   int solver_iterations = 5;             // Ceres iterations per outer iteration
   // Point-to-plane where the target's surface variation is below this, else point-to-point.
   double max_plane_surface_variation = 0.05;
   // Stop when an outer iteration moves the pose by less than these.
-  double convergence_rotation_rad = 1e-5;
-  double convergence_translation_m = 1e-6;
+  double convergence_rotation_rad = 2e-4;
+  double convergence_translation_m = 2e-5;
   int min_correspondences = 6;
   // Ceres threads. 7 unknowns and a few thousand residuals: a second thread measured
   // slower here (synchronization outweighs the Jacobian work). 0 = all hardware threads.

@@ -1,0 +1,41 @@
+// internal: fixed-radius neighbour search on a uniform grid whose cells are as large as
+// the radius, so every neighbour of a point lies in the 27 cells around it. For the
+// one-radius-per-cloud searches of feature computation this measured several times faster
+// than a kd-tree radius search (which walks the tree and pushes every hit through a
+// result set). Thread-safety: const queries may run concurrently.
+#pragma once
+
+#include <cstdint>
+#include <unordered_map>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "adpro/cloud/point_cloud.h"
+#include "kdtree.h"
+
+namespace adpro::internal {
+
+class RadiusGrid {
+ public:
+  // `cloud` must outlive the grid; radius > 0.
+  RadiusGrid(const PointCloud& cloud, double radius);
+
+  // Points within the radius of `query` (itself included when it is a cloud point), in no
+  // particular order; when more than max_neighbors (> 0), the closest max_neighbors.
+  void Neighbors(const Eigen::Vector3f& query, int max_neighbors, std::vector<Neighbor>* out) const;
+
+ private:
+  std::int64_t Key(int x, int y, int z) const;
+  Eigen::Vector3i Cell(const Eigen::Vector3f& p) const;
+
+  const PointCloud& cloud_;
+  float radius2_;
+  float inverse_cell_;
+  Eigen::Vector3f origin_;
+  std::vector<std::uint32_t> order_;  // point indices sorted by cell
+  // cell key -> [begin, end) into order_
+  std::unordered_map<std::int64_t, std::pair<std::uint32_t, std::uint32_t>> cells_;
+};
+
+}  // namespace adpro::internal
