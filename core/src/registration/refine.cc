@@ -8,6 +8,7 @@
 #include <ceres/manifold.h>
 #include <Eigen/Geometry>
 
+#include "adpro/cloud/subsample.h"
 #include "alignment_score.h"
 #include "kdtree.h"
 #include "parallel_for.h"
@@ -161,6 +162,8 @@ StatusOr<RefineResult> RefineAlignment(const PointCloud& source, const CloudFeat
   }
 
   const internal::PointKdTree tree(target.cloud);
+  const PointCloud residual_points =
+      options.max_points > 0 ? RandomSubsample(source, options.max_points, options.seed) : source;
   Eigen::Quaterniond q(Eigen::Matrix3d(initial_target_T_source.topLeftCorner<3, 3>()));
   q.normalize();
   Eigen::Vector3d t = initial_target_T_source.topRightCorner<3, 1>();
@@ -187,7 +190,7 @@ StatusOr<RefineResult> RefineAlignment(const PointCloud& source, const CloudFeat
     const Eigen::Matrix3f rf = q.toRotationMatrix().cast<float>();
     const Eigen::Vector3f tf = t.cast<float>();
     std::size_t pairs = 0, planes = 0;
-    for (const auto& s : source.points) {
+    for (const auto& s : residual_points.points) {
       const internal::Neighbor nn = tree.Nearest1(rf * s + tf);
       if (nn.squared_distance > radius2) continue;
       const std::uint32_t m = nn.index;

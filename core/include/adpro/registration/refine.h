@@ -11,6 +11,8 @@
 // The target's normals come from its CloudFeatures.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <string>
 
 #include <Eigen/Core>
@@ -39,6 +41,11 @@ struct RefineOptions {
   double convergence_rotation_rad = 2e-4;
   double convergence_translation_m = 2e-5;
   int min_correspondences = 6;
+  // Source points used per outer iteration: a seeded random subset when the source is
+  // larger (the pose has 6 degrees of freedom; a few thousand residuals pin it as well as
+  // all of them, at a fraction of the cost). Fitness and RMSE always use every point.
+  std::size_t max_points = 2048;
+  std::uint64_t seed = 1;
   // Ceres threads. 7 unknowns and a few thousand residuals: a second thread measured
   // slower here (synchronization outweighs the Jacobian work). 0 = all hardware threads.
   int threads = 1;
