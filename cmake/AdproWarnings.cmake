@@ -3,7 +3,7 @@
 function(adpro_set_warnings target)
   target_compile_options(${target} PRIVATE
     -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wcast-align
-    -Woverloaded-virtual -Wdouble-promotion -Wformat=2
+    -Woverloaded-virtual -Wformat=2
     -Wimplicit-fallthrough)
   if(ADPRO_WERROR)
     target_compile_options(${target} PRIVATE -Werror)

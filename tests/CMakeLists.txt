@@ -14,6 +14,10 @@ function(adpro_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
 
+adpro_add_test(core_status_test
+  SOURCES core/logging_test.cc
+  LIBS adpro::core)
+
 adpro_add_test(core_geometry_test
   SOURCES
     core/geometry/rotation_test.cc
@@ -38,3 +42,23 @@ adpro_add_test(deploy_fastdds_profile_test
   LIBS fastrtps)
 target_compile_definitions(deploy_fastdds_profile_test PRIVATE
   ADPRO_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
+
+adpro_add_test(core_registration_test
+  SOURCES
+    core/registration/features_test.cc
+    core/registration/feature_matching_test.cc
+    core/registration/fgr_test.cc
+    core/registration/refine_test.cc
+    core/registration/registration_test.cc
+  LIBS adpro::registration)
+
+adpro_add_test(tools_synthetic_pairs_test
+  SOURCES tools/synthetic_pairs_test.cc
+  LIBS adpro::synthetic_pairs adpro::registration)
+target_compile_definitions(tools_synthetic_pairs_test PRIVATE ADPRO_SHARED_DATA_DIR="${ADPRO_SHARED_DATA_DIR}")
+
+adpro_add_test(tools_register_cli_test
+  SOURCES tools/register_cli_test.cc
+  LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(tools_register_cli_test PRIVATE ADPRO_REGISTER_EXE="$<TARGET_FILE:adpro-register>")
+add_dependencies(tools_register_cli_test adpro-register)

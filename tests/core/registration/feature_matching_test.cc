@@ -1,0 +1,85 @@
+#include "adpro/registration/feature_matching.h"
+
+#include <limits>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "registration_test_util.h"
+
+namespace adpro {
+namespace {
+
+CloudFeatures RandomFeatures(std::size_t n, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  CloudFeatures f;
+  f.fpfh.resize(kFpfhDimension, static_cast<Eigen::Index>(n));
+  for (Eigen::Index i = 0; i < f.fpfh.size(); ++i) f.fpfh.data()[i] = static_cast<float>(100.0 * UniformUnit(rng));
+  f.valid.assign(n, 1);
+  f.cloud.points.assign(n, Eigen::Vector3f::Zero());
+  return f;
+}
+
+std::size_t NaiveNearest(const Eigen::MatrixXf& set, const Eigen::VectorXf& q) {
+  std::size_t best = 0;
+  float best_d = std::numeric_limits<float>::infinity();
+  for (Eigen::Index i = 0; i < set.cols(); ++i) {
+    const float d = (set.col(i) - q).squaredNorm();
+    if (d < best_d) {
+      best_d = d;
+      best = static_cast<std::size_t>(i);
+    }
+  }
+  return best;
+}
+
+TEST(FeatureMatchingTest, MutualMatchesEqualANaiveSearch) {
+  CloudFeatures s = RandomFeatures(700, 1);
+  CloudFeatures t = RandomFeatures(900, 2);
+  s.valid[5] = 0;  // invalid points take no part
+  // Plant exact twins so that some mutual pairs certainly exist.
+  for (int k = 0; k < 50; ++k) t.fpfh.col(3 * k) = s.fpfh.col(7 * k + 1);
+  const auto matches = MutualFeatureMatches(s, t, 2);
+
+  std::vector<Correspondence> expected;
+  Eigen::MatrixXf sv(kFpfhDimension, 699);
+  std::vector<std::uint32_t> sidx;
+  for (std::uint32_t i = 0, k = 0; i < 700; ++i) {
+    if (i == 5) continue;
+    sv.col(k++) = s.fpfh.col(i);
+    sidx.push_back(i);
+  }
+  for (std::size_t k = 0; k < sidx.size(); ++k) {
+    const std::size_t j = NaiveNearest(t.fpfh, sv.col(static_cast<Eigen::Index>(k)));
+    if (NaiveNearest(sv, t.fpfh.col(static_cast<Eigen::Index>(j))) == k) {
+      expected.push_back({sidx[k], static_cast<std::uint32_t>(j)});
+    }
+  }
+  ASSERT_EQ(matches.size(), expected.size());
+  for (std::size_t k = 0; k < matches.size(); ++k) {
+    EXPECT_EQ(matches[k].source, expected[k].source);
+    EXPECT_EQ(matches[k].target, expected[k].target);
+  }
+  EXPECT_GE(matches.size(), 50u);
+}
+
+TEST(FeatureMatchingTest, TupleTestKeepsRigidMatchesAndDropsRandomOnes) {
+  const PointCloud shape = test::AsymmetricShape(500, 3);
+  const PointCloud moved = test::Transformed(shape, test::MakeTransform(1.0, {0, 0, 1}, {0.1, 0, 0}));
+  std::vector<Correspondence> good, bad;
+  std::mt19937_64 rng(4);
+  for (std::uint32_t i = 0; i < 500; ++i) {
+    good.push_back({i, i});
+    bad.push_back({i, static_cast<std::uint32_t>(UniformIndex(rng, 500))});
+  }
+  TupleTestOptions options;
+  const auto kept_good = TupleTest(good, shape, moved, options);
+  EXPECT_EQ(kept_good.size(), 3u * static_cast<std::size_t>(options.maximum_tuple_count));
+  const auto kept_bad = TupleTest(bad, shape, moved, options);
+  // Random pairs pass the 3-edge test rarely; every kept pair must satisfy it.
+  EXPECT_LT(kept_bad.size(), kept_good.size() / 2);
+  EXPECT_EQ(TupleTest(good, shape, moved, options).size(), kept_good.size());  // seeded
+}
+
+}  // namespace
+}  // namespace adpro

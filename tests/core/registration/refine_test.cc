@@ -1,0 +1,52 @@
+#include "adpro/registration/refine.h"
+
+#include <gtest/gtest.h>
+
+#include "registration_test_util.h"
+
+namespace adpro {
+namespace {
+
+TEST(RefineTest, ConvergesFromAFewDegreesOff) {
+  const PointCloud shape = test::AsymmetricShape(4000, 1);
+  const Eigen::Matrix4d gt = test::MakeTransform(0.8, {1, 1, 0}, {0.2, 0.1, -0.05});
+  // Independent samples of the same surface, as two scans would be.
+  const PointCloud source = test::AsymmetricShape(3000, 2);
+  const PointCloud target = test::Transformed(shape, gt);
+  const auto features = ComputeFeatures(target, FeatureOptions{});
+  ASSERT_TRUE(features.ok());
+  const Eigen::Matrix4d start = test::MakeTransform(0.06, {0, 1, 1}, {0.004, -0.003, 0.002}) * gt;
+  ASSERT_GT(test::RotationErrorDeg(start, gt), 3.0);
+  const auto r = RefineAlignment(source, *features, start, RefineOptions{});
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_LT(test::RotationErrorDeg(r->target_T_source, gt), 0.3);
+  EXPECT_LT(test::TranslationError(r->target_T_source, gt), 1e-3);
+  // Independent samples: most source points lie within one voxel of a target point.
+  EXPECT_GT(r->fitness, 0.85);
+  EXPECT_LT(r->inlier_rmse_m, 2e-3);
+  EXPECT_GT(r->point_to_plane, r->correspondences / 2);
+}
+
+TEST(RefineTest, TooFarOffIsAnErrorNamingTheCause) {
+  const PointCloud shape = test::AsymmetricShape(2000, 3);
+  const auto features = ComputeFeatures(shape, FeatureOptions{});
+  ASSERT_TRUE(features.ok());
+  const Eigen::Matrix4d far = test::MakeTransform(0.0, {0, 0, 1}, {5.0, 0.0, 0.0});
+  const auto r = RefineAlignment(shape, *features, far, RefineOptions{});
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(r.status().message().find("too far off"), std::string::npos);
+}
+
+TEST(RefineTest, ScoreIsOneAtTheTruthAndLowerElsewhere) {
+  const PointCloud shape = test::AsymmetricShape(2000, 4);
+  double fitness = 0, rmse = 1;
+  ScoreAlignment(shape, shape, Eigen::Matrix4d::Identity(), 1e-4, &fitness, &rmse);
+  EXPECT_DOUBLE_EQ(fitness, 1.0);
+  EXPECT_DOUBLE_EQ(rmse, 0.0);
+  ScoreAlignment(shape, shape, test::MakeTransform(0.3, {0, 0, 1}, {0, 0, 0}), 1e-3, &fitness, &rmse);
+  EXPECT_LT(fitness, 0.5);
+}
+
+}  // namespace
+}  // namespace adpro

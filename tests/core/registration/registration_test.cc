@@ -1,0 +1,179 @@
+#include "adpro/registration/registration.h"
+
+#include <cmath>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include "registration_test_util.h"
+
+namespace adpro {
+namespace {
+
+RegistrationOptions TestOptions() {
+  RegistrationOptions o;
+  o.features.threads = 2;
+  o.fgr.threads = 2;
+  return o;
+}
+
+// A partial view: the points lying below a plane through the centroid, tilted by `axis`.
+PointCloud Cut(const PointCloud& c, const Eigen::Vector3f& axis, float keep_offset) {
+  const Eigen::Vector3f centre = Centroid(c).cast<float>();
+  PointCloud out;
+  for (const auto& p : c.points) {
+    if ((p - centre).dot(axis.normalized()) < keep_offset) out.points.push_back(p);
+  }
+  return out;
+}
+
+TEST(RegistrationTest, RecoversAKnownTransformExactly) {
+  const PointCloud source = test::AsymmetricShape(5000, 1);
+  const Eigen::Matrix4d gt = test::MakeTransform(2.2, {1, -1, 2}, {0.5, -0.3, 0.8});
+  const auto r = RegisterClouds(source, test::Transformed(source, gt), TestOptions());
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_LT(test::RotationErrorDeg(r->target_T_source, gt), 0.05);
+  EXPECT_LT(test::TranslationError(r->target_T_source, gt), 2e-4);
+  EXPECT_GT(r->fitness, 0.98);
+  EXPECT_EQ(r->source_points, 4096u);
+  EXPECT_TRUE(r->refined);
+  EXPECT_GT(r->time_ms.total, 0.0);
+}
+
+TEST(RegistrationTest, HandlesNoisePartialOverlapAndOutliers) {
+  // Two independent samples of the shape, each cut to a partial view, 1 mm noise, and 10%
+  // random outliers in the target.
+  const Eigen::Matrix4d gt = test::MakeTransform(-1.4, {0.3, 1, -0.2}, {-0.2, 0.6, 0.1});
+  const PointCloud source = test::WithNoise(Cut(test::AsymmetricShape(8000, 2), {1, 0.3, 0}, 0.06f), 1e-3, 3);
+  PointCloud target = test::WithNoise(Cut(test::AsymmetricShape(8000, 4), {-1, 0.2, 0}, 0.06f), 1e-3, 5);
+  target = test::Transformed(target, gt);
+  std::mt19937_64 rng(6);
+  const std::size_t outliers = target.size() / 10;
+  const Eigen::Vector3d centre = Centroid(target);
+  for (std::size_t i = 0; i < outliers; ++i) {
+    const Eigen::Vector3d p = centre + 0.15 * Eigen::Vector3d(2 * UniformUnit(rng) - 1, 2 * UniformUnit(rng) - 1,
+                                                              2 * UniformUnit(rng) - 1);
+    target.points.push_back(p.cast<float>());
+  }
+  const auto r = RegisterClouds(source, target, TestOptions());
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_LT(test::RotationErrorDeg(r->target_T_source, gt), 1.0);
+  // Displacement of the source's centroid, the meaningful translation error.
+  const Eigen::Vector3d c = Centroid(source);
+  const Eigen::Vector3d moved_est = r->target_T_source.topLeftCorner<3, 3>() * c + r->target_T_source.topRightCorner<3, 1>();
+  const Eigen::Vector3d moved_gt = gt.topLeftCorner<3, 3>() * c + gt.topRightCorner<3, 1>();
+  EXPECT_LT((moved_est - moved_gt).norm(), 2e-3);
+}
+
+TEST(RegistrationTest, BunnyScansMatchPclGroundTruth) {
+  // bun0 -> bun4, real range scans 45 degrees apart (PCL's test data and ground truth).
+  Eigen::Matrix4d gt;
+  gt << 0.825336, 0, -0.564642, 0.037267, 0, 1, 0, 0, 0.564642, 0, 0.825336, 0.038325, 0, 0, 0, 1;
+  const PointCloud bun0 = test::LoadTestCloud("bun0.pcd");
+  const PointCloud bun4 = test::LoadTestCloud("bun4.pcd");
+  ASSERT_EQ(bun0.size(), 397u);
+  const auto r = RegisterClouds(bun0, bun4, TestOptions());
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_LT(test::RotationErrorDeg(r->target_T_source, gt), 1.5);
+  EXPECT_LT(test::TranslationError(r->target_T_source, gt), 2e-3);
+  // FGR alone is coarser; the refinement must have improved on it.
+  EXPECT_LE(test::RotationErrorDeg(r->target_T_source, gt), test::RotationErrorDeg(r->fgr.target_T_source, gt));
+}
+
+TEST(RegistrationTest, SameSeedSameResultOtherSeedOtherSample) {
+  const PointCloud source = test::AsymmetricShape(9000, 7);
+  const PointCloud target = test::Transformed(test::AsymmetricShape(9000, 8), test::MakeTransform(0.7, {0, 0, 1}, {0.1, 0, 0}));
+  const auto a = RegisterClouds(source, target, TestOptions());
+  const auto b = RegisterClouds(source, target, TestOptions());
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(a->target_T_source, b->target_T_source);
+  EXPECT_EQ(a->fgr.correspondences, b->fgr.correspondences);
+  RegistrationOptions other = TestOptions();
+  other.seed = 99;
+  const auto c = RegisterClouds(source, target, other);
+  ASSERT_TRUE(c.ok());
+  EXPECT_NE(a->target_T_source, c->target_T_source);
+}
+
+TEST(RegistrationTest, FeatureCacheReturnsIdenticalFeaturesAndIsHit) {
+  FeatureCache cache;
+  const PointCloud gripper = test::AsymmetricShape(6000, 9);
+  const PointCloud scene_a = test::Transformed(test::AsymmetricShape(6000, 10), test::MakeTransform(0.5, {1, 0, 0}, {0, 0.1, 0}));
+  const PointCloud scene_b = test::Transformed(test::AsymmetricShape(6000, 11), test::MakeTransform(-0.4, {0, 1, 0}, {0.2, 0, 0}));
+  RegistrationOptions o = TestOptions();
+  // Fixed radii: the derived ones depend on both clouds, which would change the key.
+  o.features.normal_radius_m = 0.012;
+  o.features.feature_radius_m = 0.02;
+  const auto first = RegisterClouds(gripper, scene_a, o, &cache);
+  ASSERT_TRUE(first.ok());
+  EXPECT_FALSE(first->source_features_cached);
+  EXPECT_EQ(cache.Stats().entries, 2u);
+  const auto uncached = RegisterClouds(gripper, scene_b, o);
+  const auto second = RegisterClouds(gripper, scene_b, o, &cache);
+  ASSERT_TRUE(second.ok() && uncached.ok());
+  EXPECT_TRUE(second->source_features_cached);
+  EXPECT_FALSE(second->target_features_cached);
+  EXPECT_EQ(cache.Stats().hits, 1u);
+  // Reusing cached features changes nothing.
+  EXPECT_EQ(second->target_T_source, uncached->target_T_source);
+}
+
+TEST(RegistrationTest, FeatureCacheIsBounded) {
+  FeatureCacheOptions options;
+  options.max_entries = 2;
+  FeatureCache cache(options);
+  for (std::uint64_t key = 1; key <= 5; ++key) {
+    auto f = std::make_shared<CloudFeatures>();
+    f->cloud = test::AsymmetricShape(10, key);
+    cache.Insert(key, f);
+  }
+  const auto stats = cache.Stats();
+  EXPECT_EQ(stats.entries, 2u);
+  EXPECT_EQ(stats.evictions, 3u);
+  EXPECT_EQ(cache.Find(1), nullptr);
+  EXPECT_NE(cache.Find(5), nullptr);
+}
+
+struct DegenerateCase {
+  const char* name;
+  PointCloud source;
+  StatusCode code;
+  const char* message_part;
+};
+
+TEST(RegistrationTest, DegenerateInputIsAnErrorWithAReason) {
+  const PointCloud good = test::AsymmetricShape(2000, 12);
+  PointCloud equal;
+  equal.points.assign(500, Eigen::Vector3f(0.1f, 0.2f, 0.3f));
+  PointCloud line;
+  for (int i = 0; i < 500; ++i) line.points.emplace_back(0.001f * static_cast<float>(i), 0.f, 0.f);
+  PointCloud nan = good;
+  nan.points[10].y() = std::numeric_limits<float>::quiet_NaN();
+  PointCloud few;
+  few.points.assign(good.points.begin(), good.points.begin() + 5);
+  const DegenerateCase cases[] = {
+      {"empty", PointCloud{}, StatusCode::kInvalidArgument, "source: 0 points"},
+      {"few", few, StatusCode::kInvalidArgument, "need at least 10"},
+      {"equal", equal, StatusCode::kFailedPrecondition, "coincide"},
+      {"line", line, StatusCode::kFailedPrecondition, "line"},
+      {"nan", nan, StatusCode::kInvalidArgument, "non-finite"},
+  };
+  for (const auto& c : cases) {
+    const auto r = RegisterClouds(c.source, good, TestOptions());
+    ASSERT_FALSE(r.ok()) << c.name;
+    EXPECT_EQ(r.status().code(), c.code) << c.name << ": " << r.status().ToString();
+    EXPECT_NE(r.status().message().find(c.message_part), std::string::npos) << c.name << ": " << r.status().message();
+  }
+  // Too few correspondences: two unrelated random blobs.
+  std::mt19937_64 rng(13);
+  PointCloud blob;
+  for (int i = 0; i < 300; ++i) blob.points.emplace_back(UniformUnit(rng), UniformUnit(rng), UniformUnit(rng));
+  RegistrationOptions strict = TestOptions();
+  strict.fgr.min_correspondences = 100000;
+  const auto r = RegisterClouds(blob, good, strict);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("too few correspondences"), std::string::npos) << r.status().message();
+}
+
+}  // namespace
+}  // namespace adpro
