@@ -192,7 +192,7 @@ def write_markdown(summary, path, args):
     for group in ("asymmetric", "symmetric"):
         g = summary[group]
         lines += ["## %s pairs (%d)" % (group, g["pairs"]), "",
-                  "| method | success | median rot (deg) | median transl (%% diam) | median sym (%% diam) | median time (ms) |",
+                  "| method | success | median rot (deg) | median transl (% diam) | median sym (% diam) | median time (ms) |",
                   "|---|---|---|---|---|---|"]
         for label in ("adpro_fgr", "adpro", "open3d_fgr"):
             x = g[label]
@@ -203,7 +203,7 @@ def write_markdown(summary, path, args):
         if "median_time_ratio_adpro_over_open3d" in g:
             lines += ["", "Median time ratio adpro (FGR + refine) / Open3D FGR: %.3f"
                       % g["median_time_ratio_adpro_over_open3d"]]
-        if "refined_under_1deg_0.5pct" in g["adpro"]:
+        if group == "asymmetric" and "refined_under_1deg_0.5pct" in g["adpro"]:
             lines += ["", "adpro refined under 1 deg and 0.5%% of the diameter: %d / %d"
                       % (g["adpro"]["refined_under_1deg_0.5pct"], g["pairs"])]
         lines.append("")

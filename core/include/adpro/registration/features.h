@@ -40,7 +40,7 @@ struct FeatureOptions {
   double normal_radius_m = 0.0;
   double feature_radius_m = 0.0;
   double normal_radius_voxels = 4.0;
-  double feature_radius_voxels = 6.0;
+  double feature_radius_voxels = 5.0;
   // Nearest neighbours kept inside the feature radius (caps the cost on dense clouds).
   int max_feature_neighbors = 100;
   // Worker threads; 0 = one per hardware thread.

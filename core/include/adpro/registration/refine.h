@@ -33,7 +33,7 @@ struct RefineOptions {
   double final_correspondence_voxels = 0.6;
   double loss_scale_voxels = 0.3;
   double inlier_distance_voxels = 1.0;
-  int outer_iterations = 16;
+  int outer_iterations = 12;
   int solver_iterations = 5;             // Ceres iterations per outer iteration
   // Point-to-plane where the target's surface variation is below this, else point-to-point.
   double max_plane_surface_variation = 0.05;
