@@ -66,13 +66,6 @@ int main(int argc, char** argv) {
   options.refine = !no_refine;
   options.fgr.threads = options.features.threads;
 
-  struct BaseInfo {
-    std::string name, file;
-    bool crop, symmetric;
-  };
-  const std::vector<BaseInfo> known = {{"milk", "milk.pcd", false, true},
-                                       {"scene_clorox", "milk_cartoon_all_small_clorox.pcd", true, false},
-                                       {"scene_mug", "table_scene_mug_stereo_textured.pcd", true, false}};
   adpro::PcdReadOptions read_options;
   read_options.non_finite = adpro::NonFinitePolicy::kDrop;
 
@@ -81,19 +74,19 @@ int main(int argc, char** argv) {
     int pairs = 0, success = 0, refined_ok = 0, errors = 0;
     std::vector<double> rot, trans, sym, total, features, matching, fgr, refine;
   } asym, sym;
-  std::uint64_t pair_seed = seed * 1000003ull;
-  for (const auto& base : known) {
+  const auto& known = adpro::tools::B1Bases();
+  for (std::size_t b = 0; b < known.size(); ++b) {
+    const adpro::tools::PairBase& base = known[b];
     const bool wanted = std::find(bases.begin(), bases.end(), base.name) != bases.end();
+    if (!wanted) continue;
     const auto cloud = adpro::ReadPcd(data_dir + "/" + base.file, read_options);
     if (!cloud.ok()) {
       std::cerr << cloud.status().message() << "\n";
       return 1;
     }
     for (int i = 0; i < pairs_per_base; ++i) {
-      ++pair_seed;  // numbering identical to adpro-make-pairs, whatever the selection
-      if (!wanted) continue;
-      const auto pair = base.crop ? adpro::tools::MakeSceneCropPair(cloud->cloud, pair_seed, pair_options)
-                                  : adpro::tools::MakeObjectPair(cloud->cloud, pair_seed, pair_options);
+      const std::uint64_t pair_seed = adpro::tools::PairSeed(seed, b, pairs_per_base, i);
+      const auto pair = adpro::tools::MakePair(cloud->cloud, base, pair_seed, pair_options);
       if (!pair.ok()) {
         std::cerr << pair.status().message() << "\n";
         return 1;
@@ -103,7 +96,7 @@ int main(int argc, char** argv) {
       adpro::RegistrationOptions o = options;
       o.num_points = 0;  // the pair is already subsampled
       const auto result = adpro::RegisterClouds(pair->source, pair->target, o);
-      nlohmann::json row = {{"name", base.name + "_" + std::to_string(i)}, {"symmetric", base.symmetric}};
+      nlohmann::json row = {{"name", std::string(base.name) + "_" + std::to_string(i)}, {"symmetric", base.symmetric}};
       if (!result.ok()) {
         ++g.errors;
         row["error"] = result.status().ToString();

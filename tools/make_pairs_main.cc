@@ -21,13 +21,6 @@ nlohmann::json MatrixJson(const Eigen::Matrix4d& m) {
   return rows;
 }
 
-struct Base {
-  std::string name;
-  std::string file;
-  bool crop;
-  bool symmetric;
-};
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -48,11 +41,6 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
-  const std::vector<Base> bases = {
-      {"milk", "milk.pcd", false, true},
-      {"scene_clorox", "milk_cartoon_all_small_clorox.pcd", true, false},
-      {"scene_mug", "table_scene_mug_stereo_textured.pcd", true, false},
-  };
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
   if (ec) {
@@ -62,22 +50,22 @@ int main(int argc, char** argv) {
   adpro::PcdReadOptions read_options;
   read_options.non_finite = adpro::NonFinitePolicy::kDrop;  // organized scans mark holes with NaN
   nlohmann::json pairs = nlohmann::json::array();
-  std::uint64_t pair_seed = seed * 1000003ull;
-  for (const Base& base : bases) {
+  const auto& bases = adpro::tools::B1Bases();
+  for (std::size_t b = 0; b < bases.size(); ++b) {
+    const adpro::tools::PairBase& base = bases[b];
     const auto cloud = adpro::ReadPcd(data_dir + "/" + base.file, read_options);
     if (!cloud.ok()) {
       std::cerr << "adpro-make-pairs: " << cloud.status().message() << "\n";
       return 1;
     }
     for (int i = 0; i < per_base; ++i) {
-      ++pair_seed;
-      const auto pair = base.crop ? adpro::tools::MakeSceneCropPair(cloud->cloud, pair_seed, options)
-                                  : adpro::tools::MakeObjectPair(cloud->cloud, pair_seed, options);
+      const std::uint64_t pair_seed = adpro::tools::PairSeed(seed, b, per_base, i);
+      const auto pair = adpro::tools::MakePair(cloud->cloud, base, pair_seed, options);
       if (!pair.ok()) {
         std::cerr << "adpro-make-pairs: " << base.name << " pair " << i << ": " << pair.status().message() << "\n";
         return 1;
       }
-      const std::string name = base.name + "_" + std::to_string(i);
+      const std::string name = std::string(base.name) + "_" + std::to_string(i);
       const std::string source_file = name + "_source.pcd";
       const std::string target_file = name + "_target.pcd";
       for (const auto& [file, c] : {std::pair{source_file, &pair->source}, std::pair{target_file, &pair->target}}) {

@@ -147,6 +147,25 @@ StatusOr<SyntheticPair> MakeSceneCropPair(const PointCloud& scene, std::uint64_t
   return FailedPrecondition("no crop of the scene passed the size and thickness checks");
 }
 
+const std::vector<PairBase>& B1Bases() {
+  static const std::vector<PairBase> bases = {
+      {"milk", "milk.pcd", false, true},
+      {"scene_clorox", "milk_cartoon_all_small_clorox.pcd", true, false},
+      {"scene_mug", "table_scene_mug_stereo_textured.pcd", true, false},
+  };
+  return bases;
+}
+
+std::uint64_t PairSeed(std::uint64_t seed, std::size_t base_index, int pairs_per_base, int index) {
+  return seed * 1000003ull + base_index * static_cast<std::uint64_t>(pairs_per_base) +
+         static_cast<std::uint64_t>(index) + 1;
+}
+
+StatusOr<SyntheticPair> MakePair(const PointCloud& cloud, const PairBase& base, std::uint64_t seed,
+                                 const PairOptions& options) {
+  return base.crop ? MakeSceneCropPair(cloud, seed, options) : MakeObjectPair(cloud, seed, options);
+}
+
 PairError EvaluatePair(const SyntheticPair& pair, const Eigen::Matrix4d& estimate) {
   PairError e;
   const Eigen::Matrix3d r_gt = pair.target_T_source.topLeftCorner<3, 3>();

@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -60,6 +61,24 @@ StatusOr<SyntheticPair> MakeObjectPair(const PointCloud& base, std::uint64_t see
 // Pair from a random spherical crop of `scene` that passes the size and thickness checks;
 // kFailedPrecondition when none is found in max_crop_attempts.
 StatusOr<SyntheticPair> MakeSceneCropPair(const PointCloud& scene, std::uint64_t seed, const PairOptions& options);
+
+// The base clouds of benchmark B1, in the order their pairs are numbered: file names in
+// ../shared/data/real.
+struct PairBase {
+  const char* name;
+  const char* file;
+  bool crop;       // spherical crops of a scene scan; false = the whole object
+  bool symmetric;  // scored by the symmetry-aware error
+};
+const std::vector<PairBase>& B1Bases();
+
+// The seed of pair `index` of base number `base_index` in a run seeded `seed`, so that
+// adpro-make-pairs and adpro-bench-registration produce the same pairs.
+std::uint64_t PairSeed(std::uint64_t seed, std::size_t base_index, int pairs_per_base, int index);
+
+// MakeSceneCropPair or MakeObjectPair, as `base` says.
+StatusOr<SyntheticPair> MakePair(const PointCloud& cloud, const PairBase& base, std::uint64_t seed,
+                                 const PairOptions& options);
 
 // Uniform random rotation (normalized 4-D Gaussian quaternion).
 Eigen::Matrix3d RandomRotation(std::uint64_t seed);
