@@ -108,6 +108,8 @@ Status RegistrationOptions::Validate() const {
   if (Status s = limits.Validate(); !s.ok()) return s;
   if (Status s = features.Validate(); !s.ok()) return s;
   if (Status s = fgr.Validate(); !s.ok()) return s;
+  if (max_attempts < 1 || max_attempts > 16) return InvalidArgument("registration: max_attempts must be in [1, 16]");
+  if (!(retry_explained_voxels > 0.0)) return InvalidArgument("registration: retry_explained_voxels must be > 0");
   if (refine) {
     if (Status s = refinement.Validate(); !s.ok()) return s;
   }
@@ -179,23 +181,56 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
   const CloudFeatures& tf = **target_features;
   auto fgr = RegisterFgr(sf, tf, options.fgr);
   if (!fgr.ok()) return fgr.status();
+  std::vector<Correspondence> remaining = std::move(fgr->used);
   result.fgr = std::move(fgr).value();
-  result.fgr.used.clear();  // not needed past this point; keeps the result small
   result.time_ms.matching = result.fgr.matching_ms;
   result.time_ms.fgr = result.fgr.optimization_ms;
   result.target_T_source = result.fgr.target_T_source;
+  result.attempts = 1;
 
   const auto refine_start = Clock::now();
   if (options.refine) {
     auto refined = RefineAlignment(sf.cloud, tf, result.fgr.target_T_source, options.refinement);
-    if (!refined.ok()) return refined.status();
-    result.refinement = *refined;
+    const Status first_error = refined.ok() ? Status::Ok() : refined.status();
+    bool have = refined.ok();
+    if (have) result.refinement = *refined;
+    // Retry while the answer explains little of the source: FGR settled on the largest
+    // consistent group of correspondences, which can be a wrong one. Drop the
+    // correspondences that answer explains and run FGR + refinement on the rest; keep the
+    // answer with the highest fitness.
+    const float explained2 = static_cast<float>(std::pow(options.retry_explained_voxels * tf.scale.voxel_equivalent_m(), 2));
+    Eigen::Matrix4d last_coarse = result.fgr.target_T_source;
+    while ((!have || result.refinement.fitness < options.retry_below_fitness) && result.attempts < options.max_attempts) {
+      const Eigen::Matrix3f r = last_coarse.topLeftCorner<3, 3>().cast<float>();
+      const Eigen::Vector3f t = last_coarse.topRightCorner<3, 1>().cast<float>();
+      std::vector<Correspondence> unexplained;
+      for (const Correspondence& c : remaining) {
+        if ((r * sf.cloud.points[c.source] + t - tf.cloud.points[c.target]).squaredNorm() > explained2) {
+          unexplained.push_back(c);
+        }
+      }
+      remaining = std::move(unexplained);
+      ++result.attempts;
+      auto again = OptimizeFgr(sf.cloud, tf.cloud, remaining, options.fgr);
+      if (!again.ok()) break;  // too few or degenerate leftovers: nothing more to try
+      last_coarse = again->target_T_source;
+      auto retried = RefineAlignment(sf.cloud, tf, again->target_T_source, options.refinement);
+      if (retried.ok() && (!have || retried->fitness > result.refinement.fitness)) {
+        result.refinement = *retried;
+        const std::size_t mutual = result.fgr.mutual_matches;
+        result.fgr = std::move(again).value();
+        result.fgr.mutual_matches = mutual;
+        result.fgr.matching_ms = result.time_ms.matching;
+        have = true;
+      }
+    }
+    if (!have) return first_error;
     result.refined = true;
-    result.refine_converged = refined->converged;
-    result.target_T_source = refined->target_T_source;
-    result.fitness = refined->fitness;
-    result.inlier_rmse_m = refined->inlier_rmse_m;
-    result.inlier_distance_m = refined->inlier_distance_m;
+    result.refine_converged = result.refinement.converged;
+    result.target_T_source = result.refinement.target_T_source;
+    result.fitness = result.refinement.fitness;
+    result.inlier_rmse_m = result.refinement.inlier_rmse_m;
+    result.inlier_distance_m = result.refinement.inlier_distance_m;
   } else {
     result.inlier_distance_m = options.refinement.inlier_distance_m > 0.0
                                    ? options.refinement.inlier_distance_m
@@ -203,6 +238,7 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
     ScoreAlignment(sf.cloud, tf.cloud, result.target_T_source, result.inlier_distance_m, &result.fitness,
                    &result.inlier_rmse_m);
   }
+  result.fgr.used.clear();  // not needed past this point; keeps the result small
   result.time_ms.refine = MsSince(refine_start);
   result.time_ms.total = MsSince(start);
   return result;

@@ -147,6 +147,12 @@ TEST_F(PcdIoTest, NonFinitePointsAreRejectedOrDroppedOnRequest) {
 }
 
 TEST_F(PcdIoTest, HugeDeclaredPointCountIsAnErrorNotACrash) {
+#if defined(__SANITIZE_ADDRESS__)
+  // PCL's readHeader sizes the body from the header (~120 GB here); a normal build gets
+  // std::bad_alloc, which ReadPcd turns into an error, but ASan reports the failed
+  // allocation and aborts instead of throwing.
+  GTEST_SKIP() << "AddressSanitizer aborts on the 120 GB allocation instead of throwing";
+#endif
   const std::string path = Path("huge.pcd");
   WriteText(path,
             "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 100000\n"

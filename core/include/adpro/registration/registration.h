@@ -38,6 +38,14 @@ struct RegistrationOptions {
   FgrOptions fgr;
   bool refine = true;
   RefineOptions refinement;
+  // With refinement on: while the refined fitness is below retry_below_fitness, drop the
+  // correspondences the last FGR answer explains (within retry_explained_voxels of the
+  // target spacing), run FGR and the refinement on the rest, and keep the answer with
+  // the highest fitness; at most max_attempts answers in all. Costs nothing when the
+  // first answer fits.
+  double retry_below_fitness = 0.3;
+  double retry_explained_voxels = 3.0;
+  int max_attempts = 3;
 
   Status Validate() const;
 };
@@ -59,6 +67,7 @@ struct RegistrationResult {
   bool refine_converged = false;
   FgrResult fgr;                   // the coarse answer (its `used` list is cleared)
   RefineResult refinement;         // valid when refined
+  int attempts = 0;                // FGR answers tried (see RegistrationOptions::max_attempts)
   std::size_t source_points = 0;   // after preprocessing
   std::size_t target_points = 0;
   double normal_radius_m = 0.0;
