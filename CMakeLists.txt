@@ -28,7 +28,7 @@ find_package(fastrtps 2.9 REQUIRED)
 # PCL's io component lists VTK as optional, and Debian's VTK config fails without MPI's
 # CMake targets. adpro never uses PCL's visualization, so VTK stays out.
 set(CMAKE_DISABLE_FIND_PACKAGE_VTK ON)
-find_package(PCL 1.13 REQUIRED COMPONENTS common io kdtree search features filters)
+find_package(PCL 1.13 REQUIRED COMPONENTS common io filters)
 find_package(Ceres REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)

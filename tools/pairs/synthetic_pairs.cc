@@ -50,15 +50,8 @@ PointCloud Noisy(const PointCloud& cloud, double sigma, std::mt19937_64& rng) {
 }
 
 double Thickness(const PointCloud& cloud) {
-  const Eigen::Vector3d mean = Centroid(cloud);
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const auto& p : cloud.points) {
-    const Eigen::Vector3d d = p.cast<double>() - mean;
-    cov += d * d.transpose();
-  }
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov, Eigen::EigenvaluesOnly);
-  const Eigen::Vector3d l = eig.eigenvalues();
-  return l[2] > 0.0 ? std::sqrt(std::max(0.0, l[0]) / l[2]) : 0.0;
+  const Eigen::Vector3d l = PrincipalVariances(cloud);
+  return l[2] > 0.0 ? std::sqrt(l[0] / l[2]) : 0.0;
 }
 
 SyntheticPair MakeFromBase(const PointCloud& base, std::mt19937_64& rng, const PairOptions& options) {

@@ -1,5 +1,7 @@
 #include "adpro/cloud/point_cloud.h"
 
+#include <Eigen/Eigenvalues>
+
 namespace adpro {
 
 PointCloud CloudFromXyz(const std::vector<float>& xyz) {
@@ -38,6 +40,19 @@ Eigen::Vector3d Centroid(const PointCloud& cloud) {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   for (const auto& p : cloud.points) sum += p.cast<double>();
   return cloud.empty() ? sum : Eigen::Vector3d(sum / static_cast<double>(cloud.size()));
+}
+
+Eigen::Vector3d PrincipalVariances(const PointCloud& cloud) {
+  if (cloud.empty()) return Eigen::Vector3d::Zero();
+  const Eigen::Vector3d mean = Centroid(cloud);
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : cloud.points) {
+    const Eigen::Vector3d d = p.cast<double>() - mean;
+    cov.noalias() += d * d.transpose();
+  }
+  cov /= static_cast<double>(cloud.size());
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov, Eigen::EigenvaluesOnly);
+  return eig.eigenvalues().cwiseMax(0.0);
 }
 
 }  // namespace adpro

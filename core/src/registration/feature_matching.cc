@@ -10,8 +10,10 @@
 namespace adpro {
 namespace {
 
-// Columns of `features` at the valid points, and their original indices.
-void CompactValid(const CloudFeatures& f, Eigen::MatrixXf* columns, std::vector<std::uint32_t>* index) {
+// Columns of `features` at the valid points, and their original indices. Any storage
+// order: the targets go straight into the dimension-major layout the kernel reads.
+template <typename Matrix>
+void CompactValid(const CloudFeatures& f, Matrix* columns, std::vector<std::uint32_t>* index) {
   index->clear();
   for (std::size_t i = 0; i < f.size(); ++i) {
     if (f.valid[i]) index->push_back(static_cast<std::uint32_t>(i));
@@ -21,10 +23,6 @@ void CompactValid(const CloudFeatures& f, Eigen::MatrixXf* columns, std::vector<
     columns->col(static_cast<Eigen::Index>(k)) = f.fpfh.col((*index)[k]);
   }
 }
-
-}  // namespace
-
-namespace {
 
 constexpr int kQueriesPerPass = 4;
 
@@ -81,16 +79,16 @@ int ArgMin(const float* d, int nt) {
 
 std::vector<Correspondence> MutualFeatureMatches(const CloudFeatures& source,
                                                  const CloudFeatures& target, int threads) {
-  Eigen::MatrixXf fs, ft;
+  Eigen::MatrixXf fs;  // column s = source feature s
+  // Dimension-major targets: row k = coordinate k of every target.
+  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> targets_by_dim;
   std::vector<std::uint32_t> source_index, target_index;
   CompactValid(source, &fs, &source_index);
-  CompactValid(target, &ft, &target_index);
+  CompactValid(target, &targets_by_dim, &target_index);
   const int ns = static_cast<int>(fs.cols());
-  const int nt = static_cast<int>(ft.cols());
+  const int nt = static_cast<int>(targets_by_dim.cols());
   if (ns == 0 || nt == 0) return {};
-  const int dims = static_cast<int>(ft.rows());
-  // Dimension-major copy of the targets: row k = coordinate k of every target.
-  const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> targets_by_dim = ft;
+  const int dims = static_cast<int>(targets_by_dim.rows());
 
   // Each thread scans a contiguous range of sources and keeps its own per-target minima.
   const int workers_count =

@@ -10,7 +10,6 @@
 #include <Eigen/Eigenvalues>
 #include <spdlog/spdlog.h>
 
-#include "kdtree.h"
 #include "radius_grid.h"
 #include "parallel_for.h"
 

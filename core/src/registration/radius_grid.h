@@ -1,8 +1,8 @@
 // internal: fixed-radius neighbour search on a uniform grid whose cells are as large as
 // the radius, so every neighbour of a point lies in the 27 cells around it. For the
-// one-radius-per-cloud searches of feature computation this measured several times faster
-// than a kd-tree radius search (which walks the tree and pushes every hit through a
-// result set). Thread-safety: const queries may run concurrently.
+// one-radius-per-cloud searches of feature computation it measured a little faster than
+// nanoflann's radius search (23.5 vs 28 ms for 4096 queries with ~220 hits each) and
+// needs no result-set plumbing. Thread-safety: const queries may run concurrently.
 #pragma once
 
 #include <cstdint>

@@ -156,7 +156,7 @@ StatusOr<RefineResult> RefineAlignment(const PointCloud& source, const CloudFeat
   const double initial_distance = derived(options.initial_correspondence_distance_m, options.initial_correspondence_voxels);
   const double final_distance = derived(options.final_correspondence_distance_m, options.final_correspondence_voxels);
   const double loss_scale = derived(options.loss_scale_m, options.loss_scale_voxels);
-  const double inlier_distance = derived(options.inlier_distance_m, options.inlier_distance_voxels);
+  const double inlier_distance = options.InlierDistance(voxel);
   if (!(initial_distance > 0.0) || !(final_distance > 0.0) || !(loss_scale > 0.0)) {
     return FailedPrecondition("refine: target spacing is zero; no correspondence radius can be derived");
   }

@@ -2,12 +2,8 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstring>
-#include <functional>
 #include <string>
-#include <string_view>
-
-#include <Eigen/Eigenvalues>
+#include <vector>
 
 #include "adpro/cloud/subsample.h"
 #include "adpro/cloud/voxel_grid.h"
@@ -26,15 +22,7 @@ double MsSince(Clock::time_point start) {
 constexpr double kLineRatio = 1e-4;
 
 Status CheckGeometry(const PointCloud& cloud, const char* field) {
-  const Eigen::Vector3d mean = Centroid(cloud);
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const auto& p : cloud.points) {
-    const Eigen::Vector3d d = p.cast<double>() - mean;
-    cov.noalias() += d * d.transpose();
-  }
-  cov /= static_cast<double>(cloud.size());
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov, Eigen::EigenvaluesOnly);
-  const Eigen::Vector3d lambda = eig.eigenvalues().cwiseMax(0.0);  // ascending
+  const Eigen::Vector3d lambda = PrincipalVariances(cloud);  // ascending
   if (!(lambda[2] > 0.0)) {
     return FailedPrecondition(std::string(field) + ": all " + std::to_string(cloud.size()) +
                               " points coincide; there is nothing to register");
@@ -232,9 +220,7 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
     result.inlier_rmse_m = result.refinement.inlier_rmse_m;
     result.inlier_distance_m = result.refinement.inlier_distance_m;
   } else {
-    result.inlier_distance_m = options.refinement.inlier_distance_m > 0.0
-                                   ? options.refinement.inlier_distance_m
-                                   : options.refinement.inlier_distance_voxels * tf.scale.voxel_equivalent_m();
+    result.inlier_distance_m = options.refinement.InlierDistance(tf.scale.voxel_equivalent_m());
     ScoreAlignment(sf.cloud, tf.cloud, result.target_T_source, result.inlier_distance_m, &result.fitness,
                    &result.inlier_rmse_m);
   }

@@ -27,5 +27,8 @@ std::vector<float> XyzFromCloud(const PointCloud& cloud);
 // Axis-aligned bounding box diagonal, in the cloud's units; 0 for an empty cloud.
 double BoundingBoxDiagonal(const PointCloud& cloud);
 Eigen::Vector3d Centroid(const PointCloud& cloud);
+// Eigenvalues of the points' covariance (m^2), ascending: how far the cloud spreads along
+// its three principal axes. Zeros for an empty cloud.
+Eigen::Vector3d PrincipalVariances(const PointCloud& cloud);
 
 }  // namespace adpro

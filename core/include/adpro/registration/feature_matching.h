@@ -16,9 +16,10 @@ struct Correspondence {
 };
 
 // Pairs (s, t) where t is the nearest target feature of s AND s the nearest source feature
-// of t (exact search; points without a valid feature take no part). Brute force in
-// blocks: one matrix product F_t^T F_s gives both directions at once, which on 4096 x 4096
-// features beats a 33-D kd-tree, whose exact search visits most of the tree.
+// of t (exact search; points without a valid feature take no part). Brute force over all
+// pairs, which gives both directions in one pass. On 4096 x 4096 FPFH features, 2 threads:
+// a 33-D kd-tree (nanoflann, exact) and an Eigen GEMM both took ~60 ms; the vectorized
+// kernel used now takes ~25 ms.
 std::vector<Correspondence> MutualFeatureMatches(const CloudFeatures& source,
                                                  const CloudFeatures& target, int threads);
 

@@ -51,6 +51,10 @@ struct RefineOptions {
   int threads = 1;
 
   Status Validate() const;
+  // inlier_distance_m, or inlier_distance_voxels * voxel when that is 0.
+  double InlierDistance(double voxel_m) const {
+    return inlier_distance_m > 0.0 ? inlier_distance_m : inlier_distance_voxels * voxel_m;
+  }
 };
 
 struct RefineResult {

@@ -54,7 +54,7 @@ struct RegistrationTimingMs {
   double features = 0.0;  // preprocessing, normals and FPFH of both clouds
   double matching = 0.0;  // mutual feature matches and tuple test
   double fgr = 0.0;       // FGR's Gauss-Newton
-  double refine = 0.0;    // Ceres refinement and scoring
+  double refine = 0.0;    // Ceres refinement and scoring, plus any retries (FGR + refinement)
   double total = 0.0;
 };
 
