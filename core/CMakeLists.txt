@@ -12,7 +12,10 @@ add_library(adpro_core
   src/cloud/cloud_validation.cc
   src/cloud/subsample.cc
   src/cloud/pcd_io.cc
-  src/cloud/voxel_grid.cc)
+  src/cloud/voxel_grid.cc
+  src/task/shapes.cc
+  src/task/instruction.cc
+  src/task/place_twin.cc)
 add_library(adpro::core ALIAS adpro_core)
 target_include_directories(adpro_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(adpro_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
@@ -20,5 +23,34 @@ target_link_libraries(adpro_core
   PUBLIC Eigen3::Eigen spdlog::spdlog
   PRIVATE ${PCL_IO_LIBRARIES} ${PCL_FILTERS_LIBRARIES} ${PCL_COMMON_LIBRARIES})
 adpro_set_warnings(adpro_core)
+
+# safetensors reading and writing: std + nlohmann-json only, shared by the predictor (built
+# for the host's SIMD) and the tools, so it carries no SIMD flags and no PCL.
+add_library(adpro_safetensors src/tensor/safetensors.cc)
+add_library(adpro::safetensors ALIAS adpro_safetensors)
+target_include_directories(adpro_safetensors PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(adpro_safetensors PUBLIC adpro::core PRIVATE nlohmann_json::nlohmann_json)
+adpro_set_warnings(adpro_safetensors)
+
+# The noise predictor: compiled for the host's SIMD (FASTDDS.md: AVX-512 GEMM is ~4x
+# SSE2 here) and kept free of PCL headers, which crash under AVX. EIGEN_MAX_ALIGN_BYTES=16
+# keeps Eigen's heap allocation identical to the SSE2 code it links with (the allocation
+# helpers are inline functions that the linker merges across libraries).
+set(ADPRO_PREDICTOR_ARCH "native" CACHE STRING "-march for the predictor library")
+add_library(adpro_predictor
+  src/predictor/predictor_config.cc
+  src/predictor/point_groups.cc
+  src/predictor/noise_predictor.cc)
+add_library(adpro::predictor ALIAS adpro_predictor)
+target_include_directories(adpro_predictor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_options(adpro_predictor PRIVATE -march=${ADPRO_PREDICTOR_ARCH})
+target_compile_definitions(adpro_predictor PRIVATE EIGEN_MAX_ALIGN_BYTES=16)
+# The grouping must choose the same points as PyTorch: no fused multiply-add there.
+set_source_files_properties(src/predictor/point_groups.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+target_link_libraries(adpro_predictor PUBLIC adpro::core adpro::safetensors PRIVATE nlohmann_json::nlohmann_json)
+adpro_set_warnings(adpro_predictor)
+# GCC 12 reports false positives inside its own AVX-512 intrinsic headers when Eigen
+# vectorizes small fixed-size expressions (GCC bugs 105593, 106190).
+target_compile_options(adpro_predictor PRIVATE -Wno-maybe-uninitialized -Wno-uninitialized -Wno-array-bounds)
 
 add_subdirectory(src/registration)

@@ -62,3 +62,18 @@ adpro_add_test(tools_register_cli_test
   LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(tools_register_cli_test PRIVATE ADPRO_REGISTER_EXE="$<TARGET_FILE:adpro-register>")
 add_dependencies(tools_register_cli_test adpro-register)
+
+adpro_add_test(core_tensor_test
+  SOURCES core/tensor/safetensors_test.cc
+  LIBS adpro::safetensors)
+
+adpro_add_test(core_task_test
+  SOURCES core/task/place_twin_test.cc
+  LIBS adpro::core)
+
+# Parity with PyTorch on committed golden data, and refusal of malformed models.
+adpro_add_test(core_predictor_test
+  SOURCES core/predictor/noise_predictor_test.cc
+  LIBS adpro::predictor nlohmann_json::nlohmann_json)
+target_compile_definitions(core_predictor_test PRIVATE
+  ADPRO_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models/adp-reference/1")

@@ -19,3 +19,8 @@ target_link_libraries(adpro-bench-registration PRIVATE adpro::registration adpro
   CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(adpro-bench-registration PRIVATE ADPRO_SHARED_DATA_DIR="${ADPRO_SHARED_DATA_DIR}")
 adpro_set_warnings(adpro-bench-registration)
+
+# Place-twin episodes for training and inspection (issue 4).
+add_executable(adpro-task task_main.cc)
+target_link_libraries(adpro-task PRIVATE adpro::core adpro::safetensors CLI11::CLI11 nlohmann_json::nlohmann_json)
+adpro_set_warnings(adpro-task)

@@ -1,0 +1,95 @@
+// The learned noise predictor eps_theta, natively in Eigen (the PyTorch reference is
+// train/adp/model.py; the parity test holds the two to 1e-4).
+//
+//   Encode(observations)  once per request: scene + gripper clouds and the instruction ->
+//                         context (tokens, and each step layer's keys and values);
+//   Step(batch)           once per denoising step: (context, a_t, t) -> eps and gripper
+//                         width, for many requests in one pass (one matrix product per
+//                         layer for the whole batch).
+//
+// This library is compiled for the host's SIMD and must not include PCL (FASTDDS.md). What
+// crosses its boundary is std::vector<float>, PointCloud (unaligned 12-byte points) and the
+// opaque EncodedObservation, whose Eigen storage is allocated and freed only in here.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "adpro/cloud/point_cloud.h"
+#include "adpro/predictor/predictor_config.h"
+#include "adpro/status.h"
+#include "adpro/tensor/safetensors.h"
+
+namespace adpro {
+
+namespace predictor_internal {
+struct ContextData;
+struct Weights;
+}  // namespace predictor_internal
+
+// One request's observation, world frame, meters. The predictor accepts any point count
+// >= the groups and group size; the pipeline subsamples to the config's scene_points and
+// gripper_points (the counts it was trained on).
+struct Observation {
+  const PointCloud* scene = nullptr;
+  const PointCloud* gripper = nullptr;
+  const std::vector<float>* instruction = nullptr;  // instruction_dim floats
+};
+
+class EncodedObservation {
+ public:
+  EncodedObservation() = default;
+  bool valid() const { return data_ != nullptr; }
+  // Context tokens after the final norm, row-major (tokens x dim): for tests and tools.
+  std::vector<float> Tokens() const;
+  // Indices of the farthest-point-sampled group centers, scene then gripper.
+  std::vector<std::int32_t> SceneCenters() const;
+  std::vector<std::int32_t> GripperCenters() const;
+
+ private:
+  friend class NoisePredictor;
+  std::shared_ptr<const predictor_internal::ContextData> data_;
+};
+
+struct StepInput {
+  const EncodedObservation* context = nullptr;
+  const float* action = nullptr;  // horizon x action_dim, normalized
+  int timestep = 0;               // in [0, num_train_timesteps)
+};
+
+struct StepOutput {
+  std::vector<float> eps;    // horizon x action_dim
+  std::vector<float> width;  // horizon, in width_scale_m units (the caller scales)
+};
+
+class NoisePredictor {
+ public:
+  // Loads <model_dir>/config.json and <model_dir>/model.safetensors and checks them: every
+  // expected tensor present, none extra, F32, the shapes the config implies, finite values.
+  static StatusOr<std::shared_ptr<const NoisePredictor>> Load(const std::string& model_dir);
+  static StatusOr<std::shared_ptr<const NoisePredictor>> Create(PredictorConfig config,
+                                                                const SafetensorsFile& weights);
+  ~NoisePredictor();
+
+  const PredictorConfig& config() const { return config_; }
+  std::int64_t ParameterCount() const;
+
+  // Batched encode. kInvalidArgument (naming the request index and field) for a cloud
+  // with too few points, non-finite values or a wrong instruction length.
+  StatusOr<std::vector<EncodedObservation>> Encode(const std::vector<Observation>& batch) const;
+
+  // Batched step; `outputs` is resized to the batch. Thread-safe (const, no shared state).
+  Status Step(const std::vector<StepInput>& batch, std::vector<StepOutput>* outputs) const;
+
+  // Multiply-adds of one Step per request and of one Encode per request (for GFLOP/s).
+  double StepMacsPerRequest() const;
+  double EncodeMacsPerRequest() const;
+
+ private:
+  NoisePredictor(PredictorConfig config, std::unique_ptr<predictor_internal::Weights> weights);
+  PredictorConfig config_;
+  std::unique_ptr<predictor_internal::Weights> weights_;
+};
+
+}  // namespace adpro

@@ -1,0 +1,78 @@
+#include "point_groups.h"
+
+#include <algorithm>
+#include <limits>
+#include <numeric>
+
+namespace adpro::predictor_internal {
+namespace {
+
+// (dx*dx + dy*dy) + dz*dz, as torch evaluates d[...,0]*d[...,0] + d[...,1]*d[...,1] + ...
+inline float SquaredDistance(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
+  const float dx = a.x() - b.x();
+  const float dy = a.y() - b.y();
+  const float dz = a.z() - b.z();
+  const float xy = dx * dx + dy * dy;
+  return xy + dz * dz;
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3f> NormalizeToWorkspace(const PointCloud& cloud, const WorkspaceBounds& bounds) {
+  Eigen::Vector3f lo, span;
+  for (int k = 0; k < 3; ++k) {
+    lo[k] = static_cast<float>(bounds.min_m[k]);
+    span[k] = static_cast<float>(bounds.max_m[k]) - lo[k];
+  }
+  std::vector<Eigen::Vector3f> out(cloud.size());
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    for (int k = 0; k < 3; ++k) out[i][k] = 2.0f * (cloud.points[i][k] - lo[k]) / span[k] - 1.0f;
+  }
+  return out;
+}
+
+PointGroups GroupPoints(const std::vector<Eigen::Vector3f>& points, int groups, int k, float local_scale) {
+  const std::size_t n = points.size();
+  PointGroups out;
+  out.center_indices.assign(static_cast<std::size_t>(groups), 0);
+  std::vector<float> distance(n, std::numeric_limits<float>::infinity());
+  std::size_t last = 0;
+  for (int g = 1; g < groups; ++g) {
+    std::size_t best = 0;
+    float best_distance = -1.0f;
+    for (std::size_t i = 0; i < n; ++i) {
+      distance[i] = std::min(distance[i], SquaredDistance(points[i], points[last]));
+      if (distance[i] > best_distance) {  // strict: the first maximum wins
+        best_distance = distance[i];
+        best = i;
+      }
+    }
+    last = best;
+    out.center_indices[static_cast<std::size_t>(g)] = static_cast<std::int32_t>(best);
+  }
+
+  out.centers.resize(groups, 3);
+  out.local.resize(static_cast<Eigen::Index>(groups) * k, 3);
+  std::vector<std::int32_t> order(n);
+  std::vector<float> d(n);
+  for (int g = 0; g < groups; ++g) {
+    const Eigen::Vector3f& c = points[static_cast<std::size_t>(out.center_indices[static_cast<std::size_t>(g)])];
+    for (int a = 0; a < 3; ++a) out.centers(g, a) = c[a];
+    for (std::size_t i = 0; i < n; ++i) d[i] = SquaredDistance(c, points[i]);
+    std::iota(order.begin(), order.end(), 0);
+    std::partial_sort(order.begin(), order.begin() + k, order.end(), [&](std::int32_t a, std::int32_t b) {
+      return d[static_cast<std::size_t>(a)] < d[static_cast<std::size_t>(b)] ||
+             (d[static_cast<std::size_t>(a)] == d[static_cast<std::size_t>(b)] && a < b);
+    });
+    for (int j = 0; j < k; ++j) {
+      // Component by component: Eigen's 3-float expressions under AVX-512 trip GCC 12's
+      // -Warray-bounds, and scalar code keeps the arithmetic order explicit.
+      const Eigen::Vector3f& p = points[static_cast<std::size_t>(order[static_cast<std::size_t>(j)])];
+      const Eigen::Index row = static_cast<Eigen::Index>(g) * k + j;
+      for (int a = 0; a < 3; ++a) out.local(row, a) = (p[a] - c[a]) * local_scale;
+    }
+  }
+  return out;
+}
+
+}  // namespace adpro::predictor_internal

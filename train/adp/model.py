@@ -1,0 +1,249 @@
+"""The reference noise predictor: 3D Diffuser Actor in small (DESIGN.md §5).
+
+encode(scene, gripper, instruction) runs once per request and returns the context;
+step(context, a_t, t) runs once per denoising step. Both are batched over requests. Every
+operation here has an exact counterpart in core/src/predictor (the parity test holds them
+to 1e-4), so keep the two in step: same op order, same constants.
+
+Shapes: B batch, N points, G groups, k group size, C width, T_c context tokens,
+n horizon, 9 = action (normalized position 3 + 6-D rotation).
+"""
+import math
+
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+
+LN_EPS = 1e-5
+
+
+def default_config():
+    return {
+        "architecture": "adp-reference-v1",
+        "scene_points": 1024, "gripper_points": 256,
+        "scene_groups": 80, "gripper_groups": 16, "group_size": 16, "local_scale": 10.0,
+        "dim": 128, "heads": 4, "ffn_dim": 256, "context_layers": 2, "step_layers": 3,
+        "point_hidden": 32, "point_dim": 64, "instruction_dim": 512, "horizon": 1, "action_dim": 9,
+        "width_scale_m": 0.2,
+    }
+
+
+def normalize_points(points, lo, hi):
+    """World meters -> the workspace's [-1, 1] box (not clamped: observations may lie outside)."""
+    return 2.0 * (points - lo) / (hi - lo) - 1.0
+
+
+def farthest_point_sampling(points, count):
+    """points (B, N, 3) -> indices (B, count). Starts at index 0; ties go to the lowest index."""
+    b, n, _ = points.shape
+    indices = torch.zeros(b, count, dtype=torch.long)
+    distance = torch.full((b, n), float("inf"))
+    last = torch.zeros(b, dtype=torch.long)
+    batch = torch.arange(b)
+    for i in range(1, count):
+        d = points - points[batch, last].unsqueeze(1)
+        d = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2]
+        distance = torch.minimum(distance, d)
+        last = torch.argmax(distance, dim=1)  # first maximum
+        indices[:, i] = last
+    return indices
+
+
+def group_points(points, centers_idx, k):
+    """k nearest points of each center (ties to the lower index). Returns centers (B,G,3) and
+    neighbours (B,G,k,3)."""
+    b = points.shape[0]
+    batch = torch.arange(b).unsqueeze(1)
+    centers = points[batch, centers_idx]
+    d = points.unsqueeze(1) - centers.unsqueeze(2)  # (B,G,N,3)
+    d = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2]
+    nearest = torch.argsort(d, dim=2, stable=True)[:, :, :k]
+    neighbours = points[batch.unsqueeze(2), nearest]
+    return centers, neighbours
+
+
+def sinusoidal_embedding(t, dim):
+    """Diffusion Policy's SinusoidalPosEmb: [sin(t f_i), cos(t f_i)], f_i = 10000^(-i/(half-1))."""
+    half = dim // 2
+    freq = torch.exp(torch.arange(half, dtype=torch.float32) * (-math.log(10000.0) / (half - 1)))
+    angle = t.float().unsqueeze(1) * freq.unsqueeze(0)
+    return torch.cat([torch.sin(angle), torch.cos(angle)], dim=1)
+
+
+class Attention(nn.Module):
+    """Multi-head attention with separate q, k, v, o projections (bias everywhere)."""
+
+    def __init__(self, dim, heads):
+        super().__init__()
+        self.heads = heads
+        self.q = nn.Linear(dim, dim)
+        self.k = nn.Linear(dim, dim)
+        self.v = nn.Linear(dim, dim)
+        self.o = nn.Linear(dim, dim)
+
+    def attend(self, q, k, v):
+        b, tq, c = q.shape
+        h = self.heads
+        q = q.view(b, tq, h, c // h).transpose(1, 2)
+        k = k.view(b, k.shape[1], h, c // h).transpose(1, 2)
+        v = v.view(b, v.shape[1], h, c // h).transpose(1, 2)
+        w = torch.softmax(q @ k.transpose(2, 3) / math.sqrt(c // h), dim=-1)
+        return self.o((w @ v).transpose(1, 2).reshape(b, tq, c))
+
+
+class ContextLayer(nn.Module):
+    """Pre-LN transformer layer over the context tokens."""
+
+    def __init__(self, dim, heads, ffn_dim):
+        super().__init__()
+        self.norm1 = nn.LayerNorm(dim, eps=LN_EPS)
+        self.attn = Attention(dim, heads)
+        self.norm2 = nn.LayerNorm(dim, eps=LN_EPS)
+        self.ffn1 = nn.Linear(dim, ffn_dim)
+        self.ffn2 = nn.Linear(ffn_dim, dim)
+
+    def forward(self, x):
+        y = self.norm1(x)
+        x = x + self.attn.attend(self.attn.q(y), self.attn.k(y), self.attn.v(y))
+        return x + self.ffn2(F.gelu(self.ffn1(self.norm2(x))))
+
+
+class StepLayer(nn.Module):
+    """Action tokens attend to [context ; action tokens], with adaptive LayerNorm conditioning
+    (shift/scale from the timestep + instruction). The context's keys and values depend only
+    on the observation, so encode() computes them once per request."""
+
+    def __init__(self, dim, heads, ffn_dim):
+        super().__init__()
+        self.modulation = nn.Linear(dim, 4 * dim)
+        self.attn = Attention(dim, heads)
+        self.ffn1 = nn.Linear(dim, ffn_dim)
+        self.ffn2 = nn.Linear(ffn_dim, dim)
+
+    def forward(self, h, cond_act, context_k, context_v):
+        """h (B,D,n,C): D independent draws (noise levels) of the same request's n action
+        tokens; cond_act (B,D,C); context_k/v (B,T_c,C). Each draw's tokens attend to the
+        request's context and to that draw's own tokens only (D = 1 at inference)."""
+        b, d, n, c = h.shape
+        heads = self.attn.heads
+        dh = c // heads
+        shift1, scale1, shift2, scale2 = self.modulation(cond_act).unsqueeze(2).split(c, dim=-1)
+        x = F.layer_norm(h, (c,), eps=LN_EPS) * (1 + scale1) + shift1
+        q = self.attn.q(x).view(b, d, n, heads, dh)
+        k_self = self.attn.k(x).view(b, d, n, heads, dh)
+        v_self = self.attn.v(x).view(b, d, n, heads, dh)
+        kc = context_k.view(b, -1, heads, dh)
+        vc = context_v.view(b, -1, heads, dh)
+        scale = 1.0 / math.sqrt(dh)
+        logits_ctx = torch.einsum("bdnhe,bthe->bdnht", q, kc) * scale
+        logits_self = torch.einsum("bdnhe,bdmhe->bdnhm", q, k_self) * scale
+        w = torch.softmax(torch.cat([logits_ctx, logits_self], dim=-1), dim=-1)
+        t_c = kc.shape[1]
+        attended = torch.einsum("bdnht,bthe->bdnhe", w[..., :t_c], vc) + \
+            torch.einsum("bdnhm,bdmhe->bdnhe", w[..., t_c:], v_self)
+        h = h + self.attn.o(attended.reshape(b, d, n, c))
+        x = F.layer_norm(h, (c,), eps=LN_EPS) * (1 + scale2) + shift2
+        return h + self.ffn2(F.gelu(self.ffn1(x)))
+
+
+class NoisePredictor(nn.Module):
+    def __init__(self, config, workspace_min, workspace_max):
+        super().__init__()
+        self.config = dict(config)
+        c = config["dim"]
+        self.register_buffer("workspace_min", torch.tensor(workspace_min, dtype=torch.float32))
+        self.register_buffer("workspace_max", torch.tensor(workspace_max, dtype=torch.float32))
+        self.point1 = nn.Linear(3, config["point_hidden"])
+        self.point2 = nn.Linear(config["point_hidden"], config["point_dim"])
+        self.point3 = nn.Linear(config["point_dim"], c)
+        self.center1 = nn.Linear(3, c)
+        self.center2 = nn.Linear(c, c)
+        self.token_type = nn.Parameter(torch.randn(3, c) * 0.02)  # scene, gripper, instruction
+        self.instruction_token = nn.Linear(config["instruction_dim"], c)
+        self.context_layers = nn.ModuleList(
+            [ContextLayer(c, config["heads"], config["ffn_dim"]) for _ in range(config["context_layers"])])
+        self.context_norm = nn.LayerNorm(c, eps=LN_EPS)
+        self.instruction_cond = nn.Linear(config["instruction_dim"], c)
+        self.time1 = nn.Linear(c, c)
+        self.time2 = nn.Linear(c, c)
+        self.action_in = nn.Linear(config["action_dim"], c)
+        self.action_index = nn.Parameter(torch.randn(config["horizon"], c) * 0.02)
+        self.step_layers = nn.ModuleList(
+            [StepLayer(c, config["heads"], config["ffn_dim"]) for _ in range(config["step_layers"])])
+        self.out_norm = nn.LayerNorm(c, eps=LN_EPS)
+        self.eps_head = nn.Linear(c, config["action_dim"])
+        self.width_head = nn.Linear(c, 1)
+
+    # ---- encode -----------------------------------------------------------------------
+    def groups(self, points, count):
+        """World points (B,N,3) -> normalized group centers (B,G,3) and scaled local offsets
+        (B,G,k,3). Depends only on the observation; training precomputes it once."""
+        cfg = self.config
+        p = normalize_points(points, self.workspace_min, self.workspace_max)
+        centers, neighbours = group_points(p, farthest_point_sampling(p, count), cfg["group_size"])
+        return centers, (neighbours - centers.unsqueeze(2)) * cfg["local_scale"]
+
+    def group_tokens(self, centers, local, type_index):
+        # PointNet: per-point MLP, max over the group, then a projection to the token width.
+        feature = self.point3(self.point2(F.relu(self.point1(local))).amax(dim=2))
+        position = self.center2(F.relu(self.center1(centers)))
+        return feature + position + self.token_type[type_index]
+
+    def encode(self, scene, gripper, instruction):
+        """scene (B,Ns,3), gripper (B,Ng,3) world meters; instruction (B,512).
+        Returns dict: tokens (B,T_c,C) after the final norm, instruction_cond (B,C), and the
+        per-step-layer keys/values."""
+        cfg = self.config
+        return self.encode_groups(self.groups(scene, cfg["scene_groups"]),
+                                  self.groups(gripper, cfg["gripper_groups"]), instruction)
+
+    def encode_groups(self, scene_groups, gripper_groups, instruction):
+        x = torch.cat([
+            self.group_tokens(*scene_groups, 0),
+            self.group_tokens(*gripper_groups, 1),
+            (self.instruction_token(instruction) + self.token_type[2]).unsqueeze(1)], dim=1)
+        for layer in self.context_layers:
+            x = layer(x)
+        tokens = self.context_norm(x)
+        return {"tokens": tokens, "instruction_cond": self.instruction_cond(instruction),
+                "keys": [layer.attn.k(tokens) for layer in self.step_layers],
+                "values": [layer.attn.v(tokens) for layer in self.step_layers]}
+
+    # ---- step -------------------------------------------------------------------------
+    def step(self, context, a_t, t):
+        """a_t (B,n,9) normalized action, t (B,) integer timesteps.
+        Returns eps (B,n,9) and the gripper width (B,n) in width_scale_m units."""
+        eps, width = self.step_draws(context, a_t.unsqueeze(1), t.unsqueeze(1))
+        return eps[:, 0], width[:, 0]
+
+    def step_draws(self, context, a_t, t):
+        """Training form: a_t (B,D,n,9), t (B,D): D noise draws per encoded request."""
+        b, d = t.shape
+        c = self.config["dim"]
+        temb = sinusoidal_embedding(t.reshape(-1), c).view(b, d, c)
+        cond = self.time2(F.silu(self.time1(temb))) + context["instruction_cond"].unsqueeze(1)
+        cond_act = F.silu(cond)
+        h = self.action_in(a_t) + self.action_index
+        for layer, k, v in zip(self.step_layers, context["keys"], context["values"]):
+            h = layer(h, cond_act, k, v)
+        out = self.out_norm(h)
+        return self.eps_head(out), self.width_head(out).squeeze(-1)
+
+
+
+def load(model_dir):
+    """A NoisePredictor from <model_dir>/{config.json, model.safetensors}."""
+    import json
+    import os
+
+    from . import safetensors_io
+    with open(os.path.join(model_dir, "config.json")) as f:
+        config = json.load(f)
+    model = NoisePredictor(config, config["workspace"]["min"], config["workspace"]["max"])
+    tensors, _ = safetensors_io.read(os.path.join(model_dir, "model.safetensors"))
+    state = {k: torch.from_numpy(v) for k, v in tensors.items()}
+    state["workspace_min"] = model.workspace_min
+    state["workspace_max"] = model.workspace_max
+    model.load_state_dict(state)
+    model.eval()
+    return model

@@ -1,0 +1,226 @@
+#!/usr/bin/python3
+"""Train the reference noise predictor on place-twin and export it for adpro-server.
+
+  /usr/bin/python3 train/train.py --train DATA/train --validation DATA/validation \
+      --out models/adp-reference/1 --minutes 45 --seed 0
+
+Writes model.safetensors (F32, the EMA weights), config.json (architecture, sizes,
+workspace, schedule, provenance) and training_curve.png into --out. Debian's python3-torch
+on CPU; not part of the server or of CI.
+"""
+import argparse
+import json
+import math
+import os
+import sys
+import time
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from adp import data as data_lib  # noqa: E402
+from adp import model as model_lib  # noqa: E402
+from adp import safetensors_io  # noqa: E402
+from adp.schedule import DdpmSchedule  # noqa: E402
+
+
+def precompute_groups(model, points, count, chunk=512):
+    """FPS + kNN grouping of every episode, once (no augmentation, so it never changes).
+    torch.topk instead of the reference's stable argsort: the same set barring exact ties."""
+    centers, local = [], []
+    k = model.config["group_size"]
+    with torch.no_grad():
+        for start in range(0, points.shape[0], chunk):
+            p = model_lib.normalize_points(points[start:start + chunk], model.workspace_min, model.workspace_max)
+            idx = model_lib.farthest_point_sampling(p, count)
+            batch = torch.arange(p.shape[0]).unsqueeze(1)
+            c = p[batch, idx]
+            d = p.unsqueeze(1) - c.unsqueeze(2)
+            d = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2]
+            nearest = torch.topk(d, k, dim=2, largest=False).indices
+            centers.append(c)
+            local.append((p[batch.unsqueeze(2), nearest] - c.unsqueeze(2)) * model.config["local_scale"])
+    return torch.cat(centers), torch.cat(local)
+
+
+def sample_ddpm(model, schedule, groups, instruction, generator):
+    """Vanilla DDPM with all T steps from pure noise; returns (E,n,9) and widths."""
+    n, e = model.config["horizon"], instruction.shape[0]
+    with torch.no_grad():
+        context = model.encode_groups(groups[0], groups[1], instruction)
+        x = torch.randn((e, n, model.config["action_dim"]), generator=generator)
+        for t in reversed(range(schedule.steps)):
+            eps, width = model.step(context, x, torch.full((e,), t, dtype=torch.long))
+            x = schedule.step(eps, t, x, generator)
+    return x, width
+
+
+def evaluate(model, schedule, val, val_groups, workspace, count):
+    g = torch.Generator().manual_seed(1234)
+    sl = slice(0, count)
+    groups = ((val_groups[0][0][sl], val_groups[0][1][sl]), (val_groups[1][0][sl], val_groups[1][1][sl]))
+    action, _ = sample_ddpm(model, schedule, groups, val["instruction"][sl], g)
+    subset = {k: v[sl] for k, v in val.items()}
+    pos, rot = data_lib.pose_errors(action, subset, workspace["min"], workspace["max"])
+    out = {}
+    for copies in (1, 2):
+        m = subset["copies"] == copies
+        if m.any():
+            out[f"copies{copies}"] = {
+                "median_position_error_m": pos[m].median().item(),
+                "median_rotation_error_deg": math.degrees(rot[m].median().item()),
+                "success_1cm_10deg": ((pos[m] < 0.01) & (rot[m] < math.radians(10))).float().mean().item(),
+                "episodes": int(m.sum())}
+    return out
+
+
+def export(model, ema_state, config, workspace, out_dir, provenance, history):
+    os.makedirs(out_dir, exist_ok=True)
+    tensors = {k: v.detach().float().numpy() for k, v in ema_state.items()
+               if not k.startswith("workspace_")}
+    safetensors_io.write(os.path.join(out_dir, "model.safetensors"), tensors,
+                         {"format": "pt", "architecture": config["architecture"]})
+    full = dict(config)
+    full["workspace"] = {"min": workspace["min"], "max": workspace["max"]}
+    full["schedule"] = {"num_train_timesteps": 100, "beta_schedule": "squaredcos_cap_v2",
+                        "beta_start": 1e-4, "beta_end": 0.02, "variance_type": "fixed_small",
+                        "clip_sample": True, "prediction_type": "epsilon"}
+    full["training"] = provenance
+    with open(os.path.join(out_dir, "config.json"), "w") as f:
+        json.dump(full, f, indent=2)
+        f.write("\n")
+    with open(os.path.join(out_dir, "training_history.json"), "w") as f:
+        json.dump(history, f)
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+        it = [h["iteration"] for h in history["loss"]]
+        ax[0].plot(it, [h["loss"] for h in history["loss"]], lw=0.8)
+        ax[0].set_yscale("log"); ax[0].set_xlabel("iteration"); ax[0].set_ylabel("training loss (MSE)")
+        if history["validation"]:
+            vi = [h["iteration"] for h in history["validation"]]
+            for key in ("copies1", "copies2"):
+                ax[1].plot(vi, [100 * h[key]["median_position_error_m"] for h in history["validation"]],
+                           marker="o", label=f"{key}: median position error (cm)")
+            ax[1].axhline(3, color="gray", ls="--", lw=0.8)
+            ax[1].set_xlabel("iteration"); ax[1].legend(); ax[1].set_title("validation, DDPM 100 steps (EMA)")
+        fig.tight_layout()
+        fig.savefig(os.path.join(out_dir, "training_curve.png"), dpi=90)
+    except ImportError:
+        pass
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--train", required=True)
+    ap.add_argument("--validation", required=True)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--train-limit", type=int, default=None)
+    ap.add_argument("--batch", type=int, default=32, help="episodes per iteration")
+    ap.add_argument("--noise-draws", type=int, default=16, help="noise levels per encoded episode")
+    ap.add_argument("--lr", type=float, default=5e-4)
+    ap.add_argument("--minutes", type=float, default=45, help="wall-clock training budget")
+    ap.add_argument("--max-iterations", type=int, default=100000)
+    ap.add_argument("--eval-every", type=int, default=500)
+    ap.add_argument("--eval-episodes", type=int, default=256)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--threads", type=int, default=2)
+    args = ap.parse_args()
+
+    torch.manual_seed(args.seed)
+    np.random.seed(args.seed)
+    torch.set_num_threads(args.threads)
+    started = time.time()
+    train, workspace = data_lib.load_shards(args.train, args.train_limit)
+    val, _ = data_lib.load_shards(args.validation)
+    config = model_lib.default_config()
+    model = model_lib.NoisePredictor(config, workspace["min"], workspace["max"])
+    print(f"parameters: {sum(p.numel() for p in model.parameters())}", flush=True)
+    train_groups = (precompute_groups(model, train["scene"], config["scene_groups"]),
+                    precompute_groups(model, train["gripper"], config["gripper_groups"]))
+    val_groups = (precompute_groups(model, val["scene"], config["scene_groups"]),
+                  precompute_groups(model, val["gripper"], config["gripper_groups"]))
+    print(f"loaded {train['scene'].shape[0]} train / {val['scene'].shape[0]} validation episodes "
+          f"and grouped them in {time.time() - started:.0f} s", flush=True)
+    train_action = data_lib.target_action(train, workspace["min"], workspace["max"])
+    width_target = train["target_width"] / config["width_scale_m"]
+
+    schedule = DdpmSchedule(100)
+    optimizer = torch.optim.AdamW(model.parameters(), lr=args.lr, betas=(0.95, 0.999), weight_decay=1e-4)
+    ema = {k: v.detach().clone() for k, v in model.state_dict().items()}
+    budget_s = args.minutes * 60
+    history = {"loss": [], "validation": []}
+    episodes = train["scene"].shape[0]
+    warmup = 300
+    train_started = time.time()
+    iteration = 0
+    running = None
+    while iteration < args.max_iterations and time.time() - train_started < budget_s:
+        # Cosine learning rate over the time budget (the iteration count is not known up front).
+        progress = min(1.0, (time.time() - train_started) / budget_s)
+        lr = args.lr * min(1.0, (iteration + 1) / warmup) * 0.5 * (1 + math.cos(math.pi * progress))
+        for group in optimizer.param_groups:
+            group["lr"] = lr
+        idx = torch.randint(0, episodes, (args.batch,))
+        context = model.encode_groups((train_groups[0][0][idx], train_groups[0][1][idx]),
+                                      (train_groups[1][0][idx], train_groups[1][1][idx]),
+                                      train["instruction"][idx])
+        draws = args.noise_draws
+        x0 = train_action[idx].unsqueeze(1).expand(-1, draws, -1, -1)  # (B,D,n,9)
+        noise = torch.randn_like(x0)
+        t = torch.randint(0, schedule.steps, (args.batch, draws))
+        x_t = schedule.add_noise(x0.reshape(-1, *x0.shape[2:]), noise.reshape(-1, *x0.shape[2:]),
+                                 t.reshape(-1)).view_as(x0)
+        eps, width = model.step_draws(context, x_t, t)
+        loss_eps = F.mse_loss(eps, noise)
+        loss_width = F.mse_loss(width[..., 0], width_target[idx].unsqueeze(1).expand(-1, draws))
+        loss = loss_eps + loss_width
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
+        optimizer.step()
+        decay = min(0.999, (1 + iteration) / (10 + iteration))
+        with torch.no_grad():
+            for k, v in model.state_dict().items():
+                if v.dtype.is_floating_point:
+                    ema[k].mul_(decay).add_(v.detach(), alpha=1 - decay)
+        iteration += 1
+        running = loss.item() if running is None else 0.98 * running + 0.02 * loss.item()
+        if iteration % 25 == 0:
+            history["loss"].append({"iteration": iteration, "loss": running, "eps": loss_eps.item(),
+                                    "width": loss_width.item()})
+        if iteration % 100 == 0:
+            el = time.time() - train_started
+            print(f"it {iteration} loss {running:.4f} lr {lr:.2e} {el / iteration:.2f} s/it "
+                  f"elapsed {el / 60:.1f} min", flush=True)
+        if iteration % args.eval_every == 0:
+            current = {k: v.clone() for k, v in model.state_dict().items()}
+            model.load_state_dict(ema)
+            metrics = evaluate(model, schedule, val, val_groups, workspace, args.eval_episodes)
+            model.load_state_dict(current)
+            metrics["iteration"] = iteration
+            history["validation"].append(metrics)
+            print("validation", json.dumps(metrics), flush=True)
+
+    model.load_state_dict(ema)
+    final = evaluate(model, schedule, val, val_groups, workspace, val["scene"].shape[0])
+    final["iteration"] = iteration
+    history["validation"].append(final)
+    print("final validation", json.dumps(final), flush=True)
+    provenance = {
+        "command": " ".join(["/usr/bin/python3"] + sys.argv),
+        "seed": args.seed, "train_episodes": int(episodes),
+        "validation_episodes": int(val["scene"].shape[0]), "iterations": iteration,
+        "batch_episodes": args.batch, "noise_draws": args.noise_draws, "lr": args.lr,
+        "minutes": round((time.time() - started) / 60, 1), "torch": torch.__version__,
+        "final_validation": final}
+    export(model, ema, config, workspace, args.out, provenance, history)
+    print(f"exported to {args.out}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
