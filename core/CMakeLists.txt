@@ -13,6 +13,7 @@ add_library(adpro_core
   src/cloud/subsample.cc
   src/cloud/pcd_io.cc
   src/cloud/voxel_grid.cc
+  src/diffusion/noise_schedule.cc
   src/task/shapes.cc
   src/task/instruction.cc
   src/task/place_twin.cc)
@@ -40,13 +41,17 @@ set(ADPRO_PREDICTOR_ARCH "native" CACHE STRING "-march for the predictor library
 add_library(adpro_predictor
   src/predictor/predictor_config.cc
   src/predictor/point_groups.cc
-  src/predictor/noise_predictor.cc)
+  src/predictor/noise_predictor.cc
+  src/predictor/dense.cc
+  src/predictor/gemm_reference.cc)
 add_library(adpro::predictor ALIAS adpro_predictor)
 target_include_directories(adpro_predictor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_options(adpro_predictor PRIVATE -march=${ADPRO_PREDICTOR_ARCH})
 target_compile_definitions(adpro_predictor PRIVATE EIGEN_MAX_ALIGN_BYTES=16)
 # The grouping must choose the same points as PyTorch: no fused multiply-add there.
 set_source_files_properties(src/predictor/point_groups.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# The dense kernel: fully vectorized, with every multiply-add fused (dense.h says why).
+set_source_files_properties(src/predictor/dense.cc PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=fast;-mprefer-vector-width=512")
 target_link_libraries(adpro_predictor PUBLIC adpro::core adpro::safetensors PRIVATE nlohmann_json::nlohmann_json)
 adpro_set_warnings(adpro_predictor)
 # GCC 12 reports false positives inside its own AVX-512 intrinsic headers when Eigen
@@ -54,3 +59,10 @@ adpro_set_warnings(adpro_predictor)
 target_compile_options(adpro_predictor PRIVATE -Wno-maybe-uninitialized -Wno-uninitialized -Wno-array-bounds)
 
 add_subdirectory(src/registration)
+
+# The pipeline: sampler state machines and batching over requests (no DDS).
+add_library(adpro_pipeline src/pipeline/denoise_job.cc)
+add_library(adpro::pipeline ALIAS adpro_pipeline)
+target_include_directories(adpro_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(adpro_pipeline PUBLIC adpro::predictor adpro::core)
+adpro_set_warnings(adpro_pipeline)

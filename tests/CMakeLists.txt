@@ -77,3 +77,13 @@ adpro_add_test(core_predictor_test
   LIBS adpro::predictor nlohmann_json::nlohmann_json)
 target_compile_definitions(core_predictor_test PRIVATE
   ADPRO_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models/adp-reference/1")
+
+adpro_add_test(core_diffusion_test
+  SOURCES core/diffusion/noise_schedule_test.cc
+  LIBS adpro::core)
+
+adpro_add_test(core_pipeline_test
+  SOURCES core/pipeline/denoise_job_test.cc
+  LIBS adpro::pipeline)
+target_compile_definitions(core_pipeline_test PRIVATE
+  ADPRO_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models/adp-reference/1")

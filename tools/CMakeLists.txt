@@ -24,3 +24,16 @@ adpro_set_warnings(adpro-bench-registration)
 add_executable(adpro-task task_main.cc)
 target_link_libraries(adpro-task PRIVATE adpro::core adpro::safetensors CLI11::CLI11 nlohmann_json::nlohmann_json)
 adpro_set_warnings(adpro-task)
+
+# Benchmark B2: the predictor's forward pass.
+add_executable(adpro-bench-predictor bench_predictor_main.cc)
+target_link_libraries(adpro-bench-predictor PRIVATE adpro::predictor CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(adpro-bench-predictor PRIVATE
+  ADPRO_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models/adp-reference/1")
+adpro_set_warnings(adpro-bench-predictor)
+
+# Benchmark B3: the policy on place-twin.
+add_executable(adpro-eval eval_main.cc)
+target_link_libraries(adpro-eval PRIVATE adpro::pipeline CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(adpro-eval PRIVATE ADPRO_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models/adp-reference/1")
+adpro_set_warnings(adpro-eval)

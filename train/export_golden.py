@@ -5,8 +5,8 @@
       --episodes DATA/validation --out tests/data/predictor/golden.safetensors
 
 Takes the first --batch validation episodes, random noisy actions and timesteps (seeded),
-and records encode's context tokens and group centers and step's eps and width, computed
-with the reference (stable-sort) grouping.
+and records encode's context tokens and step's eps and width, computed with the reference
+(stable-sort) grouping.
 """
 import argparse
 import os
@@ -39,17 +39,11 @@ def main():
     with torch.no_grad():
         context = model.encode(scene, gripper, instruction)
         eps, width = model.step(context, a_t, t)
-        p = model_lib.normalize_points(scene, model.workspace_min, model.workspace_max)
-        scene_centers = model_lib.farthest_point_sampling(p, cfg["scene_groups"])
-        g = model_lib.normalize_points(gripper, model.workspace_min, model.workspace_max)
-        gripper_centers = model_lib.farthest_point_sampling(g, cfg["gripper_groups"])
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     safetensors_io.write(args.out, {
         "scene": scene.numpy(), "gripper": gripper.numpy(), "instruction": instruction.numpy(),
         "action": a_t.numpy(), "timestep": t.numpy().astype(np.int64),
-        "tokens": context["tokens"].numpy(), "eps": eps.numpy(), "width": width.numpy(),
-        "scene_centers": scene_centers.numpy().astype(np.int64),
-        "gripper_centers": gripper_centers.numpy().astype(np.int64)},
+        "tokens": context["tokens"].numpy(), "eps": eps.numpy(), "width": width.numpy()},
         {"model": args.model, "seed": args.seed})
     print(f"wrote {args.out}: batch {args.batch}, eps[0] = {eps[0, 0].tolist()}")
 

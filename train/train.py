@@ -27,16 +27,15 @@ from adp.schedule import DdpmSchedule  # noqa: E402
 
 
 def precompute_groups(model, points, count, chunk=512):
-    """FPS + kNN grouping of every episode, once (no augmentation, so it never changes).
+    """kNN grouping of every episode, once (no augmentation, so it never changes).
     torch.topk instead of the reference's stable argsort: the same set barring exact ties."""
     centers, local = [], []
     k = model.config["group_size"]
     with torch.no_grad():
         for start in range(0, points.shape[0], chunk):
             p = model_lib.normalize_points(points[start:start + chunk], model.workspace_min, model.workspace_max)
-            idx = model_lib.farthest_point_sampling(p, count)
             batch = torch.arange(p.shape[0]).unsqueeze(1)
-            c = p[batch, idx]
+            c = p[:, :count]
             d = p.unsqueeze(1) - c.unsqueeze(2)
             d = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2]
             nearest = torch.topk(d, k, dim=2, largest=False).indices
@@ -122,7 +121,7 @@ def main():
     ap.add_argument("--train-limit", type=int, default=None)
     ap.add_argument("--batch", type=int, default=32, help="episodes per iteration")
     ap.add_argument("--noise-draws", type=int, default=16, help="noise levels per encoded episode")
-    ap.add_argument("--lr", type=float, default=5e-4)
+    ap.add_argument("--lr", type=float, default=8e-4)
     ap.add_argument("--minutes", type=float, default=45, help="wall-clock training budget")
     ap.add_argument("--max-iterations", type=int, default=100000)
     ap.add_argument("--eval-every", type=int, default=500)

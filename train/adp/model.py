@@ -21,7 +21,7 @@ def default_config():
     return {
         "architecture": "adp-reference-v1",
         "scene_points": 1024, "gripper_points": 256,
-        "scene_groups": 80, "gripper_groups": 16, "group_size": 16, "local_scale": 10.0,
+        "scene_groups": 64, "gripper_groups": 16, "group_size": 32, "local_scale": 10.0,
         "dim": 128, "heads": 4, "ffn_dim": 256, "context_layers": 2, "step_layers": 3,
         "point_hidden": 32, "point_dim": 64, "instruction_dim": 512, "horizon": 1, "action_dim": 9,
         "width_scale_m": 0.2,
@@ -31,22 +31,6 @@ def default_config():
 def normalize_points(points, lo, hi):
     """World meters -> the workspace's [-1, 1] box (not clamped: observations may lie outside)."""
     return 2.0 * (points - lo) / (hi - lo) - 1.0
-
-
-def farthest_point_sampling(points, count):
-    """points (B, N, 3) -> indices (B, count). Starts at index 0; ties go to the lowest index."""
-    b, n, _ = points.shape
-    indices = torch.zeros(b, count, dtype=torch.long)
-    distance = torch.full((b, n), float("inf"))
-    last = torch.zeros(b, dtype=torch.long)
-    batch = torch.arange(b)
-    for i in range(1, count):
-        d = points - points[batch, last].unsqueeze(1)
-        d = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2]
-        distance = torch.minimum(distance, d)
-        last = torch.argmax(distance, dim=1)  # first maximum
-        indices[:, i] = last
-    return indices
 
 
 def group_points(points, centers_idx, k):
@@ -177,10 +161,14 @@ class NoisePredictor(nn.Module):
     # ---- encode -----------------------------------------------------------------------
     def groups(self, points, count):
         """World points (B,N,3) -> normalized group centers (B,G,3) and scaled local offsets
-        (B,G,k,3). Depends only on the observation; training precomputes it once."""
+        (B,G,k,3). The centers are the first G points: the input is a seeded random
+        subsample, so they are a random, density-weighted choice that lands on the objects
+        (farthest point sampling spread them over the empty table instead). Depends only on
+        the observation; training precomputes it once."""
         cfg = self.config
         p = normalize_points(points, self.workspace_min, self.workspace_max)
-        centers, neighbours = group_points(p, farthest_point_sampling(p, count), cfg["group_size"])
+        centers_idx = torch.arange(count).unsqueeze(0).expand(p.shape[0], -1)
+        centers, neighbours = group_points(p, centers_idx, cfg["group_size"])
         return centers, (neighbours - centers.unsqueeze(2)) * cfg["local_scale"]
 
     def group_tokens(self, centers, local, type_index):

@@ -38,4 +38,22 @@ Eigen::Vector3d NormalizationScale(const WorkspaceBounds& bounds) {
                                                        Eigen::Vector3d(bounds.min_m));
 }
 
+std::array<float, kActionDim> ActionFromPose(const WorkspaceBounds& bounds, const Pose& pose) {
+  std::array<float, kActionDim> action{};
+  const Eigen::Vector3d p = NormalizePosition(bounds, pose.position);
+  const Rotation6d r = Rotation6dFromRotation(pose.Rotation());
+  for (int k = 0; k < 3; ++k) action[static_cast<std::size_t>(k)] = static_cast<float>(p[k]);
+  for (int k = 0; k < 6; ++k) action[static_cast<std::size_t>(3 + k)] = static_cast<float>(r[k]);
+  return action;
+}
+
+StatusOr<Pose> PoseFromAction(const WorkspaceBounds& bounds, const float* action) {
+  Rotation6d r6;
+  for (int k = 0; k < 6; ++k) r6[k] = action[3 + k];
+  auto rotation = RotationFromRotation6d(r6);
+  if (!rotation.ok()) return rotation.status();
+  const Eigen::Vector3d p(action[0], action[1], action[2]);
+  return Pose::FromRotationTranslation(*rotation, DenormalizePosition(bounds, p));
+}
+
 }  // namespace adpro

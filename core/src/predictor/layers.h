@@ -4,6 +4,9 @@
 #include <cmath>
 
 #include <Eigen/Core>
+#include <unsupported/Eigen/SpecialFunctions>
+
+#include "dense.h"
 
 namespace adpro::predictor_internal {
 
@@ -11,10 +14,12 @@ using RowMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::Ro
 using RowVector = Eigen::Matrix<float, 1, Eigen::Dynamic>;
 
 struct Linear {
-  RowMatrix weight;  // (out, in)
-  RowVector bias;    // (out)
+  RowMatrix weight;            // (out, in), as PyTorch stores it
+  RowVector bias;              // (out)
+  RowMatrix weight_transposed; // (in, out): what DenseForward reads; set by Prepare()
   Eigen::Index in() const { return weight.cols(); }
   Eigen::Index out() const { return weight.rows(); }
+  void Prepare() { weight_transposed = weight.transpose(); }
 };
 
 struct LayerNormWeights {
@@ -24,12 +29,11 @@ struct LayerNormWeights {
 
 inline constexpr float kLayerNormEps = 1e-5f;
 
-// y = x W^T + b, every row of x.
-template <typename In>
-void ApplyLinear(const Linear& layer, const Eigen::MatrixBase<In>& x, RowMatrix* y) {
+// y = x W^T + b, every row of x (see dense.h for why this is not Eigen's product).
+inline void ApplyLinear(const Linear& layer, const RowMatrix& x, RowMatrix* y) {
   y->resize(x.rows(), layer.out());
-  y->noalias() = x * layer.weight.transpose();
-  y->rowwise() += layer.bias;
+  DenseForward(x.data(), static_cast<int>(x.rows()), static_cast<int>(layer.in()), layer.weight_transposed.data(),
+               layer.bias.data(), static_cast<int>(layer.out()), y->data());
 }
 
 // Row-wise LayerNorm without affine parameters (biased variance, as torch).
@@ -54,10 +58,18 @@ inline void LayerNorm(const LayerNormWeights& w, const RowMatrix& x, RowMatrix* 
 inline float Gelu(float x) { return 0.5f * x * (1.0f + std::erf(x * 0.70710678118654752f)); }
 inline float Silu(float x) { return x / (1.0f + std::exp(-x)); }
 
+// Vectorized forms (Eigen's packet erf and exp): a scalar std::erf per element cost more
+// than the step's matrix products at batch 32. Eigen's float erf is accurate to a few ulp.
 template <typename M>
-void GeluInPlace(Eigen::MatrixBase<M>& m) { m.derived() = m.derived().unaryExpr([](float v) { return Gelu(v); }); }
+void GeluInPlace(Eigen::MatrixBase<M>& m) {
+  auto a = m.derived().array();
+  a = 0.5f * a * (1.0f + (a * 0.70710678118654752f).erf());
+}
 template <typename M>
-void SiluInPlace(Eigen::MatrixBase<M>& m) { m.derived() = m.derived().unaryExpr([](float v) { return Silu(v); }); }
+void SiluInPlace(Eigen::MatrixBase<M>& m) {
+  auto a = m.derived().array();
+  a = a / (1.0f + (-a).exp());
+}
 template <typename M>
 void ReluInPlace(Eigen::MatrixBase<M>& m) { m.derived() = m.derived().cwiseMax(0.0f); }
 

@@ -12,6 +12,7 @@ namespace predictor_internal {
 
 struct AttentionWeights {
   Linear q, k, v, o;
+  Linear qkv;  // q, k and v stacked (3C x C): one matrix product instead of three
 };
 
 struct ContextLayerWeights {
@@ -43,9 +44,10 @@ struct Weights {
 struct ContextData {
   RowMatrix tokens;                 // (T_c, C)
   RowVector instruction_cond;       // (C)
-  std::vector<RowMatrix> keys;      // per step layer, (T_c, C)
+  // Per step layer: keys transposed (C, T_c), so a head's logits are a row vector times a
+  // contiguous (d_head, T_c) block, and values (T_c, C).
+  std::vector<RowMatrix> keys_t;
   std::vector<RowMatrix> values;
-  std::vector<std::int32_t> scene_centers, gripper_centers;
 };
 
 namespace {
@@ -62,6 +64,7 @@ Linear LoadLinear(const SafetensorsFile& file, const std::string& name,
   Linear layer;
   layer.weight = Matrix(file, name + ".weight", shape[0], shape[1]);
   layer.bias = Matrix(file, name + ".bias", 1, shape[0]);
+  layer.Prepare();
   return layer;
 }
 
@@ -71,8 +74,15 @@ LayerNormWeights LoadNorm(const SafetensorsFile& file, const std::string& name, 
 
 AttentionWeights LoadAttention(const SafetensorsFile& file, const std::string& prefix,
                                const std::map<std::string, std::vector<std::int64_t>>& shapes) {
-  return {LoadLinear(file, prefix + ".q", shapes), LoadLinear(file, prefix + ".k", shapes),
-          LoadLinear(file, prefix + ".v", shapes), LoadLinear(file, prefix + ".o", shapes)};
+  AttentionWeights a{LoadLinear(file, prefix + ".q", shapes), LoadLinear(file, prefix + ".k", shapes),
+                     LoadLinear(file, prefix + ".v", shapes), LoadLinear(file, prefix + ".o", shapes), {}};
+  const Eigen::Index c = a.q.out();
+  a.qkv.weight.resize(3 * c, a.q.in());
+  a.qkv.weight << a.q.weight, a.k.weight, a.v.weight;
+  a.qkv.bias.resize(3 * c);
+  a.qkv.bias << a.q.bias, a.k.bias, a.v.bias;
+  a.qkv.Prepare();
+  return a;
 }
 
 std::string ShapeText(const std::vector<std::int64_t>& shape) {
@@ -81,22 +91,22 @@ std::string ShapeText(const std::vector<std::int64_t>& shape) {
   return text + "]";
 }
 
-// Multi-head self-attention of one request's tokens, rows [begin, begin + count) of q/k/v.
-void SelfAttention(const RowMatrix& q, const RowMatrix& k, const RowMatrix& v, Eigen::Index begin,
-                   Eigen::Index count, int heads, RowMatrix* out) {
-  const Eigen::Index c = q.cols();
+// Multi-head self-attention of one request's tokens, rows [begin, begin + count) of qkv
+// (columns: q | k | v, each C wide).
+void SelfAttention(const RowMatrix& qkv, Eigen::Index begin, Eigen::Index count, int heads, RowMatrix* out) {
+  const Eigen::Index c = qkv.cols() / 3;
   const Eigen::Index dh = c / heads;
   const float scale = 1.0f / std::sqrt(static_cast<float>(dh));
   RowMatrix logits(count, count);
   for (int h = 0; h < heads; ++h) {
-    const auto qh = q.block(begin, h * dh, count, dh);
-    const auto kh = k.block(begin, h * dh, count, dh);
+    const auto qh = qkv.block(begin, h * dh, count, dh);
+    const auto kh = qkv.block(begin, c + h * dh, count, dh);
     logits.noalias() = (qh * kh.transpose()) * scale;
     for (Eigen::Index r = 0; r < count; ++r) {
       auto row = logits.row(r);
       SoftmaxInPlace(row);
     }
-    out->block(begin, h * dh, count, dh).noalias() = logits * v.block(begin, h * dh, count, dh);
+    out->block(begin, h * dh, count, dh).noalias() = logits * qkv.block(begin, 2 * c + h * dh, count, dh);
   }
 }
 
@@ -110,12 +120,6 @@ namespace pi = predictor_internal;
 std::vector<float> EncodedObservation::Tokens() const {
   if (!data_) return {};
   return std::vector<float>(data_->tokens.data(), data_->tokens.data() + data_->tokens.size());
-}
-std::vector<std::int32_t> EncodedObservation::SceneCenters() const {
-  return data_ ? data_->scene_centers : std::vector<std::int32_t>{};
-}
-std::vector<std::int32_t> EncodedObservation::GripperCenters() const {
-  return data_ ? data_->gripper_centers : std::vector<std::int32_t>{};
 }
 
 NoisePredictor::NoisePredictor(PredictorConfig config, std::unique_ptr<pi::Weights> weights)
@@ -248,8 +252,6 @@ StatusOr<std::vector<EncodedObservation>> NoisePredictor::Encode(const std::vect
     centers.middleRows(g0 + cfg.scene_groups, cfg.gripper_groups) = gripper.centers;
     local.middleRows(g0 * k, scene.local.rows()) = scene.local;
     local.middleRows((g0 + cfg.scene_groups) * k, gripper.local.rows()) = gripper.local;
-    context->scene_centers = scene.center_indices;
-    context->gripper_centers = gripper.center_indices;
     contexts.push_back(std::move(context));
   }
 
@@ -282,14 +284,12 @@ StatusOr<std::vector<EncodedObservation>> NoisePredictor::Encode(const std::vect
     x.row(r * tc + groups_per_request) = instruction_tokens.row(r) + w.token_type.row(2);
   }
 
-  RowMatrix y, q, kk, v, attended, projected, f1, f2;
+  RowMatrix y, qkv, attended, projected, f1, f2;
   for (const pi::ContextLayerWeights& layer : w.context_layers) {
     pi::LayerNorm(layer.norm1, x, &y);
-    pi::ApplyLinear(layer.attn.q, y, &q);
-    pi::ApplyLinear(layer.attn.k, y, &kk);
-    pi::ApplyLinear(layer.attn.v, y, &v);
+    pi::ApplyLinear(layer.attn.qkv, y, &qkv);
     attended.resize(x.rows(), c);
-    for (Eigen::Index r = 0; r < b; ++r) pi::SelfAttention(q, kk, v, r * tc, tc, cfg.heads, &attended);
+    for (Eigen::Index r = 0; r < b; ++r) pi::SelfAttention(qkv, r * tc, tc, cfg.heads, &attended);
     pi::ApplyLinear(layer.attn.o, attended, &projected);
     x += projected;
     pi::LayerNorm(layer.norm2, x, &y);
@@ -316,7 +316,7 @@ StatusOr<std::vector<EncodedObservation>> NoisePredictor::Encode(const std::vect
     context.tokens = tokens.middleRows(r * tc, tc);
     context.instruction_cond = instruction_cond.row(r);
     for (std::size_t l = 0; l < keys.size(); ++l) {
-      context.keys.push_back(keys[l].middleRows(r * tc, tc));
+      context.keys_t.push_back(keys[l].middleRows(r * tc, tc).transpose());
       context.values.push_back(values[l].middleRows(r * tc, tc));
     }
     out[static_cast<std::size_t>(r)].data_ = contexts[static_cast<std::size_t>(r)];
@@ -367,8 +367,8 @@ Status NoisePredictor::Step(const std::vector<StepInput>& batch, std::vector<Ste
   pi::ApplyLinear(w.action_in, actions, &h);
   for (Eigen::Index row = 0; row < h.rows(); ++row) h.row(row) += w.action_index.row(row % n);
 
-  RowMatrix modulation, x(b * n, c), q, k, v, attended(b * n, c), projected, f1, f2;
-  Eigen::VectorXf logits(tc + n);
+  RowMatrix modulation, x(b * n, c), qkv, attended(b * n, c), projected, f1, f2;
+  RowVector logits(tc + n);
   const float scale = 1.0f / std::sqrt(static_cast<float>(dh));
   for (std::size_t l = 0; l < w.step_layers.size(); ++l) {
     const pi::StepLayerWeights& layer = w.step_layers[l];
@@ -382,25 +382,33 @@ Status NoisePredictor::Step(const std::vector<StepInput>& batch, std::vector<Ste
       }
     };
     modulate(h, 0);
-    pi::ApplyLinear(layer.attn.q, x, &q);
-    pi::ApplyLinear(layer.attn.k, x, &k);
-    pi::ApplyLinear(layer.attn.v, x, &v);
+    pi::ApplyLinear(layer.attn.qkv, x, &qkv);  // columns q | k | v
     // Each request's action tokens attend to its context and to its own action tokens.
     for (Eigen::Index r = 0; r < b; ++r) {
       const pi::ContextData& context = *batch[static_cast<std::size_t>(r)].context->data_;
-      const RowMatrix& kc = context.keys[l];
+      const RowMatrix& kc_t = context.keys_t[l];
       const RowMatrix& vc = context.values[l];
       for (Eigen::Index i = 0; i < n; ++i) {
         const Eigen::Index row = r * n + i;
         for (int hd = 0; hd < heads; ++hd) {
-          const auto qh = q.row(row).segment(hd * dh, dh);
-          logits.head(tc).noalias() = kc.middleCols(hd * dh, dh) * qh.transpose();
-          logits.tail(n).noalias() = k.block(r * n, hd * dh, n, dh) * qh.transpose();
-          logits *= scale;
+          // Logits against the context's keys and this request's own action tokens.
+          const float* qh = qkv.data() + row * qkv.cols() + hd * dh;
+          pi::QueryKeys(qh, static_cast<int>(dh), kc_t.data() + hd * dh * tc, static_cast<int>(tc),
+                        static_cast<int>(tc), scale, logits.data());
+          for (Eigen::Index j = 0; j < n; ++j) {
+            const float* kj = qkv.data() + (r * n + j) * qkv.cols() + c + hd * dh;
+            float dot = 0.0f;
+            for (Eigen::Index d = 0; d < dh; ++d) dot += qh[d] * kj[d];
+            logits[tc + j] = dot * scale;
+          }
           pi::SoftmaxInPlace(logits);
-          attended.row(row).segment(hd * dh, dh).noalias() =
-              logits.head(tc).transpose() * vc.middleCols(hd * dh, dh) +
-              logits.tail(n).transpose() * v.block(r * n, hd * dh, n, dh);
+          float* out = attended.data() + row * c + hd * dh;
+          pi::WeightValues(logits.data(), static_cast<int>(tc), vc.data() + hd * dh, static_cast<int>(c),
+                           static_cast<int>(dh), out);
+          for (Eigen::Index j = 0; j < n; ++j) {
+            const float* vj = qkv.data() + (r * n + j) * qkv.cols() + 2 * c + hd * dh;
+            for (Eigen::Index d = 0; d < dh; ++d) out[d] += logits[tc + j] * vj[d];
+          }
         }
       }
     }

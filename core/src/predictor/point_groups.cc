@@ -1,7 +1,6 @@
 #include "point_groups.h"
 
 #include <algorithm>
-#include <limits>
 #include <numeric>
 
 namespace adpro::predictor_internal {
@@ -34,29 +33,12 @@ std::vector<Eigen::Vector3f> NormalizeToWorkspace(const PointCloud& cloud, const
 PointGroups GroupPoints(const std::vector<Eigen::Vector3f>& points, int groups, int k, float local_scale) {
   const std::size_t n = points.size();
   PointGroups out;
-  out.center_indices.assign(static_cast<std::size_t>(groups), 0);
-  std::vector<float> distance(n, std::numeric_limits<float>::infinity());
-  std::size_t last = 0;
-  for (int g = 1; g < groups; ++g) {
-    std::size_t best = 0;
-    float best_distance = -1.0f;
-    for (std::size_t i = 0; i < n; ++i) {
-      distance[i] = std::min(distance[i], SquaredDistance(points[i], points[last]));
-      if (distance[i] > best_distance) {  // strict: the first maximum wins
-        best_distance = distance[i];
-        best = i;
-      }
-    }
-    last = best;
-    out.center_indices[static_cast<std::size_t>(g)] = static_cast<std::int32_t>(best);
-  }
-
   out.centers.resize(groups, 3);
   out.local.resize(static_cast<Eigen::Index>(groups) * k, 3);
   std::vector<std::int32_t> order(n);
   std::vector<float> d(n);
   for (int g = 0; g < groups; ++g) {
-    const Eigen::Vector3f& c = points[static_cast<std::size_t>(out.center_indices[static_cast<std::size_t>(g)])];
+    const Eigen::Vector3f& c = points[static_cast<std::size_t>(g)];
     for (int a = 0; a < 3; ++a) out.centers(g, a) = c[a];
     for (std::size_t i = 0; i < n; ++i) d[i] = SquaredDistance(c, points[i]);
     std::iota(order.begin(), order.end(), 0);

@@ -1,7 +1,11 @@
-// Point tokens' grouping: workspace normalization, farthest point sampling and k nearest
-// neighbours, bit-for-bit as train/adp/model.py computes them (float32, the same operation
+// Point tokens' grouping: workspace normalization and the k nearest neighbours of each
+// group center, bit-for-bit as train/adp/model.py computes them (float32, the same operation
 // order, no fused multiply-add: this file is compiled with -ffp-contract=off) so that the
 // same points are chosen on both sides.
+//
+// The centers are the cloud's first G points. The pipeline hands the predictor a seeded
+// random subsample, so these are a random, density-weighted choice: they land on the
+// objects, where farthest point sampling spread them over the empty table.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -13,7 +17,6 @@
 namespace adpro::predictor_internal {
 
 struct PointGroups {
-  std::vector<std::int32_t> center_indices;  // into the input cloud
   RowMatrix centers;  // (G, 3) normalized coordinates
   RowMatrix local;    // (G * k, 3): (neighbour - center) * local_scale, group-major
 };
@@ -21,8 +24,8 @@ struct PointGroups {
 // 2 (p - min) / (max - min) - 1 per axis, in float, not clamped.
 std::vector<Eigen::Vector3f> NormalizeToWorkspace(const PointCloud& cloud, const WorkspaceBounds& bounds);
 
-// FPS from index 0 (ties to the lowest index), then the k nearest points of each center
-// (ties to the lower index). Requires points.size() >= groups and >= k.
+// Centers = points[0, groups); then the k nearest points of each center (ties to the lower
+// index). Requires points.size() >= groups and >= k.
 PointGroups GroupPoints(const std::vector<Eigen::Vector3f>& points, int groups, int k, float local_scale);
 
 }  // namespace adpro::predictor_internal

@@ -60,8 +60,6 @@ class PredictorParityTest : public ::testing::Test {
     tokens_ = *golden->Floats("tokens");
     eps_ = *golden->Floats("eps");
     width_ = *golden->Floats("width");
-    scene_centers_ = *golden->Integers("scene_centers");
-    gripper_centers_ = *golden->Integers("gripper_centers");
   }
 
   // Encodes requests [first, first + count) in one batch and checks them against the golden.
@@ -80,14 +78,6 @@ class PredictorParityTest : public ::testing::Test {
     for (int i = 0; i < count; ++i) {
       const auto r = static_cast<std::size_t>(first + i);
       const auto& context = (*encoded)[static_cast<std::size_t>(i)];
-      const auto scene_centers = context.SceneCenters();
-      for (std::size_t g = 0; g < scene_centers.size(); ++g) {
-        ASSERT_EQ(scene_centers[g], scene_centers_[r * scene_centers.size() + g]) << "request " << r << " group " << g;
-      }
-      const auto gripper_centers = context.GripperCenters();
-      for (std::size_t g = 0; g < gripper_centers.size(); ++g) {
-        ASSERT_EQ(gripper_centers[g], gripper_centers_[r * gripper_centers.size() + g]);
-      }
       EXPECT_LE(MaxAbsDiff(context.Tokens(), tokens_.data() + r * token_values), 1e-4f) << "request " << r;
       steps.push_back({&context, actions_.data() + r * action_values, static_cast<int>(timesteps_[r])});
     }
@@ -107,7 +97,7 @@ class PredictorParityTest : public ::testing::Test {
   std::vector<PointCloud> scenes_, grippers_;
   std::vector<std::vector<float>> instructions_;
   std::vector<float> actions_, tokens_, eps_, width_;
-  std::vector<std::int64_t> timesteps_, scene_centers_, gripper_centers_;
+  std::vector<std::int64_t> timesteps_;
 };
 
 TEST_F(PredictorParityTest, BatchOfEightMatchesPyTorch) {

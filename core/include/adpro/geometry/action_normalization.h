@@ -4,6 +4,8 @@
 // that the diffusion, trained on [-1, 1], never sees them.
 #pragma once
 
+#include <array>
+
 #include <Eigen/Core>
 
 #include "adpro/geometry/pose.h"
@@ -25,5 +27,12 @@ Eigen::Vector3d NormalizePosition(const WorkspaceBounds& bounds, const Eigen::Ve
 Eigen::Vector3d DenormalizePosition(const WorkspaceBounds& bounds, const Eigen::Vector3d& normalized);
 // d p_norm / d p per axis: 2 / (max - min). Chains gradients through the normalization.
 Eigen::Vector3d NormalizationScale(const WorkspaceBounds& bounds);
+
+// The policy's 9-D action (3D Diffuser Actor): normalized position (3) followed by the 6-D
+// rotation (6).
+inline constexpr int kActionDim = 9;
+std::array<float, kActionDim> ActionFromPose(const WorkspaceBounds& bounds, const Pose& pose);
+// Fails (kInvalidArgument) when the 6-D part does not define a rotation.
+StatusOr<Pose> PoseFromAction(const WorkspaceBounds& bounds, const float* action);
 
 }  // namespace adpro

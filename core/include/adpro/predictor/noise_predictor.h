@@ -29,8 +29,9 @@ struct Weights;
 }  // namespace predictor_internal
 
 // One request's observation, world frame, meters. The predictor accepts any point count
-// >= the groups and group size; the pipeline subsamples to the config's scene_points and
-// gripper_points (the counts it was trained on).
+// >= the groups and group size; the pipeline hands it a seeded random subsample of the
+// config's scene_points and gripper_points (the counts it was trained on). The first
+// points of each cloud become the group centers, so the order must be random.
 struct Observation {
   const PointCloud* scene = nullptr;
   const PointCloud* gripper = nullptr;
@@ -43,9 +44,6 @@ class EncodedObservation {
   bool valid() const { return data_ != nullptr; }
   // Context tokens after the final norm, row-major (tokens x dim): for tests and tools.
   std::vector<float> Tokens() const;
-  // Indices of the farthest-point-sampled group centers, scene then gripper.
-  std::vector<std::int32_t> SceneCenters() const;
-  std::vector<std::int32_t> GripperCenters() const;
 
  private:
   friend class NoisePredictor;

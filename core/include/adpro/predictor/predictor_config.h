@@ -26,9 +26,9 @@ struct PredictorConfig {
   std::string architecture = "adp-reference-v1";
   int scene_points = 1024;   // points the model was trained on (the pipeline subsamples to it)
   int gripper_points = 256;
-  int scene_groups = 80;     // farthest-point-sampled group centers per cloud
+  int scene_groups = 64;     // group centers per cloud (its first points)
   int gripper_groups = 16;
-  int group_size = 16;       // nearest neighbours per group
+  int group_size = 32;       // nearest neighbours per group
   double local_scale = 10.0; // local offsets are scaled by this before the point MLP
   int dim = 128;             // token width C
   int heads = 4;
