@@ -13,7 +13,9 @@ add_library(adpro_core
   src/cloud/subsample.cc
   src/cloud/pcd_io.cc
   src/cloud/voxel_grid.cc
+  src/cloud/kdtree.cc
   src/diffusion/noise_schedule.cc
+  src/diffusion/chamfer_guidance.cc
   src/task/shapes.cc
   src/task/instruction.cc
   src/task/place_twin.cc)

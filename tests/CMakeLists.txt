@@ -79,7 +79,7 @@ target_compile_definitions(core_predictor_test PRIVATE
   ADPRO_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models/adp-reference/1")
 
 adpro_add_test(core_diffusion_test
-  SOURCES core/diffusion/noise_schedule_test.cc
+  SOURCES core/diffusion/noise_schedule_test.cc core/diffusion/chamfer_guidance_test.cc
   LIBS adpro::core)
 
 adpro_add_test(core_pipeline_test

@@ -2,7 +2,6 @@
 # headers speak adpro types only.
 add_library(adpro_registration
   point_spacing.cc
-  kdtree.cc
   radius_grid.cc
   features.cc
   feature_matching.cc

@@ -25,14 +25,14 @@ constexpr std::size_t kMstNeighbors = 10;
 class NeighborLists {
  public:
   struct Range {
-    const internal::Neighbor* first;
-    const internal::Neighbor* last;
-    const internal::Neighbor* begin() const { return first; }
-    const internal::Neighbor* end() const { return last; }
+    const Neighbor* first;
+    const Neighbor* last;
+    const Neighbor* begin() const { return first; }
+    const Neighbor* end() const { return last; }
   };
   NeighborLists(std::size_t n, std::size_t capacity) : capacity_(capacity), flat_(n * capacity), count_(n, 0) {}
   Range Of(std::size_t i) const { return {flat_.data() + i * capacity_, flat_.data() + i * capacity_ + count_[i]}; }
-  void Set(std::size_t i, const std::vector<internal::Neighbor>& found) {
+  void Set(std::size_t i, const std::vector<Neighbor>& found) {
     const std::size_t k = std::min(found.size(), capacity_);
     std::copy(found.begin(), found.begin() + static_cast<std::ptrdiff_t>(k), flat_.begin() + static_cast<std::ptrdiff_t>(i * capacity_));
     count_[i] = static_cast<std::uint32_t>(k);
@@ -40,7 +40,7 @@ class NeighborLists {
 
  private:
   std::size_t capacity_;
-  std::vector<internal::Neighbor> flat_;
+  std::vector<Neighbor> flat_;
   std::vector<std::uint32_t> count_;
 };
 constexpr float kPi = 3.14159265358979f;
@@ -126,7 +126,7 @@ void OrientNormalsConsistently(const PointCloud& cloud, const Eigen::Vector3f& c
     // Edges to the kMstNeighbors nearest valid neighbours inside the normal radius: enough
     // to connect the surface, and a fraction of the queue traffic of all of them.
     const auto push_edges = [&](std::uint32_t i) {
-      thread_local std::vector<internal::Neighbor> near;
+      thread_local std::vector<Neighbor> near;
       near.clear();
       for (const auto& nb : neighbors.Of(i)) {
         if (nb.squared_distance <= normal_r2 && nb.index != i && valid[nb.index]) near.push_back(nb);
@@ -220,7 +220,7 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
   out.valid.assign(n, 0);
   internal::ParallelFor(n, threads, [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) {
-      thread_local std::vector<internal::Neighbor> found;
+      thread_local std::vector<Neighbor> found;
       grid.Neighbors(cloud.points[i], options.max_feature_neighbors, &found);
       neighbors.Set(i, found);
       Eigen::Vector3d mean = Eigen::Vector3d::Zero();

@@ -4,7 +4,7 @@
 #include <vector>
 
 #include "adpro/cloud/subsample.h"
-#include "kdtree.h"
+#include "adpro/cloud/kdtree.h"
 
 namespace adpro {
 
@@ -12,7 +12,7 @@ CloudScale EstimateCloudScale(const PointCloud& cloud, std::size_t sample_size, 
   CloudScale scale;
   scale.diagonal_m = BoundingBoxDiagonal(cloud);
   if (cloud.size() < 2) return scale;
-  const internal::PointKdTree tree(cloud);
+  const PointKdTree tree(cloud);
   std::vector<double> distances;
   for (std::size_t i : RandomSubsampleIndices(cloud.size(), sample_size, seed)) {
     // k = 2: the first neighbour is the point itself.

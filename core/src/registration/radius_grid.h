@@ -12,7 +12,7 @@
 #include <Eigen/Core>
 
 #include "adpro/cloud/point_cloud.h"
-#include "kdtree.h"
+#include "adpro/cloud/kdtree.h"
 
 namespace adpro::internal {
 

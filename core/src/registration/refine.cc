@@ -10,7 +10,7 @@
 
 #include "adpro/cloud/subsample.h"
 #include "alignment_score.h"
-#include "kdtree.h"
+#include "adpro/cloud/kdtree.h"
 #include "parallel_for.h"
 
 namespace adpro {
@@ -115,7 +115,7 @@ Status RefineOptions::Validate() const {
 
 namespace internal {
 
-void ScoreWithTree(const PointCloud& source, const internal::PointKdTree& tree,
+void ScoreWithTree(const PointCloud& source, const PointKdTree& tree,
                    const Eigen::Matrix4d& target_T_source, double inlier_distance_m, double* fitness,
                    double* inlier_rmse_m) {
   *fitness = 0.0;
@@ -142,7 +142,7 @@ void ScoreWithTree(const PointCloud& source, const internal::PointKdTree& tree,
 void ScoreAlignment(const PointCloud& source, const PointCloud& target,
                     const Eigen::Matrix4d& target_T_source, double inlier_distance_m, double* fitness,
                     double* inlier_rmse_m) {
-  const internal::PointKdTree tree(target);
+  const PointKdTree tree(target);
   internal::ScoreWithTree(source, tree, target_T_source, inlier_distance_m, fitness, inlier_rmse_m);
 }
 
@@ -161,7 +161,7 @@ StatusOr<RefineResult> RefineAlignment(const PointCloud& source, const CloudFeat
     return FailedPrecondition("refine: target spacing is zero; no correspondence radius can be derived");
   }
 
-  const internal::PointKdTree tree(target.cloud);
+  const PointKdTree tree(target.cloud);
   const PointCloud residual_points =
       options.max_points > 0 ? RandomSubsample(source, options.max_points, options.seed) : source;
   Eigen::Quaterniond q(Eigen::Matrix3d(initial_target_T_source.topLeftCorner<3, 3>()));
@@ -191,7 +191,7 @@ StatusOr<RefineResult> RefineAlignment(const PointCloud& source, const CloudFeat
     const Eigen::Vector3f tf = t.cast<float>();
     std::size_t pairs = 0, planes = 0;
     for (const auto& s : residual_points.points) {
-      const internal::Neighbor nn = tree.Nearest1(rf * s + tf);
+      const Neighbor nn = tree.Nearest1(rf * s + tf);
       if (nn.squared_distance > radius2) continue;
       const std::uint32_t m = nn.index;
       const Eigen::Vector3d sd = s.cast<double>();

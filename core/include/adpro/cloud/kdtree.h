@@ -1,4 +1,4 @@
-// internal: a thin kd-tree over an adpro::PointCloud (nanoflann underneath), so that the
+// A thin kd-tree over an adpro::PointCloud (nanoflann underneath), so that the
 // algorithm files speak in adpro types only.
 // Thread-safety: const queries may run concurrently once constructed.
 #pragma once
@@ -11,7 +11,7 @@
 
 #include "adpro/cloud/point_cloud.h"
 
-namespace adpro::internal {
+namespace adpro {
 
 struct Neighbor {
   std::uint32_t index = 0;
@@ -34,4 +34,4 @@ class PointKdTree {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace adpro::internal
+}  // namespace adpro

@@ -1,11 +1,11 @@
-#include "kdtree.h"
+#include "adpro/cloud/kdtree.h"
 
 #include <algorithm>
 #include <limits>
 
 #include <nanoflann.hpp>
 
-namespace adpro::internal {
+namespace adpro {
 namespace {
 
 // nanoflann's dataset interface over an adpro cloud (the cloud must outlive the tree).
@@ -63,4 +63,4 @@ Neighbor PointKdTree::Nearest1(const Eigen::Vector3f& query) const {
   return {idx, d2};
 }
 
-}  // namespace adpro::internal
+}  // namespace adpro

@@ -1,0 +1,103 @@
+#include "adpro/diffusion/chamfer_guidance.h"
+
+#include <cmath>
+
+namespace adpro {
+
+Eigen::Matrix<double, 6, 1> Rotation6dGradient(const Eigen::Matrix<double, 6, 1>& a, const Eigen::Matrix3d& dl_dr) {
+  // Forward: x = a1/|a1|, u = x cross a2, z = u/|u|, y = z cross x, R = [x y z].
+  // Backward, with g_* = d L / d *, using a.(b x c) = b.(c x a) = c.(a x b):
+  //   <G1, d(z x x)> = <dz, x x G1> + <dx, G1 x z>
+  //   g_x = G0 + G1 x z,  g_z = G2 + x x G1
+  //   g_u = (I - z z^T) g_z / |u|
+  //   <g_u, d(x x a2)> = <dx, a2 x g_u> + <da2, g_u x x>
+  //   g_a1 = (I - x x^T)(g_x + a2 x g_u) / |a1|,  g_a2 = g_u x x
+  const Eigen::Vector3d a1 = a.head<3>();
+  const Eigen::Vector3d a2 = a.tail<3>();
+  const double n1 = a1.norm();
+  const Eigen::Vector3d x = a1 / n1;
+  const Eigen::Vector3d u = x.cross(a2);
+  const double nu = u.norm();
+  const Eigen::Vector3d z = u / nu;
+  const Eigen::Vector3d g0 = dl_dr.col(0), g1 = dl_dr.col(1), g2 = dl_dr.col(2);
+  Eigen::Vector3d gx = g0 + g1.cross(z);
+  const Eigen::Vector3d gz = g2 + x.cross(g1);
+  const Eigen::Vector3d gu = (gz - z * z.dot(gz)) / nu;
+  gx += a2.cross(gu);
+  Eigen::Matrix<double, 6, 1> out;
+  out.head<3>() = (gx - x * x.dot(gx)) / n1;
+  out.tail<3>() = gu.cross(x);
+  return out;
+}
+
+ChamferGuidance::ChamferGuidance(const PointCloud& gripper_world, const Pose& world_T_gripper_current,
+                                 const PointCloud& scene_world, const WorkspaceBounds& bounds,
+                                 const ChamferOptions& options)
+    : scene_(scene_world), bounds_(bounds), options_(options) {
+  const Pose gripper_T_world = world_T_gripper_current.Inverse();
+  gripper_local_.points.reserve(gripper_world.size());
+  for (const auto& p : gripper_world.points) {
+    gripper_local_.points.push_back(gripper_T_world.Apply(p.cast<double>()).cast<float>());
+  }
+  scene_tree_ = std::make_unique<PointKdTree>(scene_);
+}
+
+ChamferGuidance::~ChamferGuidance() = default;
+
+StatusOr<ChamferValue> ChamferGuidance::Evaluate(const float* action) const {
+  Rotation6d a6;
+  for (int k = 0; k < 6; ++k) a6[k] = action[3 + k];
+  auto rotation = RotationFromRotation6d(a6);
+  if (!rotation.ok()) return rotation.status();
+  const Eigen::Matrix3d r = *rotation;
+  // Unclamped affine map: the gradient must not vanish just outside the workspace.
+  const Eigen::Vector3d lo = bounds_.min_m, hi = bounds_.max_m;
+  const Eigen::Vector3d half_span = 0.5 * (hi - lo);
+  const Eigen::Vector3d t = lo + (Eigen::Vector3d(action[0], action[1], action[2]) + Eigen::Vector3d::Ones()).cwiseProduct(half_span);
+
+  const std::size_t n = gripper_local_.size();
+  std::vector<Eigen::Vector3d> moved(n);
+  std::vector<Eigen::Vector3d> g(n, Eigen::Vector3d::Zero());  // d loss / d x_i
+  ChamferValue value;
+  for (std::size_t i = 0; i < n; ++i) moved[i] = r * gripper_local_.points[i].cast<double>() + t;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Neighbor nn = scene_tree_->Nearest1(moved[i].cast<float>());
+    const Eigen::Vector3d diff = moved[i] - scene_.points[nn.index].cast<double>();
+    const double d2 = diff.squaredNorm();
+    if (options_.variant == ChamferVariant::kRobust) {
+      const double mu = options_.robust_mu_m2;
+      value.loss += mu * d2 / (mu + d2) / static_cast<double>(n);
+      const double w = mu * mu / ((mu + d2) * (mu + d2));
+      g[i] += 2.0 * w * diff / static_cast<double>(n);
+    } else {
+      value.loss += d2 / static_cast<double>(n);
+      g[i] += 2.0 * diff / static_cast<double>(n);
+    }
+  }
+  if (options_.variant == ChamferVariant::kSymmetric) {
+    PointCloud moved_cloud;
+    moved_cloud.points.reserve(n);
+    for (const auto& x : moved) moved_cloud.points.push_back(x.cast<float>());
+    const PointKdTree moved_tree(moved_cloud);
+    const double m = static_cast<double>(scene_.size());
+    for (const auto& q : scene_.points) {
+      const Neighbor nn = moved_tree.Nearest1(q);
+      const Eigen::Vector3d diff = moved[nn.index] - q.cast<double>();
+      value.loss += diff.squaredNorm() / m;
+      g[nn.index] += 2.0 * diff / m;
+    }
+  }
+  Eigen::Vector3d dl_dt = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d dl_dr = Eigen::Matrix3d::Zero();
+  for (std::size_t i = 0; i < n; ++i) {
+    dl_dt += g[i];
+    dl_dr += g[i] * gripper_local_.points[i].cast<double>().transpose();
+  }
+  value.gradient.head<3>() = dl_dt.cwiseProduct(half_span);  // d t / d p_norm = (max - min) / 2
+  Eigen::Matrix<double, 6, 1> a;
+  a << a6[0], a6[1], a6[2], a6[3], a6[4], a6[5];
+  value.gradient.tail<6>() = Rotation6dGradient(a, dl_dr);
+  return value;
+}
+
+}  // namespace adpro

@@ -1,0 +1,97 @@
+#include "adpro/diffusion/chamfer_guidance.h"
+
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "adpro/task/place_twin.h"
+
+namespace adpro {
+namespace {
+
+TEST(Rotation6dGradientTest, MatchesFiniteDifferencesOffTheOrthonormalPoint) {
+  std::mt19937_64 rng(4);
+  std::normal_distribution<double> normal;
+  for (int trial = 0; trial < 20; ++trial) {
+    Eigen::Matrix<double, 6, 1> a;
+    for (int k = 0; k < 6; ++k) a[k] = normal(rng);
+    Eigen::Matrix3d g;
+    for (int k = 0; k < 9; ++k) g(k / 3, k % 3) = normal(rng);
+    const auto loss = [&](const Eigen::Matrix<double, 6, 1>& v) {
+      Rotation6d r6;
+      for (int k = 0; k < 6; ++k) r6[k] = v[k];
+      return (g.array() * RotationFromRotation6d(r6)->array()).sum();  // <G, R(a)>
+    };
+    const auto analytic = Rotation6dGradient(a, g);
+    for (int k = 0; k < 6; ++k) {
+      Eigen::Matrix<double, 6, 1> plus = a, minus = a;
+      plus[k] += 1e-6;
+      minus[k] -= 1e-6;
+      EXPECT_NEAR(analytic[k], (loss(plus) - loss(minus)) / 2e-6, 1e-6) << "trial " << trial << " k " << k;
+    }
+  }
+}
+
+class ChamferGuidanceTest : public ::testing::TestWithParam<ChamferVariant> {};
+
+TEST_P(ChamferGuidanceTest, GradientMatchesFiniteDifferences) {
+  auto episode = task::GeneratePlaceTwin({}, 7);
+  ASSERT_TRUE(episode.ok());
+  const WorkspaceBounds bounds = task::PlaceTwinWorkspace();
+  ChamferOptions options;
+  options.variant = GetParam();
+  const ChamferGuidance guidance(episode->gripper, episode->world_T_gripper_current, episode->scene, bounds, options);
+  // A candidate near the target, off by a little (nearest neighbours stay put under the
+  // finite-difference step almost everywhere).
+  Pose candidate = episode->world_T_gripper_target;
+  candidate.position += Vector3(0.006, -0.004, 0.003);
+  candidate.orientation = Quaternion(candidate.Rotation() * Eigen::AngleAxisd(0.05, Eigen::Vector3d(1, 2, 3).normalized()));
+  auto base = ActionFromPose(bounds, candidate);
+  base[4] *= 1.1f;  // off the orthonormal point as a sampler's a0_hat is
+  auto value = guidance.Evaluate(base.data());
+  ASSERT_TRUE(value.ok());
+  EXPECT_GT(value->loss, 0);
+  for (int k = 0; k < 9; ++k) {
+    const float h = 2e-4f;
+    auto plus = base, minus = base;
+    plus[static_cast<std::size_t>(k)] += h;
+    minus[static_cast<std::size_t>(k)] -= h;
+    const double numeric = (guidance.Evaluate(plus.data())->loss - guidance.Evaluate(minus.data())->loss) /
+                           (static_cast<double>(plus[static_cast<std::size_t>(k)]) - minus[static_cast<std::size_t>(k)]);
+    EXPECT_NEAR(value->gradient[k], numeric, 0.03 * std::abs(numeric) + 2e-6) << "component " << k;
+  }
+}
+
+TEST_P(ChamferGuidanceTest, DescentMovesTowardsTheTarget) {
+  // The symmetric variant also pulls the gripper towards every other object and the table
+  // (the scene holds far more than the gripper), so it does not point at the twin: that is
+  // why gripper -> scene is the default.
+  if (GetParam() == ChamferVariant::kSymmetric) GTEST_SKIP() << "not expected for the symmetric variant";
+  auto episode = task::GeneratePlaceTwin({}, 11);
+  ASSERT_TRUE(episode.ok());
+  const WorkspaceBounds bounds = task::PlaceTwinWorkspace();
+  ChamferOptions options;
+  options.variant = GetParam();
+  const ChamferGuidance guidance(episode->gripper, episode->world_T_gripper_current, episode->scene, bounds, options);
+  Pose off = episode->world_T_gripper_target;
+  off.position += Vector3(0.015, 0.01, 0.0);
+  auto action = ActionFromPose(bounds, off);
+  const double start = guidance.Evaluate(action.data())->loss;
+  // Gradient descent with a fixed small step lowers the loss and moves towards the target.
+  for (int i = 0; i < 50; ++i) {
+    const auto v = guidance.Evaluate(action.data());
+    const double norm = v->gradient.norm();
+    for (int k = 0; k < 9; ++k) action[static_cast<std::size_t>(k)] -= static_cast<float>(0.002 * v->gradient[k] / norm);
+  }
+  EXPECT_LT(guidance.Evaluate(action.data())->loss, start);
+  const Pose after = *PoseFromAction(bounds, action.data());
+  EXPECT_LT((Eigen::Vector3d(after.position) - Eigen::Vector3d(episode->world_T_gripper_target.position)).norm(),
+            (Eigen::Vector3d(off.position) - Eigen::Vector3d(episode->world_T_gripper_target.position)).norm());
+}
+
+INSTANTIATE_TEST_SUITE_P(Variants, ChamferGuidanceTest,
+                         ::testing::Values(ChamferVariant::kGripperToScene, ChamferVariant::kSymmetric,
+                                           ChamferVariant::kRobust));
+
+}  // namespace
+}  // namespace adpro
