@@ -1,25 +1,80 @@
-// adpro-eval: runs the policy on place-twin episodes and reports placement success and
-// errors (benchmark B3; this version covers the vanilla samplers).
+// adpro-eval: benchmark B3 (../shared/BENCHMARKS.md) — the policy on place-twin episodes,
+// one configuration after another on the same episodes, each request run alone (batch 1)
+// so that its time is the latency a robot would see.
 //
-//   adpro-eval --split test --episodes 500 --copies 1 --sampler ddpm --steps 100
+//   adpro-eval --split test --episodes 500 --copies 1,2
+//       --configs ddpm100,ddim10,ddim25,adp10,adp10-noinc --out docs/benchmarks/policy
+//
+// Configuration names: ddpm<N>, ddim<N> (vanilla, from pure noise), adp<N> (INC + OG +
+// SGC on DDPM) with optional suffixes -noinc, -noog, -nosgc, -paper, -dsg (the guided step),
+// and "registration" (the registered pose itself, no diffusion).
+// Tune on --split validation; report on test.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
+#include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "adpro/cloud/subsample.h"
-#include "adpro/geometry/action_normalization.h"
-#include "adpro/pipeline/denoise_job.h"
+#include "adpro/pipeline/policy.h"
 #include "adpro/predictor/noise_predictor.h"
 #include "adpro/task/place_twin.h"
 
 namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Configuration {
+  std::string name;
+  adpro::PolicyOptions options;
+  bool registration_only = false;
+};
+
+adpro::StatusOr<Configuration> ParseConfiguration(const std::string& name, const adpro::PolicyOptions& base) {
+  Configuration c{name, base};
+  std::vector<std::string> parts;
+  std::stringstream stream(name);
+  for (std::string part; std::getline(stream, part, '-');) parts.push_back(part);
+  const std::string head = parts.empty() ? "" : parts[0];
+  const std::vector<std::string> suffixes(parts.size() > 1 ? parts.begin() + 1 : parts.end(), parts.end());
+  std::size_t digits = 0;
+  while (digits < head.size() && !std::isdigit(static_cast<unsigned char>(head[digits]))) ++digits;
+  const std::string kind = head.substr(0, digits);
+  if (digits == head.size() && kind != "registration") {
+    return adpro::InvalidArgument("configuration '" + name + "': no step count");
+  }
+  if (digits < head.size()) c.options.sampler.steps = std::stoi(head.substr(digits));
+  if (kind == "ddpm" || kind == "ddim") {
+    c.options.sampler.sampler = kind == "ddpm" ? adpro::SamplerKind::kDdpm : adpro::SamplerKind::kDdim;
+    c.options.use_inc = c.options.use_og = c.options.use_sgc = false;
+  } else if (kind == "adp") {
+    c.options.sampler.sampler = adpro::SamplerKind::kDdpm;
+  } else if (kind == "registration") {
+    // The registered pose itself as the action, no diffusion: what INC starts from.
+    c.options.sampler.steps = 1;
+    c.options.use_og = c.options.use_sgc = false;
+    c.registration_only = true;
+  } else {
+    return adpro::InvalidArgument("configuration '" + name + "': unknown kind '" + kind + "' (ddpm, ddim, adp)");
+  }
+  for (const std::string& s : suffixes) {
+    if (kind != "adp") return adpro::InvalidArgument("configuration '" + name + "': suffixes apply to adp only");
+    if (s == "noinc") c.options.use_inc = false;
+    else if (s == "noog") c.options.use_og = false;
+    else if (s == "nosgc") c.options.use_sgc = false;
+    else if (s == "paper") c.options.guidance.step = adpro::GuidanceStep::kPaper;
+    else if (s == "dsg") c.options.guidance.step = adpro::GuidanceStep::kDsg;
+    else return adpro::InvalidArgument("configuration '" + name + "': unknown suffix '" + s + "'");
+  }
+  return c;
+}
 
 double Median(std::vector<double> v) {
   if (v.empty()) return NAN;
@@ -28,37 +83,73 @@ double Median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+// Wilson score interval for a binomial proportion at 95%.
+std::pair<double, double> Wilson(int successes, int n) {
+  if (n == 0) return {0, 0};
+  const double z = 1.959963984540054, p = static_cast<double>(successes) / n;
+  const double denom = 1 + z * z / n;
+  const double center = (p + z * z / (2.0 * n)) / denom;
+  const double half = z * std::sqrt(p * (1 - p) / n + z * z / (4.0 * n * n)) / denom;
+  return {std::max(0.0, center - half), std::min(1.0, center + half)};
+}
+
+double Ms(Clock::time_point since) { return std::chrono::duration<double, std::milli>(Clock::now() - since).count(); }
+
+struct Outcome {
+  std::string config;
+  int copies = 1;
+  std::uint64_t seed = 0;
+  double position_error_m = 0, rotation_error_deg = 0, time_ms = 0;
+  bool success = false, inc_used = false;
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Evaluate the policy on place-twin episodes"};
+  CLI::App app{"Benchmark B3: the policy on place-twin episodes"};
   std::string model_dir = ADPRO_DEFAULT_MODEL_DIR;
   std::string split_name = "test";
   int episodes = 100;
   std::uint64_t first = 0;
-  int copies = 1;
-  std::string sampler = "ddpm";
-  int steps = 100;
-  double eta = 0.0;
-  int batch = 64;
-  std::string csv_path, json_path;
+  std::vector<int> copies_list = {1};
+  std::vector<std::string> config_names = {"ddpm100", "ddim10", "ddim25", "adp10"};
+  std::string out_dir;
+  adpro::PolicyOptions base;
+  std::string chamfer = "gripper-to-scene";
   app.add_option("--model", model_dir, "model version folder")->capture_default_str();
   app.add_option("--split", split_name, "train, validation or test")->capture_default_str();
-  app.add_option("--episodes", episodes, "episodes to run")->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--episodes", episodes, "episodes per configuration and copies")->capture_default_str()
+      ->check(CLI::PositiveNumber);
   app.add_option("--first", first, "index of the first episode in the split")->capture_default_str();
-  app.add_option("--copies", copies, "twins in the scene (1 or 2)")->capture_default_str()->check(CLI::Range(1, 2));
-  app.add_option("--sampler", sampler, "ddpm or ddim")->capture_default_str()->check(CLI::IsMember({"ddpm", "ddim"}));
-  app.add_option("--steps", steps, "denoising steps")->capture_default_str()->check(CLI::PositiveNumber);
-  app.add_option("--eta", eta, "DDIM eta")->capture_default_str();
-  app.add_option("--batch", batch, "episodes denoised together")->capture_default_str()->check(CLI::PositiveNumber);
-  app.add_option("--csv", csv_path, "per-episode results as CSV");
-  app.add_option("--json", json_path, "summary as JSON");
+  app.add_option("--copies", copies_list, "twins in the scene: 1, 2 or both")->capture_default_str()->delimiter(',');
+  app.add_option("--configs", config_names, "configurations (see the header of eval_main.cc)")
+      ->capture_default_str()->delimiter(',');
+  app.add_option("--inc-start", base.inc_start_step, "INC: start step M (of T)")->capture_default_str();
+  app.add_option("--inc-min-fitness", base.inc_min_fitness, "INC: registration fitness below which to start from noise")
+      ->capture_default_str();
+  app.add_option("--guidance-rate", base.guidance.guidance_rate, "DSG guidance rate")->capture_default_str();
+  app.add_option("--step-size", base.guidance.step_size, "guided step without SGC")->capture_default_str();
+  app.add_option("--chamfer", chamfer, "gripper-to-scene, symmetric or robust")->capture_default_str()
+      ->check(CLI::IsMember({"gripper-to-scene", "symmetric", "robust"}));
+  app.add_option("--out", out_dir, "folder for results.csv, results.md and results.json");
   CLI11_PARSE(app, argc, argv);
+  base.chamfer.variant = chamfer == "symmetric" ? adpro::ChamferVariant::kSymmetric
+                         : chamfer == "robust"  ? adpro::ChamferVariant::kRobust
+                                                : adpro::ChamferVariant::kGripperToScene;
 
   auto split = adpro::task::ParseSplit(split_name);
   if (!split.ok()) {
     std::fprintf(stderr, "adpro-eval: --split: %s\n", split.status().message().c_str());
     return 2;
+  }
+  std::vector<Configuration> configs;
+  for (const std::string& name : config_names) {
+    auto c = ParseConfiguration(name, base);
+    if (!c.ok()) {
+      std::fprintf(stderr, "adpro-eval: --configs: %s\n", c.status().message().c_str());
+      return 2;
+    }
+    configs.push_back(*c);
   }
   auto loaded = adpro::NoisePredictor::Load(model_dir);
   if (!loaded.ok()) {
@@ -73,101 +164,130 @@ int main(int argc, char** argv) {
   schedule_options.beta_start = cfg.schedule.beta_start;
   schedule_options.beta_end = cfg.schedule.beta_end;
   schedule_options.clip_sample = cfg.schedule.clip_sample;
-  auto schedule = adpro::NoiseSchedule::Create(schedule_options);
-  if (!schedule.ok()) {
-    std::fprintf(stderr, "adpro-eval: %s\n", schedule.status().ToString().c_str());
-    return 1;
+  const adpro::NoiseSchedule schedule = *adpro::NoiseSchedule::Create(schedule_options);
+  for (const Configuration& c : configs) {
+    if (auto s = c.options.Validate(schedule.steps()); !s.ok()) {
+      std::fprintf(stderr, "adpro-eval: configuration %s: %s\n", c.name.c_str(), s.message().c_str());
+      return 2;
+    }
   }
-  adpro::SamplerOptions sampler_options;
-  sampler_options.sampler = sampler == "ddpm" ? adpro::SamplerKind::kDdpm : adpro::SamplerKind::kDdim;
-  sampler_options.steps = steps;
-  sampler_options.ddim_eta = eta;
-  if (auto s = sampler_options.Validate(schedule->steps()); !s.ok()) {
-    std::fprintf(stderr, "adpro-eval: %s\n", s.message().c_str());
-    return 2;
-  }
+  const bool any_inc = std::any_of(configs.begin(), configs.end(), [](const Configuration& c) { return c.options.use_inc; });
 
-  std::ofstream csv;
-  if (!csv_path.empty()) {
-    csv.open(csv_path);
-    csv << "seed,copies,position_error_m,rotation_error_deg,success,time_ms\n";
-  }
-  std::vector<double> position_errors, rotation_errors, times_ms;
-  int successes = 0;
+  std::vector<Outcome> outcomes;
   const adpro::task::SeedRange range = adpro::task::SplitSeeds(*split);
-  adpro::task::PlaceTwinOptions task_options;
-  task_options.copies = copies;
-  for (int begin = 0; begin < episodes; begin += batch) {
-    const int count = std::min(batch, episodes - begin);
-    std::vector<adpro::task::Episode> batch_episodes;
-    std::vector<adpro::PointCloud> scenes, grippers;
-    for (int i = 0; i < count; ++i) {
-      auto e = adpro::task::GeneratePlaceTwin(task_options, range.begin + first + static_cast<std::uint64_t>(begin + i));
-      if (!e.ok()) {
-        std::fprintf(stderr, "adpro-eval: %s\n", e.status().ToString().c_str());
+  const int total = episodes * static_cast<int>(copies_list.size());
+  int done = 0;
+  const auto started = Clock::now();
+  adpro::FeatureCache cache;
+  for (const int copies : copies_list) {
+    adpro::task::PlaceTwinOptions task_options;
+    task_options.copies = copies;
+    for (int e = 0; e < episodes; ++e) {
+      auto episode = adpro::task::GeneratePlaceTwin(task_options, range.begin + first + static_cast<std::uint64_t>(e));
+      if (!episode.ok()) {
+        std::fprintf(stderr, "adpro-eval: %s\n", episode.status().ToString().c_str());
         return 1;
       }
-      scenes.push_back(adpro::RandomSubsample(e->scene, static_cast<std::size_t>(cfg.scene_points), e->seed * 2 + 1));
-      grippers.push_back(adpro::RandomSubsample(e->gripper, static_cast<std::size_t>(cfg.gripper_points), e->seed * 2 + 2));
-      batch_episodes.push_back(std::move(*e));
-    }
-    const auto start = std::chrono::steady_clock::now();
-    std::vector<adpro::Observation> observations;
-    for (int i = 0; i < count; ++i) {
-      observations.push_back({&scenes[static_cast<std::size_t>(i)], &grippers[static_cast<std::size_t>(i)],
-                              &batch_episodes[static_cast<std::size_t>(i)].instruction});
-    }
-    auto contexts = model.Encode(observations);
-    if (!contexts.ok()) {
-      std::fprintf(stderr, "adpro-eval: %s\n", contexts.status().ToString().c_str());
-      return 1;
-    }
-    std::vector<adpro::DenoiseJob> jobs;
-    jobs.reserve(static_cast<std::size_t>(count));
-    for (int i = 0; i < count; ++i) {
-      std::mt19937_64 rng(batch_episodes[static_cast<std::size_t>(i)].seed + 0x5eed);
-      auto x = adpro::GaussianNoise(static_cast<std::size_t>(cfg.horizon * cfg.action_dim), rng);
-      jobs.emplace_back(&*schedule, sampler_options, (*contexts)[static_cast<std::size_t>(i)], std::move(x), rng());
-    }
-    std::vector<adpro::DenoiseJob*> pointers;
-    for (auto& j : jobs) pointers.push_back(&j);
-    if (auto s = adpro::RunToCompletion(model, pointers); !s.ok()) {
-      std::fprintf(stderr, "adpro-eval: %s\n", s.ToString().c_str());
-      return 1;
-    }
-    const double elapsed_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count() / count;
-    for (int i = 0; i < count; ++i) {
-      const adpro::task::Episode& e = batch_episodes[static_cast<std::size_t>(i)];
-      // The first action of the horizon is the place pose.
-      auto pose = adpro::PoseFromAction(cfg.workspace, jobs[static_cast<std::size_t>(i)].sample().data());
-      adpro::task::PlacementResult result;
-      if (pose.ok()) {
-        result = adpro::task::EvaluatePlacement(e, *pose);
-      } else {
-        result.position_error_m = INFINITY;
-        result.rotation_error_rad = M_PI;
+      adpro::PolicyInput input{episode->gripper, episode->scene, episode->instruction,
+                               episode->world_T_gripper_current, episode->gripper_width_current_m};
+      const std::uint64_t seed = episode->seed + 1;
+      // One registration per episode, shared by the configurations; its time is charged to
+      // every configuration that uses INC.
+      adpro::StatusOr<adpro::RegistrationResult> registration = adpro::Status(adpro::StatusCode::kInternal, "not run");
+      double registration_ms = 0;
+      if (any_inc) {
+        adpro::RegistrationOptions r = base.registration;
+        r.seed = seed;
+        const auto t0 = Clock::now();
+        registration = adpro::RegisterClouds(input.gripper, input.scene, r, &cache);
+        registration_ms = Ms(t0);
       }
-      position_errors.push_back(result.position_error_m);
-      rotation_errors.push_back(result.rotation_error_rad * 180 / M_PI);
-      times_ms.push_back(elapsed_ms);
-      successes += result.success;
-      if (csv.is_open()) {
-        csv << e.seed << "," << e.copies << "," << result.position_error_m << ","
-            << result.rotation_error_rad * 180 / M_PI << "," << result.success << "," << elapsed_ms << "\n";
+      for (const Configuration& c : configs) {
+        adpro::PolicyOptions options = c.options;
+        options.seed = seed;
+        const auto t0 = Clock::now();
+        auto prepared = adpro::PrepareRequest(input, options, cfg, schedule, nullptr, &registration);
+        if (!prepared.ok()) {
+          std::fprintf(stderr, "adpro-eval: %s\n", prepared.status().ToString().c_str());
+          return 1;
+        }
+        auto contexts = model.Encode({{&prepared->scene_input, &prepared->gripper_input, &prepared->instruction}});
+        if (!contexts.ok()) return 1;
+        adpro::DenoiseJob job = adpro::MakeJob(*prepared, schedule, (*contexts)[0], seed * 7 + 3);
+        if (auto s = adpro::RunToCompletion(model, {&job}); !s.ok()) return 1;
+        auto actions = adpro::FinishRequest(job, cfg);
+        if (c.registration_only) {
+          adpro::PolicyAction registered;
+          registered.world_T_gripper =
+              registration.ok() ? adpro::Pose::FromMatrix(registration->target_T_source) * input.world_T_gripper_current
+                                : input.world_T_gripper_current;
+          actions = std::vector<adpro::PolicyAction>{registered};
+        }
+        const double elapsed = Ms(t0) + (options.use_inc ? registration_ms : 0.0);
+        Outcome o{c.name, copies, episode->seed, INFINITY, 180, elapsed, false, prepared->inc_used};
+        if (actions.ok()) {
+          const auto r = adpro::task::EvaluatePlacement(*episode, (*actions)[0].world_T_gripper);
+          o.position_error_m = r.position_error_m;
+          o.rotation_error_deg = r.rotation_error_rad * 180 / M_PI;
+          o.success = r.success;
+        }
+        outcomes.push_back(o);
       }
+      ++done;
+      const int width = 30, filled = done * width / total;
+      std::fprintf(stderr, "\r[%s%s] %d/%d episodes, %.0f s", std::string(static_cast<std::size_t>(filled), '#').c_str(),
+                   std::string(static_cast<std::size_t>(width - filled), '.').c_str(), done, total,
+                   Ms(started) / 1000);
     }
-    std::fprintf(stderr, "\radpro-eval: %d/%d episodes", begin + count, episodes);
   }
   std::fprintf(stderr, "\n");
-  const nlohmann::json summary = {
-      {"model", model_dir}, {"split", split_name}, {"copies", copies}, {"episodes", episodes},
-      {"sampler", sampler}, {"steps", steps},
-      {"median_position_error_m", Median(position_errors)},
-      {"median_rotation_error_deg", Median(rotation_errors)},
-      {"success_rate", static_cast<double>(successes) / episodes},
-      {"median_time_per_action_ms", Median(times_ms)}};
-  std::printf("%s\n", summary.dump(2).c_str());
-  if (!json_path.empty()) std::ofstream(json_path) << summary.dump(2) << "\n";
+
+  // Summary per (copies, configuration).
+  nlohmann::json rows = nlohmann::json::array();
+  std::ostringstream md;
+  md << "| copies | configuration | success | 95% interval | median position error | median rotation error | "
+        "median time per action | INC used |\n|---|---|---|---|---|---|---|---|\n";
+  for (const int copies : copies_list) {
+    for (const Configuration& c : configs) {
+      std::vector<double> pos, rot, time;
+      int successes = 0, n = 0, inc = 0;
+      for (const Outcome& o : outcomes) {
+        if (o.copies != copies || o.config != c.name) continue;
+        pos.push_back(o.position_error_m);
+        rot.push_back(o.rotation_error_deg);
+        time.push_back(o.time_ms);
+        successes += o.success;
+        inc += o.inc_used;
+        ++n;
+      }
+      const auto [lo, hi] = Wilson(successes, n);
+      char line[512];
+      std::snprintf(line, sizeof(line), "| %d | %s | %.1f%% | %.1f-%.1f%% | %.2f cm | %.1f deg | %.1f ms | %.0f%% |\n",
+                    copies, c.name.c_str(), 100.0 * successes / n, 100 * lo, 100 * hi, 100 * Median(pos), Median(rot),
+                    Median(time), 100.0 * inc / n);
+      md << line;
+      rows.push_back({{"copies", copies}, {"config", c.name}, {"steps", c.options.sampler.steps},
+                      {"episodes", n}, {"success", static_cast<double>(successes) / n}, {"success_low", lo},
+                      {"success_high", hi}, {"median_position_error_m", Median(pos)},
+                      {"median_rotation_error_deg", Median(rot)}, {"median_time_ms", Median(time)},
+                      {"inc_used", static_cast<double>(inc) / n}});
+    }
+  }
+  std::printf("%s", md.str().c_str());
+  if (!out_dir.empty()) {
+    std::filesystem::create_directories(out_dir);
+    std::ofstream csv(std::filesystem::path(out_dir) / "results.csv");
+    csv << "config,copies,seed,position_error_m,rotation_error_deg,success,inc_used,time_ms\n";
+    for (const Outcome& o : outcomes) {
+      csv << o.config << "," << o.copies << "," << o.seed << "," << o.position_error_m << "," << o.rotation_error_deg
+          << "," << o.success << "," << o.inc_used << "," << o.time_ms << "\n";
+    }
+    std::ofstream(std::filesystem::path(out_dir) / "results.md") << md.str();
+    nlohmann::json settings = {{"model", model_dir}, {"split", split_name}, {"first", first}, {"episodes", episodes},
+                               {"inc_start", base.inc_start_step}, {"inc_min_fitness", base.inc_min_fitness},
+                               {"guidance_rate", base.guidance.guidance_rate}, {"step_size", base.guidance.step_size},
+                               {"chamfer", chamfer}};
+    std::ofstream(std::filesystem::path(out_dir) / "results.json") << nlohmann::json{{"settings", settings}, {"rows", rows}}.dump(2) << "\n";
+  }
   return 0;
 }

@@ -26,11 +26,10 @@ from adp import safetensors_io  # noqa: E402
 from adp.schedule import DdpmSchedule  # noqa: E402
 
 
-def precompute_groups(model, points, count, chunk=512):
+def precompute_groups(model, points, count, k, chunk=256):
     """kNN grouping of every episode, once (no augmentation, so it never changes).
     torch.topk instead of the reference's stable argsort: the same set barring exact ties."""
     centers, local = [], []
-    k = model.config["group_size"]
     with torch.no_grad():
         for start in range(0, points.shape[0], chunk):
             p = model_lib.normalize_points(points[start:start + chunk], model.workspace_min, model.workspace_max)
@@ -139,10 +138,11 @@ def main():
     config = model_lib.default_config()
     model = model_lib.NoisePredictor(config, workspace["min"], workspace["max"])
     print(f"parameters: {sum(p.numel() for p in model.parameters())}", flush=True)
-    train_groups = (precompute_groups(model, train["scene"], config["scene_groups"]),
-                    precompute_groups(model, train["gripper"], config["gripper_groups"]))
-    val_groups = (precompute_groups(model, val["scene"], config["scene_groups"]),
-                  precompute_groups(model, val["gripper"], config["gripper_groups"]))
+    groups = lambda data: (
+        precompute_groups(model, data["scene"], config["scene_groups"], config["scene_group_size"]),
+        precompute_groups(model, data["gripper"], config["gripper_groups"], config["gripper_group_size"]))
+    train_groups = groups(train)
+    val_groups = groups(val)
     print(f"loaded {train['scene'].shape[0]} train / {val['scene'].shape[0]} validation episodes "
           f"and grouped them in {time.time() - started:.0f} s", flush=True)
     train_action = data_lib.target_action(train, workspace["min"], workspace["max"])

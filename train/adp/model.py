@@ -21,7 +21,7 @@ def default_config():
     return {
         "architecture": "adp-reference-v1",
         "scene_points": 1024, "gripper_points": 256,
-        "scene_groups": 64, "gripper_groups": 16, "group_size": 32, "local_scale": 10.0,
+        "scene_groups": 32, "scene_group_size": 128, "gripper_groups": 8, "gripper_group_size": 64, "local_scale": 10.0,
         "dim": 128, "heads": 4, "ffn_dim": 256, "context_layers": 2, "step_layers": 3,
         "point_hidden": 32, "point_dim": 64, "instruction_dim": 512, "horizon": 1, "action_dim": 9,
         "width_scale_m": 0.2,
@@ -159,16 +159,18 @@ class NoisePredictor(nn.Module):
         self.width_head = nn.Linear(c, 1)
 
     # ---- encode -----------------------------------------------------------------------
-    def groups(self, points, count):
+    def groups(self, points, count, size):
         """World points (B,N,3) -> normalized group centers (B,G,3) and scaled local offsets
         (B,G,k,3). The centers are the first G points: the input is a seeded random
         subsample, so they are a random, density-weighted choice that lands on the objects
-        (farthest point sampling spread them over the empty table instead). Depends only on
-        the observation; training precomputes it once."""
+        (farthest point sampling spread them over the empty table instead). Groups are large
+        (128 of 1024 scene points: about half an object) so that a token sees enough of a
+        shape to tell it from the others. Depends only on the observation; training
+        precomputes it once."""
         cfg = self.config
         p = normalize_points(points, self.workspace_min, self.workspace_max)
         centers_idx = torch.arange(count).unsqueeze(0).expand(p.shape[0], -1)
-        centers, neighbours = group_points(p, centers_idx, cfg["group_size"])
+        centers, neighbours = group_points(p, centers_idx, size)
         return centers, (neighbours - centers.unsqueeze(2)) * cfg["local_scale"]
 
     def group_tokens(self, centers, local, type_index):
@@ -182,8 +184,8 @@ class NoisePredictor(nn.Module):
         Returns dict: tokens (B,T_c,C) after the final norm, instruction_cond (B,C), and the
         per-step-layer keys/values."""
         cfg = self.config
-        return self.encode_groups(self.groups(scene, cfg["scene_groups"]),
-                                  self.groups(gripper, cfg["gripper_groups"]), instruction)
+        return self.encode_groups(self.groups(scene, cfg["scene_groups"], cfg["scene_group_size"]),
+                                  self.groups(gripper, cfg["gripper_groups"], cfg["gripper_group_size"]), instruction)
 
     def encode_groups(self, scene_groups, gripper_groups, instruction):
         x = torch.cat([

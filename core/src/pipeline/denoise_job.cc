@@ -1,6 +1,7 @@
 #include "adpro/pipeline/denoise_job.h"
 
 #include <algorithm>
+#include <cmath>
 #include <string>
 
 namespace adpro {
@@ -39,6 +40,17 @@ DenoiseJob::DenoiseJob(const NoiseSchedule* schedule, const SamplerOptions& opti
       x_(std::move(x_start)),
       rng_(seed) {}
 
+Status GuidanceOptions::Validate() const {
+  if (!(guidance_rate >= 0.0 && guidance_rate <= 1.0)) return InvalidArgument("guidance_rate must be in [0, 1]");
+  if (!(step_size >= 0.0 && step_size <= 10.0)) return InvalidArgument("guidance step_size must be in [0, 10]");
+  return Status::Ok();
+}
+
+void DenoiseJob::SetGuidance(const ChamferGuidance* guidance, const GuidanceOptions& options) {
+  guidance_ = guidance;
+  guidance_options_ = options;
+}
+
 void DenoiseJob::Advance(const StepOutput& output) {
   const int t = timesteps_[index_];
   const int t_prev = index_ + 1 < timesteps_.size() ? timesteps_[index_ + 1] : -1;
@@ -49,6 +61,49 @@ void DenoiseJob::Advance(const StepOutput& output) {
   x_ = last_.sample;
   width_ = output.width;
   ++index_;
+  if (guidance_ == nullptr) return;
+
+  // g: the Chamfer gradient at a0_hat, one 9-D block per action of the horizon.
+  const std::size_t dim = x_.size();
+  std::vector<double> g(dim, 0.0);
+  for (std::size_t offset = 0; offset + kActionDim <= dim; offset += kActionDim) {
+    auto value = guidance_->Evaluate(last_.x0.data() + offset);
+    if (!value.ok()) return;
+    for (int k = 0; k < kActionDim; ++k) g[offset + static_cast<std::size_t>(k)] = value->gradient[k];
+  }
+  double g_norm = 0.0;
+  for (const double v : g) g_norm += v * v;
+  g_norm = std::sqrt(g_norm);
+  if (!(g_norm > 0.0) || !std::isfinite(g_norm)) return;
+  const double radius = std::sqrt(static_cast<double>(dim)) * last_.std;
+  switch (guidance_options_.step) {
+    case GuidanceStep::kAdditive: {
+      const double scale = guidance_options_.step_size / std::sqrt(schedule_->alpha_bar(t));
+      for (std::size_t i = 0; i < dim; ++i) x_[i] = static_cast<float>(x_[i] - scale * g[i]);
+      break;
+    }
+    case GuidanceStep::kPaper: {
+      if (radius <= 0.0) return;  // the last step is deterministic: nothing to constrain
+      for (std::size_t i = 0; i < dim; ++i) x_[i] = static_cast<float>(x_[i] - radius * g[i] / g_norm);
+      break;
+    }
+    case GuidanceStep::kDsg: {
+      if (radius <= 0.0) return;
+      const double rate = guidance_options_.guidance_rate;
+      std::vector<double> mix(dim);
+      double mix_norm = 0.0;
+      for (std::size_t i = 0; i < dim; ++i) {
+        const double d_sample = static_cast<double>(last_.sample[i]) - last_.mean[i];
+        const double d_star = -radius * g[i] / g_norm;
+        mix[i] = d_sample + rate * (d_star - d_sample);
+        mix_norm += mix[i] * mix[i];
+      }
+      mix_norm = std::sqrt(mix_norm) + 1e-8;
+      for (std::size_t i = 0; i < dim; ++i) x_[i] = static_cast<float>(last_.mean[i] + radius * mix[i] / mix_norm);
+      break;
+    }
+  }
+  ++guided_steps_;
 }
 
 Status RunToCompletion(const NoisePredictor& predictor, std::vector<DenoiseJob*> jobs) {

@@ -205,13 +205,17 @@ StatusOr<std::vector<EncodedObservation>> NoisePredictor::Encode(const std::vect
   const PredictorConfig& cfg = config_;
   const pi::Weights& w = *weights_;
   const Eigen::Index c = cfg.dim;
-  const int k = cfg.group_size;
+  const int ks = cfg.scene_group_size;
+  const int kg = cfg.gripper_group_size;
   const Eigen::Index groups_per_request = cfg.scene_groups + cfg.gripper_groups;
+  // Local offsets of request r: its scene groups (ks rows each), then its gripper groups.
+  const Eigen::Index rows_per_request = static_cast<Eigen::Index>(cfg.scene_groups) * ks +
+                                        static_cast<Eigen::Index>(cfg.gripper_groups) * kg;
   const Eigen::Index tc = cfg.ContextTokens();
   const auto b = static_cast<Eigen::Index>(batch.size());
 
   // Grouping, per request; the point MLP then runs on every group of the batch at once.
-  RowMatrix local(b * groups_per_request * k, 3);
+  RowMatrix local(b * rows_per_request, 3);
   RowMatrix centers(b * groups_per_request, 3);
   std::vector<std::shared_ptr<pi::ContextData>> contexts;
   for (Eigen::Index r = 0; r < b; ++r) {
@@ -220,14 +224,14 @@ StatusOr<std::vector<EncodedObservation>> NoisePredictor::Encode(const std::vect
     if (o.scene == nullptr || o.gripper == nullptr || o.instruction == nullptr) {
       return InvalidArgument(where + "observation is incomplete");
     }
-    const auto min_points = [&](int groups) { return static_cast<std::size_t>(std::max(groups, k)); };
-    if (o.scene->size() < min_points(cfg.scene_groups)) {
+    const auto min_points = [&](int groups, int size) { return static_cast<std::size_t>(std::max(groups, size)); };
+    if (o.scene->size() < min_points(cfg.scene_groups, ks)) {
       return InvalidArgument(where + "scene has " + std::to_string(o.scene->size()) + " points, the model needs >= " +
-                             std::to_string(min_points(cfg.scene_groups)));
+                             std::to_string(min_points(cfg.scene_groups, ks)));
     }
-    if (o.gripper->size() < min_points(cfg.gripper_groups)) {
+    if (o.gripper->size() < min_points(cfg.gripper_groups, kg)) {
       return InvalidArgument(where + "gripper has " + std::to_string(o.gripper->size()) +
-                             " points, the model needs >= " + std::to_string(min_points(cfg.gripper_groups)));
+                             " points, the model needs >= " + std::to_string(min_points(cfg.gripper_groups, kg)));
     }
     if (static_cast<int>(o.instruction->size()) != cfg.instruction_dim) {
       return InvalidArgument(where + "instruction has " + std::to_string(o.instruction->size()) +
@@ -244,14 +248,14 @@ StatusOr<std::vector<EncodedObservation>> NoisePredictor::Encode(const std::vect
     auto context = std::make_shared<pi::ContextData>();
     const auto scale = static_cast<float>(cfg.local_scale);
     const pi::PointGroups scene =
-        pi::GroupPoints(pi::NormalizeToWorkspace(*o.scene, cfg.workspace), cfg.scene_groups, k, scale);
+        pi::GroupPoints(pi::NormalizeToWorkspace(*o.scene, cfg.workspace), cfg.scene_groups, ks, scale);
     const pi::PointGroups gripper =
-        pi::GroupPoints(pi::NormalizeToWorkspace(*o.gripper, cfg.workspace), cfg.gripper_groups, k, scale);
+        pi::GroupPoints(pi::NormalizeToWorkspace(*o.gripper, cfg.workspace), cfg.gripper_groups, kg, scale);
     const Eigen::Index g0 = r * groups_per_request;
     centers.middleRows(g0, cfg.scene_groups) = scene.centers;
     centers.middleRows(g0 + cfg.scene_groups, cfg.gripper_groups) = gripper.centers;
-    local.middleRows(g0 * k, scene.local.rows()) = scene.local;
-    local.middleRows((g0 + cfg.scene_groups) * k, gripper.local.rows()) = gripper.local;
+    local.middleRows(r * rows_per_request, scene.local.rows()) = scene.local;
+    local.middleRows(r * rows_per_request + scene.local.rows(), gripper.local.rows()) = gripper.local;
     contexts.push_back(std::move(context));
   }
 
@@ -260,7 +264,14 @@ StatusOr<std::vector<EncodedObservation>> NoisePredictor::Encode(const std::vect
   pi::ReluInPlace(h1);
   pi::ApplyLinear(w.point2, h1, &h2);
   pooled.resize(centers.rows(), h2.cols());
-  for (Eigen::Index g = 0; g < centers.rows(); ++g) pooled.row(g) = h2.middleRows(g * k, k).colwise().maxCoeff();
+  for (Eigen::Index r = 0; r < b; ++r) {
+    Eigen::Index row = r * rows_per_request;
+    for (Eigen::Index g = 0; g < groups_per_request; ++g) {
+      const int size = g < cfg.scene_groups ? ks : kg;
+      pooled.row(r * groups_per_request + g) = h2.middleRows(row, size).colwise().maxCoeff();
+      row += size;
+    }
+  }
   pi::ApplyLinear(w.point3, pooled, &feature);
   pi::ApplyLinear(w.center1, centers, &p1);
   pi::ReluInPlace(p1);
@@ -444,7 +455,8 @@ double NoisePredictor::EncodeMacsPerRequest() const {
   const PredictorConfig& cfg = config_;
   const double c = cfg.dim, f = cfg.ffn_dim, tc = cfg.ContextTokens();
   const double groups = cfg.scene_groups + cfg.gripper_groups;
-  const double points = groups * cfg.group_size;
+  const double points = static_cast<double>(cfg.scene_groups) * cfg.scene_group_size +
+                        static_cast<double>(cfg.gripper_groups) * cfg.gripper_group_size;
   const double point_mlp = points * (3.0 * cfg.point_hidden + cfg.point_hidden * cfg.point_dim) +
                            groups * (cfg.point_dim * c + 3 * c + c * c);
   const double layer = tc * (4 * c * c + 2 * c * f) + 2 * tc * tc * c;

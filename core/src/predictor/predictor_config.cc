@@ -129,7 +129,8 @@ StatusOr<PredictorConfig> ParsePredictorConfig(const std::string& json_text, con
   const IntField ints[] = {
       {"scene_points", 16, 1 << 20, &c.scene_points}, {"gripper_points", 16, 1 << 20, &c.gripper_points},
       {"scene_groups", 1, 4096, &c.scene_groups},     {"gripper_groups", 1, 4096, &c.gripper_groups},
-      {"group_size", 1, 1024, &c.group_size},         {"dim", 2, 4096, &c.dim},
+      {"scene_group_size", 1, 4096, &c.scene_group_size}, {"gripper_group_size", 1, 4096, &c.gripper_group_size},
+      {"dim", 2, 4096, &c.dim},
       {"heads", 1, 64, &c.heads},                     {"ffn_dim", 1, 16384, &c.ffn_dim},
       {"context_layers", 0, 64, &c.context_layers},   {"step_layers", 1, 64, &c.step_layers},
       {"point_hidden", 1, 4096, &c.point_hidden},     {"point_dim", 1, 4096, &c.point_dim},
@@ -140,11 +141,11 @@ StatusOr<PredictorConfig> ParsePredictorConfig(const std::string& json_text, con
   }
   if (c.dim % c.heads != 0) return FieldError(label, "heads", "must divide 'dim' (" + std::to_string(c.dim) + ")");
   if (c.dim % 2 != 0 || c.dim < 4) return FieldError(label, "dim", "must be even and >= 4 (sinusoidal embedding)");
-  if (c.scene_points < c.scene_groups || c.scene_points < c.group_size) {
-    return FieldError(label, "scene_points", "must be >= scene_groups and >= group_size");
+  if (c.scene_points < c.scene_groups || c.scene_points < c.scene_group_size) {
+    return FieldError(label, "scene_points", "must be >= scene_groups and >= scene_group_size");
   }
-  if (c.gripper_points < c.gripper_groups || c.gripper_points < c.group_size) {
-    return FieldError(label, "gripper_points", "must be >= gripper_groups and >= group_size");
+  if (c.gripper_points < c.gripper_groups || c.gripper_points < c.gripper_group_size) {
+    return FieldError(label, "gripper_points", "must be >= gripper_groups and >= gripper_group_size");
   }
   if (Status s = ReadDouble(j, label, "local_scale", 1e-6, 1e6, &c.local_scale); !s.ok()) return s;
   if (Status s = ReadDouble(j, label, "width_scale_m", 1e-6, 10, &c.width_scale_m); !s.ok()) return s;

@@ -10,6 +10,7 @@
 #include <random>
 #include <vector>
 
+#include "adpro/diffusion/chamfer_guidance.h"
 #include "adpro/diffusion/noise_schedule.h"
 #include "adpro/predictor/noise_predictor.h"
 #include "adpro/status.h"
@@ -32,6 +33,25 @@ struct SamplerOptions {
 // (diffusers' set_timesteps with T' in place of T). DDPM with N = T is the full chain.
 std::vector<int> SamplerTimesteps(int train_timesteps, const SamplerOptions& options);
 
+// Observation guidance after each stochastic step, on Tweedie's clean estimate a0_hat
+// (ALGORITHMS.md §0, §2). g = d L(a0_hat) / d a, with the network's Jacobian left out
+// (d a0_hat / d a_t ~ I / sqrt(abar_t)); the radius r = sqrt(d) sigma_t uses d = the
+// request's own action size (action_dim x horizon) rather than the paper's batch-wide d,
+// so that a request's result never depends on its batch: the paper's d grows with the
+// batch, which changes every request's step when another request joins.
+enum class GuidanceStep {
+  kAdditive,  // "without SGC": a = a~ - step_size * g / sqrt(abar_t)
+  kPaper,     // SGC as the paper writes it: a = a~ - r g / |g|
+  kDsg,       // DSG: mean + r * normalize(d_sample + rate (d_star - d_sample)), d_star = -r g/|g|
+};
+
+struct GuidanceOptions {
+  GuidanceStep step = GuidanceStep::kDsg;
+  double guidance_rate = 0.2;  // kDsg: 0 = plain sampling, 1 = pure descent step of length r
+  double step_size = 0.01;     // kAdditive
+  Status Validate() const;
+};
+
 class DenoiseJob {
  public:
   // `x_start` (horizon x action_dim) is the sample at the first timestep: pure noise, or a
@@ -45,8 +65,13 @@ class DenoiseJob {
   int steps_total() const { return static_cast<int>(timesteps_.size()); }
   StepInput Input() const { return {&context_, x_.data(), timestep()}; }
 
-  // Applies the sampler's update with the predictor's output for Input().
+  // Observation guidance for this job (nullptr: none). The guidance must outlive the job.
+  void SetGuidance(const ChamferGuidance* guidance, const GuidanceOptions& options);
+
+  // Applies the sampler's update (and the guidance) with the predictor's output for Input().
+  // A failed guidance evaluation (a degenerate 6-D rotation) skips guidance for that step.
   void Advance(const StepOutput& output);
+  int guided_steps() const { return guided_steps_; }
 
   const std::vector<float>& sample() const { return x_; }    // the action once done()
   const std::vector<float>& width() const { return width_; }  // last predicted width
@@ -65,6 +90,9 @@ class DenoiseJob {
   std::vector<float> x_, width_;
   NoiseSchedule::StepResult last_;
   std::mt19937_64 rng_;
+  const ChamferGuidance* guidance_ = nullptr;
+  GuidanceOptions guidance_options_;
+  int guided_steps_ = 0;
 };
 
 // Runs every job to completion, batching all unfinished jobs into each predictor step.

@@ -26,9 +26,10 @@ struct PredictorConfig {
   std::string architecture = "adp-reference-v1";
   int scene_points = 1024;   // points the model was trained on (the pipeline subsamples to it)
   int gripper_points = 256;
-  int scene_groups = 64;     // group centers per cloud (its first points)
-  int gripper_groups = 16;
-  int group_size = 32;       // nearest neighbours per group
+  int scene_groups = 32;     // group centers per cloud (its first points)
+  int scene_group_size = 128;  // nearest neighbours per scene group
+  int gripper_groups = 8;
+  int gripper_group_size = 64;
   double local_scale = 10.0; // local offsets are scaled by this before the point MLP
   int dim = 128;             // token width C
   int heads = 4;

@@ -1,0 +1,85 @@
+// ADP per request (DESIGN.md §4): validate -> register (task-aware initialization) ->
+// encode -> denoise with observation guidance -> actions in world frame. PrepareRequest
+// does the per-request work that needs no network (validation, subsampling, registration,
+// the guidance's kd-tree, the starting sample); the batcher then encodes prepared requests
+// together and steps their DenoiseJobs together; FinishRequest decodes the actions.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "adpro/cloud/cloud_validation.h"
+#include "adpro/cloud/point_cloud.h"
+#include "adpro/diffusion/chamfer_guidance.h"
+#include "adpro/diffusion/noise_schedule.h"
+#include "adpro/geometry/pose.h"
+#include "adpro/pipeline/denoise_job.h"
+#include "adpro/predictor/noise_predictor.h"
+#include "adpro/registration/registration.h"
+#include "adpro/status.h"
+
+namespace adpro {
+
+struct PolicyOptions {
+  SamplerOptions sampler;        // steps, DDPM/DDIM; start_step is set by INC
+  bool use_inc = true;           // task-aware initialization from the registration
+  bool use_og = true;            // observation guidance (Chamfer on Tweedie's estimate)
+  bool use_sgc = true;           // spherical Gaussian constraint on the guided step
+  GuidanceOptions guidance;      // kPaper / kDsg when use_sgc; kAdditive otherwise
+  ChamferOptions chamfer;
+  int inc_start_step = 40;       // M: INC starts from timestep M - 1 (of T)
+  double inc_min_fitness = 0.3;  // below: full-noise start, reported as a fallback
+  std::size_t guidance_points = 1024;  // gripper points the Chamfer guidance moves (seeded subsample)
+  std::uint64_t seed = 1;        // drives subsampling, noise and sampling
+  RegistrationOptions registration;
+  CloudLimits gripper_limits{/*min_points=*/32, /*max_points=*/500'000, /*max_abs_coordinate_m=*/100};
+  CloudLimits scene_limits{/*min_points=*/128, /*max_points=*/2'000'000, /*max_abs_coordinate_m=*/100};
+  Status Validate(int train_timesteps) const;
+};
+
+struct PolicyInput {
+  PointCloud gripper;            // world frame, at world_T_gripper_current
+  PointCloud scene;              // world frame
+  std::vector<float> instruction;
+  Pose world_T_gripper_current;
+  double gripper_width_m = 0.0;
+};
+
+struct PreparedRequest {
+  PointCloud scene_input;        // what the network sees (seeded subsample)
+  PointCloud gripper_input;
+  std::vector<float> instruction;
+  bool registration_ran = false;
+  RegistrationResult registration;
+  bool inc_used = false;
+  std::string inc_note;          // why INC was not used, when it was asked for
+  SamplerOptions sampler;        // with the start step INC chose
+  std::vector<float> x_start;
+  std::unique_ptr<ChamferGuidance> guidance;
+  GuidanceOptions guidance_options;
+  Pose world_T_gripper_current;
+  double registration_ms = 0.0;
+};
+
+// kInvalidArgument names the field and the limit ("gripper: ...", "instruction: ...").
+// `precomputed`, when given, is used instead of running the registration (the evaluator
+// registers each episode once for all its configurations).
+StatusOr<PreparedRequest> PrepareRequest(const PolicyInput& input, const PolicyOptions& options,
+                                         const PredictorConfig& config, const NoiseSchedule& schedule,
+                                         FeatureCache* cache = nullptr,
+                                         const StatusOr<RegistrationResult>* precomputed = nullptr);
+
+// The job for a prepared request once its observation is encoded.
+DenoiseJob MakeJob(const PreparedRequest& request, const NoiseSchedule& schedule, EncodedObservation context,
+                   std::uint64_t seed);
+
+struct PolicyAction {
+  Pose world_T_gripper;
+  double gripper_width_m = 0.0;
+};
+
+// Decodes a finished job's sample into world-frame actions (one per horizon step).
+StatusOr<std::vector<PolicyAction>> FinishRequest(const DenoiseJob& job, const PredictorConfig& config);
+
+}  // namespace adpro

@@ -1,0 +1,126 @@
+#include "adpro/pipeline/policy.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "adpro/cloud/subsample.h"
+#include "adpro/geometry/action_normalization.h"
+#include "adpro/geometry/interpolation.h"
+
+namespace adpro {
+
+Status PolicyOptions::Validate(int train_timesteps) const {
+  if (Status s = sampler.Validate(train_timesteps); !s.ok()) return s;
+  if (use_inc && (inc_start_step < 1 || inc_start_step > train_timesteps)) {
+    return InvalidArgument("inc_start_step must be in [1, " + std::to_string(train_timesteps) + "]");
+  }
+  if (use_inc && sampler.steps > inc_start_step) {
+    return InvalidArgument("steps (" + std::to_string(sampler.steps) + ") must not exceed inc_start_step (" +
+                           std::to_string(inc_start_step) + ") with INC");
+  }
+  if (!(inc_min_fitness >= 0.0 && inc_min_fitness <= 1.0)) return InvalidArgument("inc_min_fitness must be in [0, 1]");
+  if (Status s = guidance.Validate(); !s.ok()) return s;
+  return registration.Validate();
+}
+
+StatusOr<PreparedRequest> PrepareRequest(const PolicyInput& input, const PolicyOptions& options,
+                                         const PredictorConfig& config, const NoiseSchedule& schedule,
+                                         FeatureCache* cache, const StatusOr<RegistrationResult>* precomputed) {
+  if (Status s = options.Validate(schedule.steps()); !s.ok()) return s;
+  if (Status s = ValidateCloud(input.gripper, options.gripper_limits, "gripper"); !s.ok()) return s;
+  if (Status s = ValidateCloud(input.scene, options.scene_limits, "scene"); !s.ok()) return s;
+  if (static_cast<int>(input.instruction.size()) != config.instruction_dim) {
+    return InvalidArgument("instruction: " + std::to_string(input.instruction.size()) + " values, the model needs " +
+                           std::to_string(config.instruction_dim));
+  }
+  for (const float v : input.instruction) {
+    if (!std::isfinite(v)) return InvalidArgument("instruction: holds a non-finite value");
+  }
+  const auto need = [](int groups, int size) { return static_cast<std::size_t>(std::max(groups, size)); };
+  if (input.gripper.size() < need(config.gripper_groups, config.gripper_group_size)) {
+    return InvalidArgument("gripper: " + std::to_string(input.gripper.size()) + " points, the model needs >= " +
+                           std::to_string(need(config.gripper_groups, config.gripper_group_size)));
+  }
+  if (input.scene.size() < need(config.scene_groups, config.scene_group_size)) {
+    return InvalidArgument("scene: " + std::to_string(input.scene.size()) + " points, the model needs >= " +
+                           std::to_string(need(config.scene_groups, config.scene_group_size)));
+  }
+
+  PreparedRequest out;
+  out.world_T_gripper_current = input.world_T_gripper_current;
+  out.instruction = input.instruction;
+  out.scene_input = RandomSubsample(input.scene, static_cast<std::size_t>(config.scene_points), options.seed * 2 + 1);
+  out.gripper_input =
+      RandomSubsample(input.gripper, static_cast<std::size_t>(config.gripper_points), options.seed * 2 + 2);
+  out.sampler = options.sampler;
+  out.sampler.start_step = 0;
+  std::mt19937_64 rng(options.seed ^ 0x9E3779B97F4A7C15ull);
+  const std::size_t dim = static_cast<std::size_t>(config.horizon * config.action_dim);
+  std::vector<float> noise = GaussianNoise(dim, rng);
+  out.x_start = noise;
+
+  if (options.use_inc) {
+    const auto start = std::chrono::steady_clock::now();
+    RegistrationOptions registration = options.registration;
+    registration.seed = options.seed;
+    const StatusOr<RegistrationResult> result =
+        precomputed != nullptr ? *precomputed : RegisterClouds(input.gripper, input.scene, registration, cache);
+    out.registration_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    if (!result.ok()) {
+      out.inc_note = "registration failed (" + result.status().message() + "): full-noise start";
+    } else {
+      out.registration_ran = true;
+      out.registration = *result;
+      if (result->fitness < options.inc_min_fitness) {
+        out.inc_note = "registration fitness " + std::to_string(result->fitness) + " below " +
+                       std::to_string(options.inc_min_fitness) + ": full-noise start";
+      } else {
+        // The registered pose: the gripper moved the way its cloud moves onto the scene.
+        const Pose target = Pose::FromMatrix(result->target_T_source) * input.world_T_gripper_current;
+        std::vector<float> a_init(dim);
+        for (int i = 0; i < config.horizon; ++i) {
+          // A horizon > 1 follows the geodesic from the current pose to the registered one.
+          const double s = static_cast<double>(i + 1) / config.horizon;
+          const auto action = ActionFromPose(config.workspace, InterpolatePose(input.world_T_gripper_current, target, s));
+          std::copy(action.begin(), action.end(), a_init.begin() + static_cast<std::ptrdiff_t>(i * kActionDim));
+        }
+        out.sampler.start_step = options.inc_start_step;
+        const int first_t = SamplerTimesteps(schedule.steps(), out.sampler).front();
+        out.x_start = schedule.AddNoise(a_init, noise, first_t);
+        out.inc_used = true;
+      }
+    }
+  }
+  if (options.use_og) {
+    out.guidance = std::make_unique<ChamferGuidance>(
+        RandomSubsample(input.gripper, options.guidance_points, options.seed * 2 + 3), input.world_T_gripper_current,
+        input.scene, config.workspace, options.chamfer);
+    out.guidance_options = options.guidance;
+    if (!options.use_sgc) out.guidance_options.step = GuidanceStep::kAdditive;
+    else if (out.guidance_options.step == GuidanceStep::kAdditive) out.guidance_options.step = GuidanceStep::kDsg;
+  }
+  return out;
+}
+
+DenoiseJob MakeJob(const PreparedRequest& request, const NoiseSchedule& schedule, EncodedObservation context,
+                   std::uint64_t seed) {
+  DenoiseJob job(&schedule, request.sampler, std::move(context), request.x_start, seed);
+  if (request.guidance) job.SetGuidance(request.guidance.get(), request.guidance_options);
+  return job;
+}
+
+StatusOr<std::vector<PolicyAction>> FinishRequest(const DenoiseJob& job, const PredictorConfig& config) {
+  std::vector<PolicyAction> actions;
+  for (int i = 0; i < config.horizon; ++i) {
+    auto pose = PoseFromAction(config.workspace, job.sample().data() + i * config.action_dim);
+    if (!pose.ok()) return Status(StatusCode::kInternal, "the denoised rotation is degenerate: " + pose.status().message());
+    PolicyAction action;
+    action.world_T_gripper = *pose;
+    const std::size_t w = static_cast<std::size_t>(i);
+    action.gripper_width_m = w < job.width().size() ? job.width()[w] * config.width_scale_m : 0.0;
+    actions.push_back(action);
+  }
+  return actions;
+}
+
+}  // namespace adpro
