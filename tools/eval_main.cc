@@ -158,13 +158,12 @@ int main(int argc, char** argv) {
   }
   const adpro::NoisePredictor& model = **loaded;
   const adpro::PredictorConfig& cfg = model.config();
-  adpro::NoiseScheduleOptions schedule_options;
-  schedule_options.num_train_timesteps = cfg.schedule.num_train_timesteps;
-  schedule_options.beta_schedule = *adpro::ParseBetaSchedule(cfg.schedule.beta_schedule);
-  schedule_options.beta_start = cfg.schedule.beta_start;
-  schedule_options.beta_end = cfg.schedule.beta_end;
-  schedule_options.clip_sample = cfg.schedule.clip_sample;
-  const adpro::NoiseSchedule schedule = *adpro::NoiseSchedule::Create(schedule_options);
+  auto created = adpro::ScheduleForModel(cfg);
+  if (!created.ok()) {
+    std::fprintf(stderr, "adpro-eval: %s\n", created.status().ToString().c_str());
+    return 1;
+  }
+  const adpro::NoiseSchedule schedule = *created;
   for (const Configuration& c : configs) {
     if (auto s = c.options.Validate(schedule.steps()); !s.ok()) {
       std::fprintf(stderr, "adpro-eval: configuration %s: %s\n", c.name.c_str(), s.message().c_str());

@@ -98,7 +98,7 @@ def export(model, ema_state, config, workspace, out_dir, provenance, history):
         fig, ax = plt.subplots(1, 2, figsize=(11, 4))
         it = [h["iteration"] for h in history["loss"]]
         ax[0].plot(it, [h["loss"] for h in history["loss"]], lw=0.8)
-        ax[0].set_yscale("log"); ax[0].set_xlabel("iteration"); ax[0].set_ylabel("training loss (MSE)")
+        ax[0].set_yscale("log"); ax[0].set_xlabel("iteration"); ax[0].set_ylabel("training loss (Min-SNR weighted MSE)")
         if history["validation"]:
             vi = [h["iteration"] for h in history["validation"]]
             for key in ("copies1", "copies2"):
@@ -125,6 +125,10 @@ def main():
     ap.add_argument("--max-iterations", type=int, default=100000)
     ap.add_argument("--eval-every", type=int, default=500)
     ap.add_argument("--eval-episodes", type=int, default=256)
+    ap.add_argument("--init-from", default=None,
+                    help="continue from this exported model (its weights, EMA, curve and provenance)")
+    ap.add_argument("--warmup", type=int, default=300, help="learning-rate warm-up iterations")
+    ap.add_argument("--min-snr-gamma", type=float, default=5.0, help="loss weighting; inf = plain MSE")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=2)
     args = ap.parse_args()
@@ -150,11 +154,22 @@ def main():
 
     schedule = DdpmSchedule(100)
     optimizer = torch.optim.AdamW(model.parameters(), lr=args.lr, betas=(0.95, 0.999), weight_decay=1e-4)
+    history = {"loss": [], "validation": []}
+    previous = None
+    first_iteration = 0
+    if args.init_from:
+        # Continue a finished run: its exported EMA weights start both the model and the EMA.
+        start = model_lib.load(args.init_from)
+        model.load_state_dict(start.state_dict())
+        with open(os.path.join(args.init_from, "config.json")) as f:
+            previous = json.load(f)["training"]
+        with open(os.path.join(args.init_from, "training_history.json")) as f:
+            history = json.load(f)
+        first_iteration = previous["iterations"] + previous.get("first_iteration", 0)
     ema = {k: v.detach().clone() for k, v in model.state_dict().items()}
     budget_s = args.minutes * 60
-    history = {"loss": [], "validation": []}
     episodes = train["scene"].shape[0]
-    warmup = 300
+    warmup = args.warmup
     train_started = time.time()
     iteration = 0
     running = None
@@ -175,14 +190,20 @@ def main():
         x_t = schedule.add_noise(x0.reshape(-1, *x0.shape[2:]), noise.reshape(-1, *x0.shape[2:]),
                                  t.reshape(-1)).view_as(x0)
         eps, width = model.step_draws(context, x_t, t)
-        loss_eps = F.mse_loss(eps, noise)
+        # Min-SNR-gamma weighting (Hang et al. 2023) of the epsilon loss: min(SNR, gamma)/SNR.
+        # At small t the epsilon target hinges on millimetres of x0 and its gradients drown
+        # the mid-t signal that decides which object is the target; unweighted, three runs
+        # sat at the prior's loss for 1000+ iterations.
+        snr = schedule.abar[t].float() / (1 - schedule.abar[t].float())
+        weight = torch.clamp(snr, max=args.min_snr_gamma) / snr
+        loss_eps = (weight.unsqueeze(-1).unsqueeze(-1) * (eps - noise) ** 2).mean()
         loss_width = F.mse_loss(width[..., 0], width_target[idx].unsqueeze(1).expand(-1, draws))
         loss = loss_eps + loss_width
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
         optimizer.step()
-        decay = min(0.999, (1 + iteration) / (10 + iteration))
+        decay = min(0.999, (1 + iteration) / (10 + iteration)) if previous is None else 0.999
         with torch.no_grad():
             for k, v in model.state_dict().items():
                 if v.dtype.is_floating_point:
@@ -190,8 +211,8 @@ def main():
         iteration += 1
         running = loss.item() if running is None else 0.98 * running + 0.02 * loss.item()
         if iteration % 25 == 0:
-            history["loss"].append({"iteration": iteration, "loss": running, "eps": loss_eps.item(),
-                                    "width": loss_width.item()})
+            history["loss"].append({"iteration": first_iteration + iteration, "loss": running,
+                                    "eps": loss_eps.item(), "width": loss_width.item()})
         if iteration % 100 == 0:
             el = time.time() - train_started
             print(f"it {iteration} loss {running:.4f} lr {lr:.2e} {el / iteration:.2f} s/it "
@@ -201,13 +222,13 @@ def main():
             model.load_state_dict(ema)
             metrics = evaluate(model, schedule, val, val_groups, workspace, args.eval_episodes)
             model.load_state_dict(current)
-            metrics["iteration"] = iteration
+            metrics["iteration"] = first_iteration + iteration
             history["validation"].append(metrics)
             print("validation", json.dumps(metrics), flush=True)
 
     model.load_state_dict(ema)
     final = evaluate(model, schedule, val, val_groups, workspace, val["scene"].shape[0])
-    final["iteration"] = iteration
+    final["iteration"] = first_iteration + iteration
     history["validation"].append(final)
     print("final validation", json.dumps(final), flush=True)
     provenance = {
@@ -215,8 +236,12 @@ def main():
         "seed": args.seed, "train_episodes": int(episodes),
         "validation_episodes": int(val["scene"].shape[0]), "iterations": iteration,
         "batch_episodes": args.batch, "noise_draws": args.noise_draws, "lr": args.lr,
+        "min_snr_gamma": args.min_snr_gamma,
         "minutes": round((time.time() - started) / 60, 1), "torch": torch.__version__,
         "final_validation": final}
+    if previous is not None:
+        provenance["first_iteration"] = first_iteration
+        provenance["continued_from"] = previous
     export(model, ema, config, workspace, args.out, provenance, history)
     print(f"exported to {args.out}", flush=True)
 

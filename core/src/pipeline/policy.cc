@@ -9,6 +9,18 @@
 
 namespace adpro {
 
+StatusOr<NoiseSchedule> ScheduleForModel(const PredictorConfig& config) {
+  auto kind = ParseBetaSchedule(config.schedule.beta_schedule);
+  if (!kind.ok()) return kind.status();
+  NoiseScheduleOptions options;
+  options.num_train_timesteps = config.schedule.num_train_timesteps;
+  options.beta_schedule = *kind;
+  options.beta_start = config.schedule.beta_start;
+  options.beta_end = config.schedule.beta_end;
+  options.clip_sample = config.schedule.clip_sample;
+  return NoiseSchedule::Create(options);
+}
+
 Status PolicyOptions::Validate(int train_timesteps) const {
   if (Status s = sampler.Validate(train_timesteps); !s.ok()) return s;
   if (use_inc && (inc_start_step < 1 || inc_start_step > train_timesteps)) {

@@ -62,6 +62,9 @@ struct PreparedRequest {
   double registration_ms = 0.0;
 };
 
+// The noise schedule a model was trained with (its config.json's "schedule").
+StatusOr<NoiseSchedule> ScheduleForModel(const PredictorConfig& config);
+
 // kInvalidArgument names the field and the limit ("gripper: ...", "instruction: ...").
 // `precomputed`, when given, is used instead of running the registration (the evaluator
 // registers each episode once for all its configurations).

@@ -1,0 +1,105 @@
+#include "adpro/pipeline/policy.h"
+
+#include <gtest/gtest.h>
+
+#include "adpro/task/place_twin.h"
+
+namespace adpro {
+namespace {
+
+class PolicyTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto model = NoisePredictor::Load(ADPRO_DEFAULT_MODEL_DIR);
+    ASSERT_TRUE(model.ok()) << model.status().ToString();
+    model_ = *model;
+    auto schedule = ScheduleForModel(model_->config());
+    ASSERT_TRUE(schedule.ok());
+    schedule_ = std::make_unique<NoiseSchedule>(*schedule);
+    auto episode = task::GeneratePlaceTwin({}, 1'000'000);
+    ASSERT_TRUE(episode.ok());
+    episode_ = *episode;
+    input_ = {episode_.gripper, episode_.scene, episode_.instruction, episode_.world_T_gripper_current,
+              episode_.gripper_width_current_m};
+  }
+
+  // Runs one request to the end and returns the first action.
+  StatusOr<PolicyAction> Run(const PolicyOptions& options, const PolicyInput& input) {
+    auto prepared = PrepareRequest(input, options, model_->config(), *schedule_);
+    if (!prepared.ok()) return prepared.status();
+    auto contexts = model_->Encode({{&prepared->scene_input, &prepared->gripper_input, &prepared->instruction}});
+    if (!contexts.ok()) return contexts.status();
+    DenoiseJob job = MakeJob(*prepared, *schedule_, (*contexts)[0], options.seed);
+    if (Status s = RunToCompletion(*model_, {&job}); !s.ok()) return s;
+    auto actions = FinishRequest(job, model_->config());
+    if (!actions.ok()) return actions.status();
+    return (*actions)[0];
+  }
+
+  std::shared_ptr<const NoisePredictor> model_;
+  std::unique_ptr<NoiseSchedule> schedule_;
+  task::Episode episode_;
+  PolicyInput input_;
+};
+
+TEST_F(PolicyTest, BadInputIsRefusedNamingTheField) {
+  PolicyOptions options;
+  PolicyInput bad = input_;
+  bad.instruction.resize(7);
+  auto status = PrepareRequest(bad, options, model_->config(), *schedule_).status();
+  EXPECT_EQ(status.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(status.message().find("instruction"), std::string::npos) << status.message();
+  bad = input_;
+  bad.scene.points.resize(20);
+  status = PrepareRequest(bad, options, model_->config(), *schedule_).status();
+  EXPECT_NE(status.message().find("scene"), std::string::npos) << status.message();
+  bad = input_;
+  bad.gripper.points[3].x() = std::nanf("");
+  status = PrepareRequest(bad, options, model_->config(), *schedule_).status();
+  EXPECT_NE(status.message().find("gripper"), std::string::npos) << status.message();
+  options.sampler.steps = 50;
+  options.inc_start_step = 40;
+  status = PrepareRequest(input_, options, model_->config(), *schedule_).status();
+  EXPECT_NE(status.message().find("inc_start_step"), std::string::npos) << status.message();
+}
+
+TEST_F(PolicyTest, IncStartsFromTheRegisteredPoseOrSaysWhyNot) {
+  PolicyOptions options;
+  options.sampler.steps = 10;
+  options.use_og = false;
+  auto prepared = PrepareRequest(input_, options, model_->config(), *schedule_);
+  ASSERT_TRUE(prepared.ok()) << prepared.status().ToString();
+  if (prepared->inc_used) {
+    EXPECT_EQ(prepared->sampler.start_step, options.inc_start_step);
+    EXPECT_TRUE(prepared->registration_ran);
+    EXPECT_GE(prepared->registration.fitness, options.inc_min_fitness);
+  } else {
+    EXPECT_FALSE(prepared->inc_note.empty());
+    EXPECT_EQ(prepared->sampler.start_step, 0);
+  }
+  // A fitness threshold above 1 can never be met: always the full-noise start, reported.
+  options.inc_min_fitness = 1.0;
+  prepared = PrepareRequest(input_, options, model_->config(), *schedule_);
+  ASSERT_TRUE(prepared.ok());
+  EXPECT_FALSE(prepared->inc_used);
+  EXPECT_NE(prepared->inc_note.find("full-noise start"), std::string::npos) << prepared->inc_note;
+}
+
+TEST_F(PolicyTest, SameSeedSameActionAndGuidanceChangesIt) {
+  PolicyOptions options;
+  options.sampler.steps = 10;
+  options.use_inc = false;
+  options.seed = 5;
+  auto a = Run(options, input_);
+  auto b = Run(options, input_);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(a->world_T_gripper.Matrix(), b->world_T_gripper.Matrix());
+  options.use_og = false;
+  auto unguided = Run(options, input_);
+  ASSERT_TRUE(unguided.ok());
+  EXPECT_NE(a->world_T_gripper.Matrix(), unguided->world_T_gripper.Matrix());
+  EXPECT_GT(a->gripper_width_m, 0.0);
+}
+
+}  // namespace
+}  // namespace adpro
