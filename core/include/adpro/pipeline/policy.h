@@ -22,7 +22,8 @@
 namespace adpro {
 
 struct PolicyOptions {
-  SamplerOptions sampler;        // steps, DDPM/DDIM; start_step is set by INC
+  // DDPM, 10 steps (ADP's setting); start_step is set by INC.
+  SamplerOptions sampler{SamplerKind::kDdpm, /*steps=*/10, /*ddim_eta=*/0.0, /*start_step=*/0};
   bool use_inc = true;           // task-aware initialization from the registration
   bool use_og = true;            // observation guidance (Chamfer on Tweedie's estimate)
   bool use_sgc = true;           // spherical Gaussian constraint on the guided step
