@@ -87,23 +87,6 @@ std::vector<float> NoiseSchedule::PredictX0(const std::vector<float>& x_t, const
   return x0;
 }
 
-std::vector<int> NoiseSchedule::DdpmTimesteps(int inference_steps) const {
-  const int stride = std::max(1, steps() / std::max(1, inference_steps));
-  std::vector<int> t;
-  for (int v = 0; v < steps(); v += stride) t.push_back(v);
-  std::reverse(t.begin(), t.end());
-  return t;
-}
-
-std::vector<int> NoiseSchedule::DdimTimesteps(int inference_steps) const {
-  const int n = std::clamp(inference_steps, 1, steps());
-  const int ratio = steps() / n;
-  std::vector<int> t;
-  for (int i = 0; i < n; ++i) t.push_back(i * ratio);
-  std::reverse(t.begin(), t.end());
-  return t;
-}
-
 NoiseSchedule::StepResult NoiseSchedule::DdpmStep(const std::vector<float>& x_t, const std::vector<float>& eps, int t,
                                                   int t_prev, const std::vector<float>& noise) const {
   const double abar_t = alpha_bar(t);

@@ -55,8 +55,6 @@ inline void LayerNorm(const LayerNormWeights& w, const RowMatrix& x, RowMatrix* 
   }
 }
 
-inline float Gelu(float x) { return 0.5f * x * (1.0f + std::erf(x * 0.70710678118654752f)); }
-inline float Silu(float x) { return x / (1.0f + std::exp(-x)); }
 
 // Vectorized forms (Eigen's packet erf and exp): a scalar std::erf per element cost more
 // than the step's matrix products at batch 32. Eigen's float erf is accurate to a few ulp.

@@ -36,15 +36,6 @@ TEST(NoiseScheduleTest, BetasFollowTheFormulas) {
   }
 }
 
-TEST(NoiseScheduleTest, TimestepsMatchDiffusers) {
-  const NoiseSchedule s = Make(BetaSchedule::kSquaredCosCapV2);
-  EXPECT_EQ(s.DdimTimesteps(10), (std::vector<int>{90, 80, 70, 60, 50, 40, 30, 20, 10, 0}));
-  const auto full = s.DdpmTimesteps(100);
-  ASSERT_EQ(full.size(), 100u);
-  EXPECT_EQ(full.front(), 99);
-  EXPECT_EQ(full.back(), 0);
-}
-
 TEST(NoiseScheduleTest, DdpmStepIsThePosteriorOfTheFormula) {
   const NoiseSchedule s = Make(BetaSchedule::kSquaredCosCapV2, 100, /*clip=*/false);
   const std::vector<float> x = {0.3f, -1.2f, 0.8f};

@@ -11,7 +11,10 @@ namespace {
 TEST(SamplerTimestepsTest, SpacesStepsBelowTheStart) {
   SamplerOptions o;
   o.steps = 100;
-  EXPECT_EQ(SamplerTimesteps(100, o).size(), 100u);
+  const auto full = SamplerTimesteps(100, o);  // DDPM's full chain: 99 .. 0
+  ASSERT_EQ(full.size(), 100u);
+  EXPECT_EQ(full.front(), 99);
+  EXPECT_EQ(full.back(), 0);
   o.sampler = SamplerKind::kDdim;
   o.steps = 10;
   EXPECT_EQ(SamplerTimesteps(100, o), (std::vector<int>{90, 80, 70, 60, 50, 40, 30, 20, 10, 0}));

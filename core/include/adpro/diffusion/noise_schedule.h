@@ -38,11 +38,7 @@ class NoiseSchedule {
   // clamped to [-1, 1] when clip_sample.
   std::vector<float> PredictX0(const std::vector<float>& x_t, const std::vector<float>& eps, int t) const;
 
-  // DDPM set_timesteps(N): t = arange(0, T, T // N) reversed. Only N == T is the exact
-  // full chain (diffusers 0.11 steps from t to t - 1); other N are allowed for start-at-M.
-  std::vector<int> DdpmTimesteps(int inference_steps) const;
-  // DDIM set_timesteps(N): round(arange(N) * T // N) reversed (steps_offset 0).
-  std::vector<int> DdimTimesteps(int inference_steps) const;
+  // The timesteps a sampler visits: SamplerTimesteps (adpro/pipeline/denoise_job.h).
 
   // One DDPM step from t to t_prev < t (fixed_small variance; t_prev < 0 means the clean
   // sample). With t_prev = t - 1 it is exactly diffusers' full-chain step; with a stride it
