@@ -68,3 +68,14 @@ add_library(adpro::pipeline ALIAS adpro_pipeline)
 target_include_directories(adpro_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(adpro_pipeline PUBLIC adpro::predictor adpro::registration adpro::core)
 adpro_set_warnings(adpro_pipeline)
+
+# Serving: model versions, admission and continuous batching over the pipeline (no DDS).
+add_library(adpro_serving
+  src/serving/served_model.cc
+  src/serving/model_registry.cc
+  src/serving/inference_engine.cc
+  src/serving/latency_window.cc)
+add_library(adpro::serving ALIAS adpro_serving)
+target_include_directories(adpro_serving PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(adpro_serving PUBLIC adpro::pipeline Threads::Threads)
+adpro_set_warnings(adpro_serving)

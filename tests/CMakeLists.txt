@@ -87,3 +87,9 @@ adpro_add_test(core_pipeline_test
   LIBS adpro::pipeline)
 target_compile_definitions(core_pipeline_test PRIVATE
   ADPRO_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models/adp-reference/1")
+
+adpro_add_test(core_serving_test
+  SOURCES core/serving/inference_engine_test.cc core/serving/model_registry_test.cc
+  LIBS adpro::serving)
+target_compile_definitions(core_serving_test PRIVATE
+  ADPRO_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models/adp-reference/1")

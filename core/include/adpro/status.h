@@ -21,6 +21,7 @@ enum class StatusCode {
   kDeadlineExceeded,
   kModelUnavailable,
   kInternal,
+  kCancelled,         // the requester went away before the answer (nobody to reply to)
 };
 
 // Lower-case name of a code, e.g. "invalid_argument".

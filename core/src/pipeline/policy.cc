@@ -35,10 +35,8 @@ Status PolicyOptions::Validate(int train_timesteps) const {
   return registration.Validate();
 }
 
-StatusOr<PreparedRequest> PrepareRequest(const PolicyInput& input, const PolicyOptions& options,
-                                         const PredictorConfig& config, const NoiseSchedule& schedule,
-                                         FeatureCache* cache, const StatusOr<RegistrationResult>* precomputed) {
-  if (Status s = options.Validate(schedule.steps()); !s.ok()) return s;
+Status ValidatePolicyInput(const PolicyInput& input, const PolicyOptions& options, const PredictorConfig& config) {
+  if (Status s = options.Validate(config.schedule.num_train_timesteps); !s.ok()) return s;
   if (Status s = ValidateCloud(input.gripper, options.gripper_limits, "gripper"); !s.ok()) return s;
   if (Status s = ValidateCloud(input.scene, options.scene_limits, "scene"); !s.ok()) return s;
   if (static_cast<int>(input.instruction.size()) != config.instruction_dim) {
@@ -57,7 +55,13 @@ StatusOr<PreparedRequest> PrepareRequest(const PolicyInput& input, const PolicyO
     return InvalidArgument("scene: " + std::to_string(input.scene.size()) + " points, the model needs >= " +
                            std::to_string(need(config.scene_groups, config.scene_group_size)));
   }
+  return Status::Ok();
+}
 
+StatusOr<PreparedRequest> PrepareRequest(const PolicyInput& input, const PolicyOptions& options,
+                                         const PredictorConfig& config, const NoiseSchedule& schedule,
+                                         FeatureCache* cache, const StatusOr<RegistrationResult>* precomputed) {
+  if (Status s = ValidatePolicyInput(input, options, config); !s.ok()) return s;
   PreparedRequest out;
   out.world_T_gripper_current = input.world_T_gripper_current;
   out.instruction = input.instruction;

@@ -66,6 +66,10 @@ struct PreparedRequest {
 // The noise schedule a model was trained with (its config.json's "schedule").
 StatusOr<NoiseSchedule> ScheduleForModel(const PredictorConfig& config);
 
+// The checks PrepareRequest starts with, cheap enough for admission (no registration, no
+// subsampling): options, both clouds, the instruction. kInvalidArgument names the field.
+Status ValidatePolicyInput(const PolicyInput& input, const PolicyOptions& options, const PredictorConfig& config);
+
 // kInvalidArgument names the field and the limit ("gripper: ...", "instruction: ...").
 // `precomputed`, when given, is used instead of running the registration (the evaluator
 // registers each episode once for all its configurations).

@@ -1,0 +1,140 @@
+// The serving engine (DESIGN.md §4, batching): admission, a pool of registration workers,
+// and one batcher thread that encodes and denoises every running request together, one
+// predictor step at a time. Requests join the running batch at step boundaries and leave
+// it when their own schedule ends (continuous batching), so a 10-step request never waits
+// for a 100-step one. No DDS in here: the server turns wire messages into ServeRequests and
+// ServeResults into replies; tests drive the engine in-process.
+//
+// Every submitted request completes exactly once, through its callback:
+//   kInvalidArgument / kModelUnavailable  at admission (inline, on the caller's thread);
+//   kOverloaded                           when the queue is full (inline);
+//   kDeadlineExceeded                     when its deadline passes, queued or running;
+//   kCancelled                            when CancelClient dropped it (nobody to answer);
+//   kInternal                             when shutdown's drain bound ran out, or a failure;
+//   kOk                                   with the actions.
+#pragma once
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "adpro/pipeline/policy.h"
+#include "adpro/registration/feature_cache.h"
+#include "adpro/serving/model_registry.h"
+#include "adpro/status.h"
+
+namespace adpro {
+
+struct EngineOptions {
+  std::size_t max_batch_size = 32;  // requests in one predictor step
+  // An idle batcher waits this long after the first ready request for others to join, so a
+  // burst starts as one batch. A running batch never waits: newcomers join at the next step.
+  double max_queue_delay_ms = 1.0;
+  std::size_t max_queue_size = 64;  // admitted, not yet running; beyond: kOverloaded
+  int registration_workers = 1;     // threads that validate, subsample and register
+  double default_deadline_ms = 10'000;
+  double max_deadline_ms = 120'000;
+  Status Validate() const;
+};
+
+struct ServeRequest {
+  std::string client_key;      // who asked: CancelClient(client_key) drops its work
+  PolicyInput input;
+  PolicyOptions options;       // options.seed must be set (the server draws one for seed 0)
+  double deadline_ms = 0;      // from admission; 0 = EngineOptions::default_deadline_ms
+  std::string model_name;      // empty = the registry's default model
+  std::uint64_t model_version = 0;  // 0 = the serving version
+};
+
+struct ServeTiming {
+  double queue_ms = 0;         // waiting for a worker, then for a batch slot
+  double registration_ms = 0;  // the worker's part: subsampling, registration, guidance tree
+  double encode_ms = 0;        // the batched encode this request was part of
+  double denoise_ms = 0;       // first step to last
+  double total_ms = 0;         // admission to completion
+};
+
+struct ServeResult {
+  Status status;
+  std::vector<PolicyAction> actions;
+  bool registration_ran = false;
+  RegistrationResult registration;
+  bool inc_used = false;
+  std::string inc_note;
+  std::string model_name;
+  std::uint64_t model_version = 0;
+  ServeTiming timing;
+  int steps_run = 0;
+  int batch_size = 0;          // the largest batch this request stepped in
+};
+
+using ServeCallback = std::function<void(ServeResult)>;
+
+struct EngineLoad {
+  std::size_t queue_depth = 0;  // admitted, waiting for a worker or a batch slot
+  std::size_t in_flight = 0;    // admitted, not completed (queued ones included)
+  std::size_t running = 0;      // in the batch now
+};
+
+class InferenceEngine {
+ public:
+  // `registry` must outlive the engine.
+  static StatusOr<std::unique_ptr<InferenceEngine>> Create(const EngineOptions& options, ModelRegistry* registry);
+  ~InferenceEngine();  // Shutdown(0)
+  InferenceEngine(const InferenceEngine&) = delete;
+  InferenceEngine& operator=(const InferenceEngine&) = delete;
+
+  // `done` runs exactly once, inline for refusals, else on an engine thread; it must not
+  // block for long (the batcher thread runs it between steps).
+  void Submit(ServeRequest request, ServeCallback done);
+
+  // Drops queued and running work of `client_key` (its reply reader has gone away).
+  void CancelClient(const std::string& client_key);
+
+  EngineLoad Load() const;
+  const EngineOptions& options() const { return options_; }
+  FeatureCacheStats feature_cache_stats() const { return feature_cache_.Stats(); }
+
+  // Stops admitting (kOverloaded "shutting down"), lets admitted work finish for up to
+  // `drain`, then ends what is left with kInternal and joins the threads. Idempotent.
+  void Shutdown(std::chrono::milliseconds drain);
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  struct Work;
+
+  InferenceEngine(const EngineOptions& options, ModelRegistry* registry);
+  void WorkerLoop();
+  void BatcherLoop();
+  void Complete(std::unique_ptr<Work> work, Status status);
+  bool CancelledLocked(const std::string& client_key) const;
+  void AdmitJoining(std::vector<std::unique_ptr<Work>>& joining, std::vector<std::unique_ptr<Work>>& active);
+  void StepActive(std::vector<std::unique_ptr<Work>>& active);
+  void RetireActive(std::vector<std::unique_ptr<Work>>& active);
+
+  const EngineOptions options_;
+  ModelRegistry* registry_;
+  FeatureCache feature_cache_;  // the gripper cloud repeats in every request of a robot
+
+  mutable std::mutex mutex_;  // guards everything below
+  std::condition_variable worker_cv_, batcher_cv_, drained_cv_;
+  std::deque<std::unique_ptr<Work>> pending_;  // waiting for a registration worker
+  std::deque<std::unique_ptr<Work>> ready_;    // prepared, waiting for a batch slot
+  std::size_t in_flight_ = 0;
+  std::size_t running_ = 0;
+  bool admitting_ = true;
+  bool aborting_ = false;   // the drain bound ran out: end everything now
+  bool stopped_ = false;
+  std::map<std::string, Clock::time_point> cancelled_clients_;
+  std::vector<std::thread> workers_;
+  std::thread batcher_;
+};
+
+}  // namespace adpro

@@ -1,0 +1,45 @@
+#include "adpro/serving/latency_window.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace adpro {
+
+double Percentile(std::vector<double>& values, double fraction) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const double rank = std::ceil(fraction * static_cast<double>(values.size()));
+  const std::size_t index = static_cast<std::size_t>(std::max(1.0, rank)) - 1;
+  return values[std::min(index, values.size() - 1)];
+}
+
+LatencyWindow::LatencyWindow(std::size_t capacity) : capacity_(std::max<std::size_t>(capacity, 1)) {
+  ring_.reserve(capacity_);
+}
+
+void LatencyWindow::Add(double latency_ms) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (ring_.size() < capacity_) {
+    ring_.push_back(latency_ms);
+  } else {
+    ring_[next_] = latency_ms;
+    next_ = (next_ + 1) % capacity_;
+  }
+}
+
+LatencyPercentiles LatencyWindow::Percentiles() const {
+  std::vector<double> copy;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    copy = ring_;
+  }
+  LatencyPercentiles out;
+  out.count = copy.size();
+  out.p50 = Percentile(copy, 0.50);
+  out.p90 = Percentile(copy, 0.90);
+  out.p95 = Percentile(copy, 0.95);
+  out.p99 = Percentile(copy, 0.99);
+  return out;
+}
+
+}  // namespace adpro
