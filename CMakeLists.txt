@@ -37,7 +37,8 @@ find_package(yaml-cpp REQUIRED)
 
 add_subdirectory(idl)
 add_subdirectory(core)
-# server/ and client/ (the DDS service and its client) are built from issue 6 on.
+add_subdirectory(server)
+add_subdirectory(client)
 add_subdirectory(tools)
 
 if(ADPRO_BUILD_TESTS)

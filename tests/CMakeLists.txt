@@ -93,3 +93,18 @@ adpro_add_test(core_serving_test
   LIBS adpro::serving)
 target_compile_definitions(core_serving_test PRIVATE
   ADPRO_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models/adp-reference/1")
+
+# Integration: adpro-server as a real process, clients in the test process.
+add_executable(adpro_test_crash_client server/crash_client_main.cc)
+target_link_libraries(adpro_test_crash_client PRIVATE adpro_client_tools)
+adpro_add_test(server_denoise_service_test
+  SOURCES server/denoise_service_test.cc
+  LIBS adpro_client_tools)
+target_compile_definitions(server_denoise_service_test PRIVATE
+  ADPRO_SERVER_EXE="$<TARGET_FILE:adpro-server>"
+  ADPRO_CRASH_CLIENT_EXE="$<TARGET_FILE:adpro_test_crash_client>"
+  ADPRO_TEST_SERVER_DIR="${CMAKE_CURRENT_SOURCE_DIR}/server"
+  ADPRO_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
+  ADPRO_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
+target_include_directories(server_denoise_service_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/server)
+add_dependencies(server_denoise_service_test adpro-server adpro_test_crash_client)

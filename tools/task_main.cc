@@ -149,6 +149,8 @@ int main(int argc, char** argv) {
       }
     }
     std::ofstream((dir / "episode.json").string()) << EpisodeJson(*episode).dump(2) << "\n";
+    // The instruction vector as `adpro denoise --embedding` reads it: a JSON array of floats.
+    std::ofstream((dir / "instruction_embedding.json").string()) << nlohmann::json(episode->instruction).dump() << "\n";
     std::printf("%s\n", EpisodeJson(*episode).dump(2).c_str());
     return 0;
   }

@@ -8,7 +8,7 @@ namespace adpro {
 
 Status SamplerOptions::Validate(int train_timesteps) const {
   if (steps < 1 || steps > train_timesteps) {
-    return InvalidArgument("steps must be in [1, " + std::to_string(train_timesteps) + "], got " + std::to_string(steps));
+    return InvalidArgument("num_steps must be in [1, " + std::to_string(train_timesteps) + "], got " + std::to_string(steps));
   }
   if (start_step < 0 || start_step > train_timesteps) {
     return InvalidArgument("start_step must be in [0, " + std::to_string(train_timesteps) + "], got " +
@@ -16,7 +16,7 @@ Status SamplerOptions::Validate(int train_timesteps) const {
   }
   const int top = start_step == 0 ? train_timesteps : start_step;
   if (steps > top) {
-    return InvalidArgument("steps (" + std::to_string(steps) + ") must not exceed start_step (" + std::to_string(top) + ")");
+    return InvalidArgument("num_steps (" + std::to_string(steps) + ") must not exceed start_step (" + std::to_string(top) + ")");
   }
   if (!(ddim_eta >= 0.0 && ddim_eta <= 1.0)) return InvalidArgument("ddim_eta must be in [0, 1]");
   return Status::Ok();

@@ -27,7 +27,7 @@ Status PolicyOptions::Validate(int train_timesteps) const {
     return InvalidArgument("inc_start_step must be in [1, " + std::to_string(train_timesteps) + "]");
   }
   if (use_inc && sampler.steps > inc_start_step) {
-    return InvalidArgument("steps (" + std::to_string(sampler.steps) + ") must not exceed inc_start_step (" +
+    return InvalidArgument("num_steps (" + std::to_string(sampler.steps) + ") must not exceed inc_start_step (" +
                            std::to_string(inc_start_step) + ") with INC");
   }
   if (!(inc_min_fitness >= 0.0 && inc_min_fitness <= 1.0)) return InvalidArgument("inc_min_fitness must be in [0, 1]");
@@ -37,22 +37,22 @@ Status PolicyOptions::Validate(int train_timesteps) const {
 
 Status ValidatePolicyInput(const PolicyInput& input, const PolicyOptions& options, const PredictorConfig& config) {
   if (Status s = options.Validate(config.schedule.num_train_timesteps); !s.ok()) return s;
-  if (Status s = ValidateCloud(input.gripper, options.gripper_limits, "gripper"); !s.ok()) return s;
-  if (Status s = ValidateCloud(input.scene, options.scene_limits, "scene"); !s.ok()) return s;
+  if (Status s = ValidateCloud(input.gripper, options.gripper_limits, "gripper_cloud"); !s.ok()) return s;
+  if (Status s = ValidateCloud(input.scene, options.scene_limits, "scene_cloud"); !s.ok()) return s;
   if (static_cast<int>(input.instruction.size()) != config.instruction_dim) {
-    return InvalidArgument("instruction: " + std::to_string(input.instruction.size()) + " values, the model needs " +
+    return InvalidArgument("instruction_embedding: " + std::to_string(input.instruction.size()) + " values, the model needs " +
                            std::to_string(config.instruction_dim));
   }
   for (const float v : input.instruction) {
-    if (!std::isfinite(v)) return InvalidArgument("instruction: holds a non-finite value");
+    if (!std::isfinite(v)) return InvalidArgument("instruction_embedding: holds a non-finite value");
   }
   const auto need = [](int groups, int size) { return static_cast<std::size_t>(std::max(groups, size)); };
   if (input.gripper.size() < need(config.gripper_groups, config.gripper_group_size)) {
-    return InvalidArgument("gripper: " + std::to_string(input.gripper.size()) + " points, the model needs >= " +
+    return InvalidArgument("gripper_cloud: " + std::to_string(input.gripper.size()) + " points, the model needs >= " +
                            std::to_string(need(config.gripper_groups, config.gripper_group_size)));
   }
   if (input.scene.size() < need(config.scene_groups, config.scene_group_size)) {
-    return InvalidArgument("scene: " + std::to_string(input.scene.size()) + " points, the model needs >= " +
+    return InvalidArgument("scene_cloud: " + std::to_string(input.scene.size()) + " points, the model needs >= " +
                            std::to_string(need(config.scene_groups, config.scene_group_size)));
   }
   return Status::Ok();

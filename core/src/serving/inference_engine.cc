@@ -62,7 +62,7 @@ InferenceEngine::~InferenceEngine() { Shutdown(std::chrono::milliseconds(0)); }
 
 void InferenceEngine::Submit(ServeRequest request, ServeCallback done) {
   auto work = std::make_unique<Work>();
-  work->submitted = Clock::now();
+  work->submitted = request.received != Clock::time_point{} ? request.received : Clock::now();
   work->request = std::move(request);
   work->done = std::move(done);
   const ServeRequest& r = work->request;
@@ -163,12 +163,14 @@ void InferenceEngine::Complete(std::unique_ptr<Work> work, Status status) {
   const bool admitted = work->admitted;
   ServeCallback done = std::move(work->done);
   work.reset();  // frees the request's clouds and context before the reply goes out
-  if (done) done(std::move(result));
   if (admitted) {
+    // Before the callback, so that whoever the callback wakes sees the request finished;
+    // Shutdown still waits for this callback, since it joins the thread running it.
     std::lock_guard<std::mutex> lock(mutex_);
     --in_flight_;
     drained_cv_.notify_all();
   }
+  if (done) done(std::move(result));
 }
 
 void InferenceEngine::WorkerLoop() {

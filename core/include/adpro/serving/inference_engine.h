@@ -51,6 +51,9 @@ struct ServeRequest {
   double deadline_ms = 0;      // from admission; 0 = EngineOptions::default_deadline_ms
   std::string model_name;      // empty = the registry's default model
   std::uint64_t model_version = 0;  // 0 = the serving version
+  // When the request arrived (the server's clock starts at the wire, before conversion);
+  // default: Submit's time. Deadlines and total_ms count from here.
+  std::chrono::steady_clock::time_point received{};
 };
 
 struct ServeTiming {

@@ -1,0 +1,85 @@
+// libadpro_client: the thin client of adpro-server. One DDS participant per Client; many
+// calls in flight at once from any threads. Depends on the wire types only.
+//
+//   auto client = adpro::client::Client::Create({.domain_id = 0}, &error);
+//   client->WaitForServer(5s);
+//   CallResult r = client->Denoise(request, 2s);          // synchronous
+//   client->DenoiseAsync(request, 2s, [](CallResult r) {}); // callback
+//   std::future<CallResult> f = client->DenoiseFuture(request, 2s);
+//
+// Correlation: the request carries the client's reply reader GUID in related_sample_identity
+// (rmw_fastrtps's pattern) and client_id + request_id in the payload; a reply is matched by
+// the payload's ids, so replies addressed to other clients never reach this one's calls.
+#pragma once
+#include <chrono>
+#include <functional>
+#include <future>
+#include <memory>
+#include <string>
+
+#include "adpro/msg/adpro.h"
+
+namespace adpro::client {
+
+struct ClientOptions {
+  int domain_id = 0;
+  std::string service = "adpro";
+  std::string client_id;            // empty: <hostname>-<pid>-<n>
+  std::string profiles_file;        // Fast DDS XML profiles; empty = built-in defaults
+  std::string participant_profile;
+};
+
+enum class CallCode {
+  kOk,          // a reply arrived (its own status may still be an error)
+  kNoServer,    // no server matched in time: nothing was sent
+  kTimeout,     // sent, but no reply within the timeout
+  kTransport,   // the DDS write failed
+  kClosed,      // the client is shutting down
+};
+const char* CallCodeName(CallCode code);
+
+struct CallResult {
+  CallCode code = CallCode::kOk;
+  std::string message;
+  msg::DenoiseReply reply;  // valid when code == kOk
+  double latency_ms = 0;    // send to reply, measured here
+};
+
+// A request with the server's defaults: INC, OG and SGC on, DDPM, the model's step count.
+msg::DenoiseRequest DefaultRequest();
+
+class Client {
+ public:
+  static std::unique_ptr<Client> Create(const ClientOptions& options, std::string* error);
+  ~Client();  // ends pending calls with kClosed, deletes the participant
+  Client(const Client&) = delete;
+  Client& operator=(const Client&) = delete;
+
+  const std::string& client_id() const;
+
+  // True once both the request writer and the reply reader have matched a server.
+  bool WaitForServer(std::chrono::milliseconds timeout);
+  bool ServerMatched() const;
+
+  // Sets client_id and a fresh request_id on `request`. Waits for a server (within the
+  // timeout) before the first send.
+  CallResult Denoise(msg::DenoiseRequest request, std::chrono::milliseconds timeout);
+  // `done` runs exactly once, on a DDS listener thread or the client's timer thread.
+  void DenoiseAsync(msg::DenoiseRequest request, std::chrono::milliseconds timeout,
+                    std::function<void(CallResult)> done);
+  std::future<CallResult> DenoiseFuture(msg::DenoiseRequest request, std::chrono::milliseconds timeout);
+
+  // The latest ServerStatus of any server on the service (TRANSIENT_LOCAL: a fresh client
+  // gets the last one published), waiting up to `timeout` for one to arrive.
+  bool ReadStatus(msg::ServerStatus* status, std::chrono::milliseconds timeout);
+
+  std::size_t pending_calls() const;
+
+  class Impl;
+
+ private:
+  explicit Client(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace adpro::client

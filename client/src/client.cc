@@ -1,0 +1,314 @@
+#include "adpro/client/client.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <condition_variable>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/common/WriteParams.h>
+
+#include "adpro/msg/adproPubSubTypes.h"
+#include "adpro/wire/service_entities.h"
+
+namespace adpro::client {
+
+namespace dds = eprosima::fastdds::dds;
+using Clock = std::chrono::steady_clock;
+
+const char* CallCodeName(CallCode code) {
+  switch (code) {
+    case CallCode::kOk: return "ok";
+    case CallCode::kNoServer: return "no_server";
+    case CallCode::kTimeout: return "timeout";
+    case CallCode::kTransport: return "transport";
+    case CallCode::kClosed: return "closed";
+  }
+  return "unknown";
+}
+
+msg::DenoiseRequest DefaultRequest() {
+  msg::DenoiseRequest request;
+  request.instruction_tokens(1);
+  request.gripper_pose().orientation_xyzw({0, 0, 0, 1});
+  msg::DenoiseOptions& o = request.options();
+  o.sampler(msg::SAMPLER_DDPM);
+  o.use_inc(true);
+  o.use_og(true);
+  o.use_sgc(true);
+  o.guidance(msg::GUIDANCE_DEFAULT);
+  return request;
+}
+
+class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListener {
+ public:
+  struct Pending {
+    std::function<void(CallResult)> done;
+    Clock::time_point sent, deadline;
+  };
+
+  ~Impl() override { Close(); }
+
+  bool Init(const ClientOptions& options, std::string* error) {
+    static std::atomic<int> counter{0};
+    client_id_ = options.client_id;
+    if (client_id_.empty()) {
+      char host[256] = {0};
+      gethostname(host, sizeof(host) - 1);
+      client_id_ = std::string(host) + "-" + std::to_string(getpid()) + "-" + std::to_string(counter++);
+    }
+    participant_ = wire::CreateParticipant(
+        {options.domain_id, options.profiles_file, options.participant_profile, "adpro-client " + client_id_}, error);
+    if (participant_ == nullptr) return false;
+    dds::TypeSupport request_type(new msg::DenoiseRequestPubSubType());
+    dds::TypeSupport reply_type(new msg::DenoiseReplyPubSubType());
+    dds::TypeSupport status_type(new msg::ServerStatusPubSubType());
+    request_type.register_type(participant_);
+    reply_type.register_type(participant_);
+    status_type.register_type(participant_);
+    const wire::ServiceTopics names = wire::TopicsFor(options.service);
+    auto* request_topic = participant_->create_topic(names.denoise_request, request_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+    auto* reply_topic = participant_->create_topic(names.denoise_reply, reply_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+    auto* status_topic = participant_->create_topic(names.status, status_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+    auto* publisher = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
+    auto* subscriber = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
+    if (!request_topic || !reply_topic || !status_topic || !publisher || !subscriber) {
+      *error = "dds: cannot create the client's topics";
+      return false;
+    }
+    // The reply reader first: its GUID goes into every request.
+    reply_reader_ = subscriber->create_datareader(reply_topic, wire::RequestReplyReaderQos(), this,
+                                                  dds::StatusMask::data_available() << dds::StatusMask::subscription_matched());
+    request_writer_ = publisher->create_datawriter(request_topic, wire::RequestReplyWriterQos(), this,
+                                                   dds::StatusMask::publication_matched());
+    status_reader_ = subscriber->create_datareader(status_topic, wire::StatusReaderQos());
+    if (!reply_reader_ || !request_writer_ || !status_reader_) {
+      *error = "dds: cannot create the client's reader or writer";
+      return false;
+    }
+    reader_guid_ = reply_reader_->guid();
+    timer_ = std::thread([this] { TimerLoop(); });
+    return true;
+  }
+
+  void Close() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (closed_) return;
+      closed_ = true;
+      cv_.notify_all();
+    }
+    if (timer_.joinable()) timer_.join();
+    // Participant first: no listener runs after this, then the pending calls end.
+    wire::DeleteParticipant(participant_);
+    participant_ = nullptr;
+    std::map<unsigned long long, Pending> left;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      left.swap(pending_);
+    }
+    for (auto& [id, p] : left) {
+      CallResult r;
+      r.code = CallCode::kClosed;
+      r.message = "the client closed before the reply";
+      p.done(std::move(r));
+    }
+  }
+
+  // DataReaderListener (replies).
+  void on_data_available(dds::DataReader* reader) override {
+    msg::DenoiseReply reply;
+    dds::SampleInfo info;
+    while (reader->take_next_sample(&reply, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data || reply.client_id() != client_id_) continue;
+      Pending pending;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        auto it = pending_.find(reply.request_id());
+        if (it == pending_.end()) continue;  // timed out already, or a duplicate
+        pending = std::move(it->second);
+        pending_.erase(it);
+      }
+      CallResult r;
+      r.latency_ms = std::chrono::duration<double, std::milli>(Clock::now() - pending.sent).count();
+      r.reply = std::move(reply);
+      pending.done(std::move(r));
+      reply = msg::DenoiseReply();
+    }
+  }
+  void on_subscription_matched(dds::DataReader*, const dds::SubscriptionMatchedStatus& status) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    reader_matches_ = status.current_count;
+    cv_.notify_all();
+  }
+  // DataWriterListener (requests).
+  void on_publication_matched(dds::DataWriter*, const dds::PublicationMatchedStatus& status) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    writer_matches_ = status.current_count;
+    cv_.notify_all();
+  }
+
+  bool WaitForServer(Clock::time_point until) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    return cv_.wait_until(lock, until, [&] { return closed_ || (writer_matches_ > 0 && reader_matches_ > 0); }) &&
+           !closed_;
+  }
+  bool Matched() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return writer_matches_ > 0 && reader_matches_ > 0;
+  }
+
+  void Send(msg::DenoiseRequest request, std::chrono::milliseconds timeout, std::function<void(CallResult)> done) {
+    const auto start = Clock::now();
+    const auto deadline = start + timeout;
+    auto fail = [&](CallCode code, std::string message) {
+      CallResult r;
+      r.code = code;
+      r.message = std::move(message);
+      done(std::move(r));
+    };
+    if (!WaitForServer(deadline)) {
+      return fail(closed_ ? CallCode::kClosed : CallCode::kNoServer,
+                  "no adpro server matched within " + std::to_string(timeout.count()) + " ms");
+    }
+    const unsigned long long id = ++next_request_id_;
+    request.client_id(client_id_);
+    request.request_id(id);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (closed_) return fail(CallCode::kClosed, "the client is closed");
+      pending_[id] = Pending{std::move(done), Clock::now(), deadline};
+      cv_.notify_all();
+    }
+    eprosima::fastrtps::rtps::WriteParams params;  // fresh per write: write() fills it
+    params.related_sample_identity().writer_guid(reader_guid_);
+    if (!request_writer_->write(&request, params)) {
+      Pending p;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        auto it = pending_.find(id);
+        if (it == pending_.end()) return;  // the reply raced ahead (cannot really happen)
+        p = std::move(it->second);
+        pending_.erase(it);
+      }
+      CallResult r;
+      r.code = CallCode::kTransport;
+      r.message = "the DDS write of the request failed";
+      p.done(std::move(r));
+    }
+  }
+
+  void TimerLoop() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    while (!closed_) {
+      cv_.wait_for(lock, std::chrono::milliseconds(5));
+      const auto now = Clock::now();
+      std::vector<Pending> expired;
+      for (auto it = pending_.begin(); it != pending_.end();) {
+        if (now >= it->second.deadline) {
+          expired.push_back(std::move(it->second));
+          it = pending_.erase(it);
+        } else {
+          ++it;
+        }
+      }
+      if (expired.empty()) continue;
+      lock.unlock();
+      for (auto& p : expired) {
+        CallResult r;
+        r.code = CallCode::kTimeout;
+        r.message = "no reply within " +
+                    std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(p.deadline - p.sent).count()) +
+                    " ms";
+        r.latency_ms = std::chrono::duration<double, std::milli>(now - p.sent).count();
+        p.done(std::move(r));
+      }
+      lock.lock();
+    }
+  }
+
+  bool ReadStatus(msg::ServerStatus* status, std::chrono::milliseconds timeout) {
+    const auto until = Clock::now() + timeout;
+    dds::SampleInfo info;
+    bool got = false;
+    while (!got) {
+      while (status_reader_->take_next_sample(status, &info) == ReturnCode_t::RETCODE_OK) {
+        if (info.valid_data) got = true;
+      }
+      if (got) break;
+      const auto left = until - Clock::now();
+      if (left <= Clock::duration::zero()) break;
+      status_reader_->wait_for_unread_message(
+          eprosima::fastrtps::Duration_t(std::chrono::duration<double>(left).count()));
+    }
+    return got;
+  }
+
+  std::size_t PendingCalls() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return pending_.size();
+  }
+
+  std::string client_id_;
+  dds::DomainParticipant* participant_ = nullptr;
+  dds::DataWriter* request_writer_ = nullptr;
+  dds::DataReader* reply_reader_ = nullptr;
+  dds::DataReader* status_reader_ = nullptr;
+  eprosima::fastrtps::rtps::GUID_t reader_guid_;
+  std::atomic<unsigned long long> next_request_id_{0};
+
+  mutable std::mutex mutex_;  // guards below
+  std::condition_variable cv_;
+  std::map<unsigned long long, Pending> pending_;
+  int writer_matches_ = 0, reader_matches_ = 0;
+  bool closed_ = false;
+  std::thread timer_;
+};
+
+Client::Client(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Client::~Client() = default;
+
+std::unique_ptr<Client> Client::Create(const ClientOptions& options, std::string* error) {
+  auto impl = std::make_unique<Impl>();
+  if (!impl->Init(options, error)) return nullptr;
+  return std::unique_ptr<Client>(new Client(std::move(impl)));
+}
+
+const std::string& Client::client_id() const { return impl_->client_id_; }
+bool Client::WaitForServer(std::chrono::milliseconds timeout) { return impl_->WaitForServer(Clock::now() + timeout); }
+bool Client::ServerMatched() const { return impl_->Matched(); }
+
+CallResult Client::Denoise(msg::DenoiseRequest request, std::chrono::milliseconds timeout) {
+  return DenoiseFuture(std::move(request), timeout).get();
+}
+
+void Client::DenoiseAsync(msg::DenoiseRequest request, std::chrono::milliseconds timeout,
+                          std::function<void(CallResult)> done) {
+  impl_->Send(std::move(request), timeout, std::move(done));
+}
+
+std::future<CallResult> Client::DenoiseFuture(msg::DenoiseRequest request, std::chrono::milliseconds timeout) {
+  auto promise = std::make_shared<std::promise<CallResult>>();
+  auto future = promise->get_future();
+  impl_->Send(std::move(request), timeout, [promise](CallResult r) { promise->set_value(std::move(r)); });
+  return future;
+}
+
+bool Client::ReadStatus(msg::ServerStatus* status, std::chrono::milliseconds timeout) {
+  return impl_->ReadStatus(status, timeout);
+}
+
+std::size_t Client::pending_calls() const { return impl_->PendingCalls(); }
+
+}  // namespace adpro::client

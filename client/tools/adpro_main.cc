@@ -1,0 +1,206 @@
+// adpro: the command-line client of adpro-server.
+//   adpro status                         the latest ServerStatus, as JSON
+//   adpro denoise --gripper G.pcd --scene S.pcd --embedding E.json --pose x y z qx qy qz qw
+//   adpro load --concurrency 1,8,32 --rate 20 --duration 10 --json out.json   (benchmark B4)
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "adpro/client/client.h"
+#include "adpro/cloud/pcd_io.h"
+#include "episode_request.h"
+#include "load_benchmark.h"
+#include "reply_json.h"
+
+namespace {
+
+using namespace adpro;
+using namespace adpro::client;
+
+struct Connection {
+  ClientOptions options;
+  int timeout_ms = 10'000;
+  int wait_ms = 10'000;  // for a server to match
+};
+
+void AddConnectionOptions(CLI::App* app, Connection* c) {
+  app->add_option("--domain", c->options.domain_id, "DDS domain id")->capture_default_str()->check(CLI::Range(0, 232));
+  app->add_option("--service", c->options.service, "service name (topics rq/<service>/denoiseRequest, ...)")
+      ->capture_default_str();
+  app->add_option("--profiles", c->options.profiles_file, "Fast DDS XML profiles file");
+  app->add_option("--profile", c->options.participant_profile, "participant profile in that file");
+  app->add_option("--timeout-ms", c->timeout_ms, "per call")->capture_default_str()->check(CLI::PositiveNumber);
+  app->add_option("--wait-ms", c->wait_ms, "how long to wait for a server to match")->capture_default_str();
+}
+
+void AddRequestOptions(CLI::App* app, RequestSettings* s) {
+  app->add_option("--steps", s->steps, "denoising steps (0 = the server's default)")->capture_default_str();
+  app->add_option("--sampler", s->sampler, "ddpm or ddim")->capture_default_str();
+  app->add_option("--guidance", s->guidance, "default, paper or dsg")->capture_default_str();
+  app->add_flag("!--no-inc", s->use_inc, "no task-aware initialization (registration)");
+  app->add_flag("!--no-og", s->use_og, "no observation guidance");
+  app->add_flag("!--no-sgc", s->use_sgc, "no spherical Gaussian constraint");
+  app->add_option("--seed", s->seed, "0 = the server draws one")->capture_default_str();
+  app->add_option("--deadline-ms", s->deadline_ms, "0 = the server's default")->capture_default_str();
+  app->add_option("--model", s->model_name, "model name (empty = the server's default)");
+  app->add_option("--model-version", s->model_version, "pin a version (0 = the serving one)")->capture_default_str();
+}
+
+std::unique_ptr<Client> Connect(const Connection& c) {
+  std::string error;
+  auto client = Client::Create(c.options, &error);
+  if (!client) std::fprintf(stderr, "adpro: %s\n", error.c_str());
+  return client;
+}
+
+int PrintStatus(const Connection& c) {
+  auto client = Connect(c);
+  if (!client) return 1;
+  msg::ServerStatus status;
+  if (!client->ReadStatus(&status, std::chrono::milliseconds(c.wait_ms))) {
+    std::fprintf(stderr, "adpro: no status from any server of service '%s' on domain %d within %d ms\n",
+                 c.options.service.c_str(), c.options.domain_id, c.wait_ms);
+    return 1;
+  }
+  std::printf("%s\n", StatusJson(status).dump(2).c_str());
+  return 0;
+}
+
+StatusOr<std::vector<float>> ReadEmbedding(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return NotFound("--embedding: cannot open " + path);
+  try {
+    const nlohmann::json j = nlohmann::json::parse(in);
+    return j.get<std::vector<float>>();
+  } catch (const nlohmann::json::exception& e) {
+    return InvalidArgument("--embedding: " + path + " is not a JSON array of numbers: " + e.what());
+  }
+}
+
+int Denoise(const Connection& c, const std::string& gripper_path, const std::string& scene_path,
+            const std::string& embedding_path, const std::vector<double>& pose, float width,
+            const RequestSettings& settings) {
+  auto gripper = ReadPcd(gripper_path);
+  if (!gripper.ok()) return std::fprintf(stderr, "adpro: --gripper: %s\n", gripper.status().message().c_str()), 2;
+  auto scene = ReadPcd(scene_path);
+  if (!scene.ok()) return std::fprintf(stderr, "adpro: --scene: %s\n", scene.status().message().c_str()), 2;
+  auto embedding = ReadEmbedding(embedding_path);
+  if (!embedding.ok()) return std::fprintf(stderr, "adpro: %s\n", embedding.status().message().c_str()), 2;
+  msg::DenoiseRequest request = DefaultRequest();
+  request.gripper_cloud(XyzFromCloud(gripper->cloud));
+  request.scene_cloud(XyzFromCloud(scene->cloud));
+  request.instruction_embedding(*embedding);
+  request.instruction_tokens(1);
+  request.gripper_pose().position({pose[0], pose[1], pose[2]});
+  request.gripper_pose().orientation_xyzw({pose[3], pose[4], pose[5], pose[6]});
+  request.gripper_width(width);
+  if (auto s = ApplySettings(settings, &request); !s.ok()) return std::fprintf(stderr, "adpro: %s\n", s.message().c_str()), 2;
+  auto client = Connect(c);
+  if (!client) return 1;
+  if (!client->WaitForServer(std::chrono::milliseconds(c.wait_ms))) {
+    std::fprintf(stderr, "adpro: no server of service '%s' matched on domain %d within %d ms\n", c.options.service.c_str(),
+                 c.options.domain_id, c.wait_ms);
+    return 1;
+  }
+  const CallResult r = client->Denoise(std::move(request), std::chrono::milliseconds(c.timeout_ms));
+  if (r.code != CallCode::kOk) {
+    std::fprintf(stderr, "adpro: %s: %s\n", CallCodeName(r.code), r.message.c_str());
+    return 1;
+  }
+  nlohmann::json out = ReplyJson(r.reply);
+  out["latency_ms"] = r.latency_ms;
+  std::printf("%s\n", out.dump(2).c_str());
+  return r.reply.status() == msg::STATUS_OK ? 0 : 3;
+}
+
+int Load(const Connection& c, LoadOptions options, const RequestSettings& settings, int episodes, int copies,
+         const std::string& json_path, const std::string& csv_path) {
+  auto made = MakeEpisodes(task::Split::kTest, copies, static_cast<std::size_t>(episodes));
+  if (!made.ok()) return std::fprintf(stderr, "adpro: %s\n", made.status().message().c_str()), 2;
+  std::vector<msg::DenoiseRequest> payloads;
+  for (const auto& e : *made) {
+    payloads.push_back(RequestFromEpisode(e));
+    if (auto s = ApplySettings(settings, &payloads.back()); !s.ok()) {
+      return std::fprintf(stderr, "adpro: %s\n", s.message().c_str()), 2;
+    }
+  }
+  auto client = Connect(c);
+  if (!client) return 1;
+  if (!client->WaitForServer(std::chrono::milliseconds(c.wait_ms))) {
+    std::fprintf(stderr, "adpro: no server matched within %d ms\n", c.wait_ms);
+    return 1;
+  }
+  options.timeout = std::chrono::milliseconds(c.timeout_ms);
+  const auto results = RunLoad(*client, payloads, options);
+  PrintLoadTable(results, std::cout);
+  msg::ServerStatus status;
+  nlohmann::json server_status = nullptr;
+  if (client->ReadStatus(&status, std::chrono::milliseconds(2000))) server_status = StatusJson(status);
+  if (!json_path.empty()) {
+    std::ofstream out(json_path);
+    out << nlohmann::json{{"levels", LoadResultsJson(results)},
+                          {"payload", {{"episodes", episodes}, {"copies", copies},
+                                       {"request_bytes_approx", payloads[0].scene_cloud().size() * 4 +
+                                                                    payloads[0].gripper_cloud().size() * 4}}},
+                          {"server_status_after", server_status}}
+               .dump(2)
+        << "\n";
+  }
+  if (!csv_path.empty()) {
+    std::ofstream out(csv_path);
+    WriteLoadCsv(results, out);
+  }
+  bool accounted = true;
+  for (const auto& r : results) accounted = accounted && r.sent == r.replied + r.timed_out + r.not_sent;
+  return accounted ? 0 : 4;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"adpro: client of adpro-server (denoise, status, load)"};
+  app.require_subcommand(1);
+  Connection connection;
+
+  CLI::App* status = app.add_subcommand("status", "print the latest server status as JSON");
+  AddConnectionOptions(status, &connection);
+
+  CLI::App* denoise = app.add_subcommand("denoise", "send one request, print the reply as JSON");
+  AddConnectionOptions(denoise, &connection);
+  std::string gripper, scene, embedding;
+  std::vector<double> pose;
+  float width = 0.08f;
+  RequestSettings settings;
+  denoise->add_option("--gripper", gripper, "gripper cloud O0 (PCD, world frame, meters)")->required();
+  denoise->add_option("--scene", scene, "scene cloud O1 (PCD, world frame, meters)")->required();
+  denoise->add_option("--embedding", embedding, "instruction embedding: a JSON array of floats")->required();
+  denoise->add_option("--pose", pose, "current gripper pose: x y z qx qy qz qw")->required()->expected(7);
+  denoise->add_option("--width", width, "current gripper width, meters")->capture_default_str();
+  AddRequestOptions(denoise, &settings);
+
+  CLI::App* load = app.add_subcommand("load", "benchmark B4: closed and open loop load");
+  AddConnectionOptions(load, &connection);
+  LoadOptions load_options;
+  int episodes = 16, copies = 1;
+  std::string json_path, csv_path;
+  load->add_option("--concurrency", load_options.concurrency, "closed-loop levels, e.g. 1,2,4,8,16,32,64")->delimiter(',');
+  load->add_option("--rate", load_options.rates, "open-loop Poisson rates, requests/s, e.g. 10,20")->delimiter(',');
+  load->add_option("--warmup", load_options.warmup_s, "seconds before each window")->capture_default_str();
+  load->add_option("--duration", load_options.duration_s, "measuring window per level, seconds")->capture_default_str();
+  load->add_option("--episodes", episodes, "distinct place-twin payloads (test split)")->capture_default_str();
+  load->add_option("--copies", copies, "twins per episode: 1 or 2")->capture_default_str()->check(CLI::Range(1, 2));
+  load->add_option("--json", json_path, "write the results as JSON");
+  load->add_option("--csv", csv_path, "write the results as CSV");
+  load->add_flag("!--no-progress", load_options.progress, "no live progress line");
+  AddRequestOptions(load, &settings);
+
+  CLI11_PARSE(app, argc, argv);
+  if (status->parsed()) return PrintStatus(connection);
+  if (denoise->parsed()) return Denoise(connection, gripper, scene, embedding, pose, width, settings);
+  if (load_options.concurrency.empty() && load_options.rates.empty()) load_options.concurrency = {1, 2, 4, 8, 16, 32, 64};
+  return Load(connection, load_options, settings, episodes, copies, json_path, csv_path);
+}

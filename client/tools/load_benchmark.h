@@ -1,0 +1,49 @@
+// `adpro load`: benchmark B4 (../shared/BENCHMARKS.md). Closed loop (N users, each sending
+// its next request when the last one is answered) over concurrency levels, and open loop
+// (Poisson arrivals at a set rate). Each level has a warm-up and a fixed measuring window;
+// only requests sent inside the window count, and every one of them is accounted for: a
+// reply (by status) or a client-side timeout, so sent == replied + timed out.
+#pragma once
+#include <chrono>
+#include <cstdint>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "adpro/client/client.h"
+
+namespace adpro::client {
+
+struct LoadOptions {
+  std::vector<int> concurrency;      // closed-loop levels
+  std::vector<double> rates;         // open-loop arrival rates, requests per second
+  double warmup_s = 2.0;
+  double duration_s = 10.0;          // the measuring window of each level
+  std::chrono::milliseconds timeout{30'000};  // per call
+  bool progress = true;              // a live line on stderr
+  std::uint64_t seed = 1;            // Poisson arrivals and payload choice
+};
+
+struct LevelResult {
+  std::string mode;                  // "closed" or "open"
+  double load = 0;                   // concurrency, or rate in requests per second
+  double window_s = 0;
+  std::uint64_t sent = 0, replied = 0, timed_out = 0, not_sent = 0;
+  std::uint64_t by_status[6] = {0, 0, 0, 0, 0, 0};  // indexed by msg::StatusCode
+  double throughput_rps = 0;         // OK replies per second of window
+  double latency_ms[4] = {0, 0, 0, 0};  // p50 p90 p95 p99, client side, OK replies
+  double server_ms[5] = {0, 0, 0, 0, 0};  // medians of the reply's queue, registration, encode, denoise, total
+  double overhead_p50_ms = 0;        // median of (client latency - server total)
+  double mean_batch = 0;
+};
+
+std::vector<LevelResult> RunLoad(Client& client, const std::vector<msg::DenoiseRequest>& payloads,
+                                 const LoadOptions& options);
+
+nlohmann::json LoadResultsJson(const std::vector<LevelResult>& results);
+void WriteLoadCsv(const std::vector<LevelResult>& results, std::ostream& out);
+void PrintLoadTable(const std::vector<LevelResult>& results, std::ostream& out);
+
+}  // namespace adpro::client

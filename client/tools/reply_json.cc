@@ -1,0 +1,69 @@
+#include "reply_json.h"
+
+namespace adpro::client {
+
+const char* WireStatusName(msg::StatusCode code) {
+  switch (code) {
+    case msg::STATUS_OK: return "OK";
+    case msg::STATUS_INVALID_ARGUMENT: return "INVALID_ARGUMENT";
+    case msg::STATUS_OVERLOADED: return "OVERLOADED";
+    case msg::STATUS_DEADLINE_EXCEEDED: return "DEADLINE_EXCEEDED";
+    case msg::STATUS_MODEL_UNAVAILABLE: return "MODEL_UNAVAILABLE";
+    case msg::STATUS_INTERNAL: return "INTERNAL";
+  }
+  return "UNKNOWN";
+}
+
+nlohmann::json PoseJson(const msg::Pose& pose) {
+  return {{"position", pose.position()}, {"orientation_xyzw", pose.orientation_xyzw()}};
+}
+
+nlohmann::json ReplyJson(const msg::DenoiseReply& r) {
+  nlohmann::json actions = nlohmann::json::array();
+  for (const auto& a : r.actions()) actions.push_back({{"pose", PoseJson(a.pose())}, {"gripper_width", a.gripper_width()}});
+  const auto& reg = r.registration();
+  const auto& t = r.timing_ms();
+  return {{"client_id", r.client_id()},
+          {"request_id", r.request_id()},
+          {"status", WireStatusName(r.status())},
+          {"message", r.message()},
+          {"actions", actions},
+          {"registration",
+           {{"scene_T_gripper", PoseJson(reg.scene_T_gripper())},
+            {"fitness", reg.fitness()},
+            {"inlier_rmse", reg.inlier_rmse()},
+            {"used", reg.used()},
+            {"message", reg.message()}}},
+          {"model_name", r.model_name()},
+          {"model_version", r.model_version()},
+          {"timing_ms",
+           {{"queue", t.queue()},
+            {"registration", t.registration()},
+            {"encode", t.encode()},
+            {"denoise", t.denoise()},
+            {"total", t.total()}}},
+          {"steps_run", r.steps_run()},
+          {"batch_size", r.batch_size()}};
+}
+
+nlohmann::json StatusJson(const msg::ServerStatus& s) {
+  const auto& c = s.counters();
+  const auto& l = s.latency_ms();
+  return {{"server_id", s.server_id()},
+          {"ready", s.ready()},
+          {"model_name", s.model_name()},
+          {"model_version", s.model_version()},
+          {"queue_depth", s.queue_depth()},
+          {"in_flight", s.in_flight()},
+          {"counters",
+           {{"ok", c.ok()},
+            {"invalid_argument", c.invalid_argument()},
+            {"overloaded", c.overloaded()},
+            {"deadline_exceeded", c.deadline_exceeded()},
+            {"model_unavailable", c.model_unavailable()},
+            {"internal", c.internal()}}},
+          {"latency_ms", {{"p50", l.p50()}, {"p90", l.p90()}, {"p95", l.p95()}, {"p99", l.p99()}}},
+          {"stamp_ns", s.stamp_ns()}};
+}
+
+}  // namespace adpro::client

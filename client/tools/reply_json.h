@@ -1,0 +1,14 @@
+// Wire messages as JSON, for `adpro denoise`, `adpro status` and the load tool's output.
+#pragma once
+#include <nlohmann/json.hpp>
+
+#include "adpro/msg/adpro.h"
+
+namespace adpro::client {
+
+const char* WireStatusName(msg::StatusCode code);  // "OK", "INVALID_ARGUMENT", ...
+nlohmann::json PoseJson(const msg::Pose& pose);
+nlohmann::json ReplyJson(const msg::DenoiseReply& reply);
+nlohmann::json StatusJson(const msg::ServerStatus& status);
+
+}  // namespace adpro::client

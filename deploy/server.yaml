@@ -1,0 +1,34 @@
+# adpro-server's default configuration. Relative paths are relative to this file's folder.
+#   build/release/server/adpro-server --config deploy/server.yaml
+server_id: ""                 # empty: <hostname>-<pid>
+log_level: info
+drain_timeout_ms: 5000        # SIGINT / SIGTERM: in-flight work may finish this long
+
+dds:
+  domain_id: 0
+  service: adpro              # rq/adpro/denoiseRequest, rr/adpro/denoiseReply, adpro/status
+  profiles_file: fastdds/same_host.xml
+  participant_profile: adpro_same_host
+  reply_match_timeout_ms: 1000   # a reply waits this long for the client's reply reader to match
+  status_period_ms: 1000
+
+model:
+  repository: ../models       # <repository>/<name>/<version>/{config.json, model.safetensors}
+  name: adp-reference
+  version: 0                  # 0 = the newest complete version
+
+engine:
+  max_batch_size: 32
+  max_queue_delay_ms: 1.0
+  max_queue_size: 64
+  registration_workers: 1
+  default_deadline_ms: 10000
+  max_deadline_ms: 120000
+
+policy:                       # what a request leaves to the server
+  steps: 10                   # DDPM steps when the request says 0 (ADP's 10)
+  inc_start_step: 40          # M: INC starts at timestep M - 1
+  inc_min_fitness: 0.3        # below: full-noise start, said in the reply
+  guidance_rate: 0.5          # DSG's mix, tuned on validation seeds (docs/policy.md)
+  guidance_points: 1024
+  registration_points: 4096

@@ -1,0 +1,109 @@
+#include "adpro/wire/service_entities.h"
+
+#include <sstream>
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+
+namespace adpro::wire {
+
+namespace dds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+ServiceTopics TopicsFor(const std::string& service) {
+  return {"rq/" + service + "/denoiseRequest", "rr/" + service + "/denoiseReply", service + "/status",
+          "rq/" + service + "/modelControlRequest", "rr/" + service + "/modelControlReply"};
+}
+
+namespace {
+
+template <typename Qos>
+void RequestReplyCommon(Qos& qos) {
+  qos.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+  qos.reliability().max_blocking_time = {1, 0};
+  qos.durability().kind = dds::VOLATILE_DURABILITY_QOS;
+  qos.history().kind = dds::KEEP_LAST_HISTORY_QOS;
+  qos.history().depth = 16;
+}
+
+template <typename Qos>
+void StatusCommon(Qos& qos) {
+  qos.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+  qos.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
+  qos.history().kind = dds::KEEP_LAST_HISTORY_QOS;
+  qos.history().depth = 1;
+}
+
+}  // namespace
+
+dds::DataWriterQos RequestReplyWriterQos() {
+  dds::DataWriterQos qos = dds::DATAWRITER_QOS_DEFAULT;
+  RequestReplyCommon(qos);
+  // A lost fragment of a ~100 KB sample is repaired after the next heartbeat: 3 s by
+  // default, far beyond any request's deadline.
+  qos.reliable_writer_qos().times.heartbeatPeriod = {0, 100'000'000};
+  return qos;
+}
+
+dds::DataReaderQos RequestReplyReaderQos() {
+  dds::DataReaderQos qos = dds::DATAREADER_QOS_DEFAULT;
+  RequestReplyCommon(qos);
+  return qos;
+}
+
+dds::DataWriterQos StatusWriterQos() {
+  dds::DataWriterQos qos = dds::DATAWRITER_QOS_DEFAULT;
+  StatusCommon(qos);
+  return qos;
+}
+
+dds::DataReaderQos StatusReaderQos() {
+  dds::DataReaderQos qos = dds::DATAREADER_QOS_DEFAULT;
+  StatusCommon(qos);
+  return qos;
+}
+
+dds::DomainParticipant* CreateParticipant(const ParticipantOptions& options, std::string* error) {
+  auto* factory = dds::DomainParticipantFactory::get_instance();
+  if (!options.profiles_file.empty() &&
+      factory->load_XML_profiles_file(options.profiles_file) != ReturnCode_t::RETCODE_OK) {
+    *error = "cannot load the Fast DDS profiles file " + options.profiles_file;
+    return nullptr;
+  }
+  if (options.domain_id < 0 || options.domain_id > 232) {
+    *error = "domain_id " + std::to_string(options.domain_id) + " is outside [0, 232]";
+    return nullptr;
+  }
+  dds::DomainParticipant* participant = nullptr;
+  if (!options.participant_profile.empty()) {
+    dds::DomainParticipantQos qos;
+    if (factory->get_participant_qos_from_profile(options.participant_profile, qos) != ReturnCode_t::RETCODE_OK) {
+      *error = "no participant profile '" + options.participant_profile + "' in " +
+               (options.profiles_file.empty() ? std::string("the loaded profiles") : options.profiles_file);
+      return nullptr;
+    }
+    if (!options.name.empty()) qos.name(options.name);
+    participant = factory->create_participant(options.domain_id, qos);
+  } else {
+    dds::DomainParticipantQos qos;
+    factory->get_default_participant_qos(qos);
+    if (!options.name.empty()) qos.name(options.name);
+    participant = factory->create_participant(options.domain_id, qos);
+  }
+  if (participant == nullptr) *error = "Fast DDS could not create a participant on domain " + std::to_string(options.domain_id);
+  return participant;
+}
+
+void DeleteParticipant(dds::DomainParticipant* participant) {
+  if (participant == nullptr) return;
+  participant->delete_contained_entities();
+  dds::DomainParticipantFactory::get_instance()->delete_participant(participant);
+}
+
+std::string GuidToString(const eprosima::fastrtps::rtps::GUID_t& guid) {
+  std::ostringstream out;
+  out << guid;
+  return out.str();
+}
+
+}  // namespace adpro::wire

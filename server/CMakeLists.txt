@@ -1,0 +1,13 @@
+# adpro-server: the DDS service around core's serving engine. It knows the wire types and
+# core's public serving API, nothing of registration or predictor internals.
+add_library(adpro_server_lib STATIC
+  src/server_config.cc
+  src/wire_conversion.cc
+  src/denoise_service.cc)
+target_include_directories(adpro_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(adpro_server_lib PUBLIC adpro::serving adpro::wire PRIVATE yaml-cpp)
+adpro_set_warnings(adpro_server_lib)
+
+add_executable(adpro-server src/main.cc)
+target_link_libraries(adpro-server PRIVATE adpro_server_lib CLI11::CLI11)
+adpro_set_warnings(adpro-server)

@@ -1,0 +1,283 @@
+#include "denoise_service.h"
+
+#include <unistd.h>
+
+#include <chrono>
+
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/common/WriteParams.h>
+#include <spdlog/spdlog.h>
+
+#include "adpro/msg/adproPubSubTypes.h"
+#include "adpro/wire/service_entities.h"
+#include "wire_conversion.h"
+
+namespace adpro::server {
+
+namespace dds = eprosima::fastdds::dds;
+using eprosima::fastrtps::rtps::GUID_t;
+using eprosima::fastrtps::rtps::WriteParams;
+using Clock = std::chrono::steady_clock;
+
+void ServiceCounters::Count(msg::StatusCode code) {
+  switch (code) {
+    case msg::STATUS_OK: ++ok; break;
+    case msg::STATUS_INVALID_ARGUMENT: ++invalid_argument; break;
+    case msg::STATUS_OVERLOADED: ++overloaded; break;
+    case msg::STATUS_DEADLINE_EXCEEDED: ++deadline_exceeded; break;
+    case msg::STATUS_MODEL_UNAVAILABLE: ++model_unavailable; break;
+    default: ++internal; break;
+  }
+}
+
+class DenoiseService::RequestListener : public dds::DataReaderListener {
+ public:
+  explicit RequestListener(DenoiseService* service) : service_(service) {}
+  void on_data_available(dds::DataReader* reader) override {
+    msg::DenoiseRequest request;
+    dds::SampleInfo info;
+    while (reader->take_next_sample(&request, &info) == ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data) service_->OnRequest(std::move(request), info);
+      request = msg::DenoiseRequest();
+    }
+  }
+
+ private:
+  DenoiseService* service_;
+};
+
+class DenoiseService::ReplyWriterListener : public dds::DataWriterListener {
+ public:
+  explicit ReplyWriterListener(DenoiseService* service) : service_(service) {}
+  void on_publication_matched(dds::DataWriter*, const dds::PublicationMatchedStatus& status) override {
+    if (status.current_count_change == 0) return;
+    service_->OnReaderMatched(eprosima::fastrtps::rtps::iHandle2GUID(status.last_subscription_handle),
+                              status.current_count_change > 0);
+  }
+
+ private:
+  DenoiseService* service_;
+};
+
+DenoiseService::DenoiseService(const ServerConfig& config, InferenceEngine* engine, ModelRegistry* registry)
+    : config_(config), engine_(engine), registry_(registry) {}
+
+StatusOr<std::unique_ptr<DenoiseService>> DenoiseService::Create(const ServerConfig& config, InferenceEngine* engine,
+                                                                 ModelRegistry* registry) {
+  std::unique_ptr<DenoiseService> service(new DenoiseService(config, engine, registry));
+  if (Status s = service->CreateEntities(); !s.ok()) return s;
+  service->reply_thread_ = std::thread([s = service.get()] { s->ReplyLoop(); });
+  service->status_thread_ = std::thread([s = service.get()] { s->StatusLoop(); });
+  return service;
+}
+
+DenoiseService::~DenoiseService() { Stop(std::chrono::milliseconds(0)); }
+
+Status DenoiseService::CreateEntities() {
+  std::string error;
+  participant_ = wire::CreateParticipant(
+      {config_.dds.domain_id, config_.dds.profiles_file, config_.dds.participant_profile, "adpro-server " + config_.server_id},
+      &error);
+  if (participant_ == nullptr) return Internal("dds: " + error);
+  const wire::ServiceTopics names = wire::TopicsFor(config_.dds.service);
+  dds::TypeSupport request_type(new msg::DenoiseRequestPubSubType());
+  dds::TypeSupport reply_type(new msg::DenoiseReplyPubSubType());
+  dds::TypeSupport status_type(new msg::ServerStatusPubSubType());
+  if (request_type.register_type(participant_) != ReturnCode_t::RETCODE_OK ||
+      reply_type.register_type(participant_) != ReturnCode_t::RETCODE_OK ||
+      status_type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
+    return Internal("dds: cannot register the adpro types");
+  }
+  request_topic_ = participant_->create_topic(names.denoise_request, request_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+  reply_topic_ = participant_->create_topic(names.denoise_reply, reply_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+  status_topic_ = participant_->create_topic(names.status, status_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+  publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
+  if (!request_topic_ || !reply_topic_ || !status_topic_ || !publisher_ || !subscriber_) {
+    return Internal("dds: cannot create the topics, publisher or subscriber");
+  }
+  reply_listener_ = std::make_unique<ReplyWriterListener>(this);
+  reply_writer_ = publisher_->create_datawriter(reply_topic_, wire::RequestReplyWriterQos(), reply_listener_.get(),
+                                                dds::StatusMask::publication_matched());
+  status_writer_ = publisher_->create_datawriter(status_topic_, wire::StatusWriterQos());
+  if (!reply_writer_ || !status_writer_) return Internal("dds: cannot create the reply or status writer");
+  spdlog::info("dds: domain {}, topics {} / {} / {}", config_.dds.domain_id, names.denoise_request,
+               names.denoise_reply, names.status);
+  return Status::Ok();
+}
+
+Status DenoiseService::Start() {
+  request_listener_ = std::make_unique<RequestListener>(this);
+  request_reader_ = subscriber_->create_datareader(request_topic_, wire::RequestReplyReaderQos(), request_listener_.get(),
+                                                   dds::StatusMask::data_available());
+  if (request_reader_ == nullptr) return Internal("dds: cannot create the request reader");
+  ready_ = true;
+  PublishStatus(true);
+  return Status::Ok();
+}
+
+void DenoiseService::OnRequest(msg::DenoiseRequest request, const dds::SampleInfo& info) {
+  const auto received = Clock::now();
+  OutgoingReply envelope;
+  // rmw_fastrtps: the client names its reply reader in related_sample_identity.
+  const GUID_t reader = info.related_sample_identity.writer_guid();
+  envelope.addressed = reader != GUID_t::unknown();
+  envelope.reader_guid = reader;
+  envelope.request_identity = info.sample_identity;
+  const std::string client_key = envelope.addressed ? wire::GuidToString(reader) : "id:" + request.client_id();
+
+  auto serve = ServeRequestFromWire(request, config_.policy);
+  if (!serve.ok()) {
+    envelope.reply = ErrorReply(request.client_id(), request.request_id(), serve.status());
+    return EnqueueReply(std::move(envelope));
+  }
+  serve->client_key = client_key;
+  serve->received = received;
+  // Only the ids travel with the work; the clouds are in the ServeRequest now.
+  msg::DenoiseRequest ids;
+  ids.client_id(request.client_id());
+  ids.request_id(request.request_id());
+  engine_->Submit(std::move(*serve), [this, ids = std::move(ids), envelope = std::move(envelope)](ServeResult result) mutable {
+    if (result.status.code() == StatusCode::kCancelled) {
+      ++counters_.dropped;
+      return;
+    }
+    if (result.status.ok()) latency_.Add(result.timing.total_ms);
+    envelope.reply = ReplyFromResult(ids, result);
+    EnqueueReply(std::move(envelope));
+  });
+}
+
+void DenoiseService::EnqueueReply(OutgoingReply reply) {
+  reply.give_up = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                     std::chrono::duration<double, std::milli>(config_.dds.reply_match_timeout_ms));
+  std::lock_guard<std::mutex> lock(reply_mutex_);
+  replies_.push_back(std::move(reply));
+  reply_cv_.notify_one();
+}
+
+void DenoiseService::OnReaderMatched(const GUID_t& reader, bool matched) {
+  {
+    std::lock_guard<std::mutex> lock(reply_mutex_);
+    if (matched) matched_readers_.insert(reader);
+    else matched_readers_.erase(reader);
+    reply_cv_.notify_one();
+  }
+  // A client whose reply reader went away (closed, crashed and its lease expired) will never
+  // read an answer: its queued and running work is dropped.
+  if (!matched) engine_->CancelClient(wire::GuidToString(reader));
+}
+
+void DenoiseService::ReplyLoop() {
+  std::deque<OutgoingReply> parked;  // waiting for their reader to match
+  std::unique_lock<std::mutex> lock(reply_mutex_);
+  for (;;) {
+    if (replies_.empty()) {
+      if (stop_replies_ && parked.empty()) return;
+      reply_cv_.wait_for(lock, std::chrono::milliseconds(parked.empty() ? 100 : 5));
+    }
+    std::deque<OutgoingReply> batch;
+    batch.swap(replies_);
+    for (auto& p : parked) batch.push_back(std::move(p));
+    parked.clear();
+    const auto now = Clock::now();
+    std::vector<OutgoingReply> to_write;
+    for (auto& r : batch) {
+      if (!r.addressed || matched_readers_.count(r.reader_guid) > 0) to_write.push_back(std::move(r));
+      else if (now >= r.give_up || (stop_replies_ && now >= r.give_up)) {
+        spdlog::warn("reply to {} request {} dropped: its reply reader never matched within {} ms",
+                     r.reply.client_id(), r.reply.request_id(), config_.dds.reply_match_timeout_ms);
+        ++counters_.dropped;
+      } else {
+        parked.push_back(std::move(r));
+      }
+    }
+    lock.unlock();
+    for (auto& r : to_write) {
+      WriteParams params;
+      if (r.addressed) params.related_sample_identity(r.request_identity);
+      counters_.Count(r.reply.status());
+      if (!reply_writer_->write(&r.reply, params)) {
+        spdlog::warn("reply to {} request {}: write failed", r.reply.client_id(), r.reply.request_id());
+      }
+    }
+    lock.lock();
+  }
+}
+
+void DenoiseService::PublishStatus(bool ready) {
+  msg::ServerStatus status;
+  status.server_id(config_.server_id);
+  status.ready(ready);
+  if (auto model = registry_->Serving(config_.model.name)) {
+    status.model_name(model->name);
+    status.model_version(model->version);
+  } else {
+    status.model_name(config_.model.name);
+  }
+  const EngineLoad load = engine_->Load();
+  status.queue_depth(static_cast<unsigned>(load.queue_depth));
+  status.in_flight(static_cast<unsigned>(load.in_flight));
+  msg::StatusCounters& c = status.counters();
+  c.ok(counters_.ok);
+  c.invalid_argument(counters_.invalid_argument);
+  c.overloaded(counters_.overloaded);
+  c.deadline_exceeded(counters_.deadline_exceeded);
+  c.model_unavailable(counters_.model_unavailable);
+  c.internal(counters_.internal);
+  const LatencyPercentiles p = latency_.Percentiles();
+  status.latency_ms().p50(static_cast<float>(p.p50));
+  status.latency_ms().p90(static_cast<float>(p.p90));
+  status.latency_ms().p95(static_cast<float>(p.p95));
+  status.latency_ms().p99(static_cast<float>(p.p99));
+  status.stamp_ns(static_cast<unsigned long long>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count()));
+  status_writer_->write(&status);
+}
+
+void DenoiseService::StatusLoop() {
+  const auto period = std::chrono::duration<double, std::milli>(config_.dds.status_period_ms);
+  std::unique_lock<std::mutex> lock(status_mutex_);
+  for (;;) {
+    if (status_cv_.wait_for(lock, period, [&] { return stop_status_; })) return;
+    lock.unlock();
+    PublishStatus(ready_);
+    lock.lock();
+  }
+}
+
+void DenoiseService::Stop(std::chrono::milliseconds drain) {
+  std::call_once(stopped_, [&] {
+    ready_ = false;
+    // The engine stops admitting first: requests arriving during the drain still get a
+    // reply (OVERLOADED, "shutting down"); every admitted one completes into the queue.
+    engine_->Shutdown(drain);
+    if (request_reader_ != nullptr) {
+      subscriber_->delete_datareader(request_reader_);
+      request_reader_ = nullptr;
+    }
+    {
+      std::lock_guard<std::mutex> lock(reply_mutex_);
+      stop_replies_ = true;
+      reply_cv_.notify_one();
+    }
+    if (reply_thread_.joinable()) reply_thread_.join();
+    {
+      std::lock_guard<std::mutex> lock(status_mutex_);
+      stop_status_ = true;
+      status_cv_.notify_one();
+    }
+    if (status_thread_.joinable()) status_thread_.join();
+    if (status_writer_ != nullptr) PublishStatus(false);
+    wire::DeleteParticipant(participant_);
+    participant_ = nullptr;
+  });
+}
+
+}  // namespace adpro::server

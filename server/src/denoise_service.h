@@ -1,0 +1,110 @@
+// The DDS face of the engine: takes DenoiseRequests, hands them to the InferenceEngine, and
+// writes exactly one DenoiseReply per request, addressed the way rmw_fastrtps does it
+// (FASTDDS.md): the reply's related_sample_identity is the request's own identity, and a
+// reply waits (bounded) until the writer has matched the client's reply reader, named by
+// the request's related_sample_identity. Publishes ServerStatus periodically.
+//
+// Threads: Fast DDS's listener threads take requests and submit them (admission is cheap);
+// the engine's threads complete them into a queue; one reply thread writes replies, so a
+// slow match never stalls the batcher; one status thread publishes.
+#pragma once
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <string>
+#include <thread>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+
+#include "adpro/msg/adpro.h"
+#include "adpro/serving/inference_engine.h"
+#include "adpro/serving/latency_window.h"
+#include "server_config.h"
+
+namespace adpro::server {
+
+struct ServiceCounters {
+  std::atomic<std::uint64_t> ok{0}, invalid_argument{0}, overloaded{0}, deadline_exceeded{0}, model_unavailable{0},
+      internal{0};
+  std::atomic<std::uint64_t> dropped{0};  // no reply sent: the client went away, or never matched
+  void Count(msg::StatusCode code);
+};
+
+class DenoiseService {
+ public:
+  // Creates the participant and every entity except the request reader (Start adds it, so
+  // that no request arrives before the server can serve it). `engine` and `registry` must
+  // outlive the service.
+  static StatusOr<std::unique_ptr<DenoiseService>> Create(const ServerConfig& config, InferenceEngine* engine,
+                                                          ModelRegistry* registry);
+  ~DenoiseService();
+
+  // Opens the request topic and starts publishing ready = true.
+  Status Start();
+  // Stops admitting (deletes the request reader), drains the engine for up to `drain`,
+  // flushes the replies, publishes ready = false and deletes the participant.
+  void Stop(std::chrono::milliseconds drain);
+
+  const ServiceCounters& counters() const { return counters_; }
+  eprosima::fastdds::dds::DomainParticipant* participant() const { return participant_; }
+
+ private:
+  class RequestListener;
+  class ReplyWriterListener;
+  struct OutgoingReply {
+    msg::DenoiseReply reply;
+    bool addressed = false;  // false: the request carried no related identity (another vendor)
+    eprosima::fastrtps::rtps::GUID_t reader_guid;
+    eprosima::fastrtps::rtps::SampleIdentity request_identity;
+    std::chrono::steady_clock::time_point give_up;
+  };
+
+  DenoiseService(const ServerConfig& config, InferenceEngine* engine, ModelRegistry* registry);
+  Status CreateEntities();
+  void OnRequest(msg::DenoiseRequest request, const eprosima::fastdds::dds::SampleInfo& info);
+  void EnqueueReply(OutgoingReply reply);
+  void OnReaderMatched(const eprosima::fastrtps::rtps::GUID_t& reader, bool matched);
+  void ReplyLoop();
+  void StatusLoop();
+  void PublishStatus(bool ready);
+
+  const ServerConfig config_;
+  InferenceEngine* engine_;
+  ModelRegistry* registry_;
+  ServiceCounters counters_;
+  LatencyWindow latency_;
+
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::Topic* request_topic_ = nullptr;
+  eprosima::fastdds::dds::Topic* reply_topic_ = nullptr;
+  eprosima::fastdds::dds::Topic* status_topic_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::DataReader* request_reader_ = nullptr;
+  eprosima::fastdds::dds::DataWriter* reply_writer_ = nullptr;
+  eprosima::fastdds::dds::DataWriter* status_writer_ = nullptr;
+  std::unique_ptr<RequestListener> request_listener_;
+  std::unique_ptr<ReplyWriterListener> reply_listener_;
+
+  std::mutex reply_mutex_;  // guards the reply queue, matched readers and stop flags
+  std::condition_variable reply_cv_;
+  std::deque<OutgoingReply> replies_;
+  std::set<eprosima::fastrtps::rtps::GUID_t> matched_readers_;
+  bool stop_replies_ = false;
+  std::thread reply_thread_;
+
+  std::mutex status_mutex_;
+  std::condition_variable status_cv_;
+  bool stop_status_ = false;
+  std::atomic<bool> ready_{false};
+  std::thread status_thread_;
+  std::once_flag stopped_;
+};
+
+}  // namespace adpro::server

@@ -1,0 +1,147 @@
+// adpro-server: loads the model, warms up, serves DenoiseRequests over DDS until SIGINT or
+// SIGTERM, then drains and leaves no DDS resources behind.
+#include <pthread.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <future>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include "adpro/logging.h"
+#include "adpro/serving/model_repository.h"
+#include "adpro/task/place_twin.h"
+#include "denoise_service.h"
+
+namespace {
+
+using namespace adpro;
+
+std::string DefaultServerId() {
+  char host[256] = {0};
+  gethostname(host, sizeof(host) - 1);
+  return std::string(host) + "-" + std::to_string(getpid());
+}
+
+// One full request through the engine on a synthetic place-twin episode (registration,
+// encode, guided denoising): the server is ready only once this succeeded.
+Status WarmUp(InferenceEngine& engine, const server::ServerConfig& config) {
+  auto episode = task::GeneratePlaceTwin({}, 7);
+  if (!episode.ok()) return episode.status();
+  ServeRequest request;
+  request.client_key = "warm-up";
+  request.input = {episode->gripper, episode->scene, episode->instruction, episode->world_T_gripper_current,
+                   episode->gripper_width_current_m};
+  request.options = config.policy;
+  request.options.seed = 1;
+  request.deadline_ms = config.engine.max_deadline_ms;
+  std::promise<ServeResult> promise;
+  engine.Submit(std::move(request), [&promise](ServeResult r) { promise.set_value(std::move(r)); });
+  ServeResult result = promise.get_future().get();
+  if (!result.status.ok()) return result.status;
+  spdlog::info("warm-up inference: {:.1f} ms ({} steps, registration {:.1f} ms, INC {})", result.timing.total_ms,
+               result.steps_run, result.timing.registration_ms, result.inc_used ? "used" : result.inc_note);
+  return Status::Ok();
+}
+
+int Run(int argc, char** argv) {
+  CLI::App app{"adpro-server: test-time adaptive diffusion policy over DDS"};
+  std::string config_path;
+  int domain = -1;
+  std::string service, repository, log_level;
+  app.add_option("--config", config_path, "server configuration (YAML), e.g. deploy/server.yaml")->required();
+  app.add_option("--domain", domain, "DDS domain id (overrides dds.domain_id)")->check(CLI::Range(0, 232));
+  app.add_option("--service", service, "service name: topics rq/<service>/denoiseRequest, ... (overrides dds.service)");
+  app.add_option("--model-repository", repository, "model repository root (overrides model.repository)");
+  app.add_option("--log-level", log_level, std::string("log level: ") + LogLevelNames());
+  CLI11_PARSE(app, argc, argv);
+
+  // Signals go to sigwait below, never to a random thread.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGHUP);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  auto config = server::ReadServerConfig(config_path);
+  if (!config.ok()) {
+    spdlog::error("{}", config.status().message());
+    return 2;
+  }
+  if (domain >= 0) config->dds.domain_id = domain;
+  if (!service.empty()) config->dds.service = service;
+  if (!repository.empty()) config->model.repository = repository;
+  if (!log_level.empty()) config->log_level = log_level;
+  if (Status s = SetLogLevel(config->log_level); !s.ok()) {
+    spdlog::error("log_level: {}", s.message());
+    return 2;
+  }
+  if (config->server_id.empty()) config->server_id = DefaultServerId();
+
+  StatusOr<RepositoryVersion> version = config->model.version == 0
+                                            ? NewestRepositoryVersion(config->model.repository, config->model.name)
+                                            : StatusOr<RepositoryVersion>(RepositoryVersion{
+                                                  config->model.version,
+                                                  config->model.repository + "/" + config->model.name + "/" +
+                                                      std::to_string(config->model.version),
+                                                  true});
+  if (!version.ok()) {
+    spdlog::error("{}", version.status().message());
+    return 1;
+  }
+  auto model = LoadServedModel(config->model.name, version->version, version->directory);
+  if (!model.ok()) {
+    spdlog::error("model {} version {}: {}", config->model.name, version->version, model.status().message());
+    return 1;
+  }
+  spdlog::info("model {} version {} loaded from {}", config->model.name, version->version, version->directory);
+  ModelRegistry registry({config->model.name});
+  registry.Serve(*model);
+
+  auto engine = InferenceEngine::Create(config->engine, &registry);
+  if (!engine.ok()) {
+    spdlog::error("engine: {}", engine.status().message());
+    return 2;
+  }
+  auto dds_service = server::DenoiseService::Create(*config, engine->get(), &registry);
+  if (!dds_service.ok()) {
+    spdlog::error("{}", dds_service.status().message());
+    return 1;
+  }
+  if (Status s = WarmUp(**engine, *config); !s.ok()) {
+    spdlog::error("warm-up inference failed: {}", s.ToString());
+    (*dds_service)->Stop(std::chrono::milliseconds(0));
+    return 1;
+  }
+  if (Status s = (*dds_service)->Start(); !s.ok()) {
+    spdlog::error("{}", s.message());
+    return 1;
+  }
+  spdlog::info("adpro-server {} ready: service '{}' on domain {}, max batch {}, queue {}", config->server_id,
+               config->dds.service, config->dds.domain_id, config->engine.max_batch_size, config->engine.max_queue_size);
+
+  for (;;) {
+    int signal_number = 0;
+    if (sigwait(&signals, &signal_number) != 0) continue;
+    if (signal_number == SIGHUP) {
+      spdlog::info("SIGHUP: nothing to reload yet");
+      continue;
+    }
+    spdlog::info("{}: draining (up to {} ms)", signal_number == SIGINT ? "SIGINT" : "SIGTERM", config->drain_timeout_ms);
+    break;
+  }
+  (*dds_service)->Stop(std::chrono::milliseconds(static_cast<long>(config->drain_timeout_ms)));
+  const auto& c = (*dds_service)->counters();
+  spdlog::info("stopped: {} ok, {} invalid, {} overloaded, {} deadline exceeded, {} internal, {} dropped", c.ok.load(),
+               c.invalid_argument.load(), c.overloaded.load(), c.deadline_exceeded.load(), c.internal.load(),
+               c.dropped.load());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) { return Run(argc, argv); }

@@ -1,0 +1,143 @@
+#include "server_config.h"
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <yaml-cpp/yaml.h>
+
+namespace adpro::server {
+namespace {
+
+// Reads the keys of one mapping, refusing those it does not know.
+class Section {
+ public:
+  Section(const YAML::Node& node, std::string path) : node_(node), path_(std::move(path)) {}
+
+  template <typename T>
+  Status Get(const char* key, T* out) {
+    known_.insert(key);
+    if (!node_ || !node_[key]) return Status::Ok();
+    try {
+      *out = node_[key].as<T>();
+    } catch (const YAML::Exception&) {
+      return InvalidArgument(path_ + key + ": cannot read '" + YAML::Dump(node_[key]) + "' as the expected type");
+    }
+    return Status::Ok();
+  }
+
+  YAML::Node Child(const char* key) {
+    known_.insert(key);
+    return node_ ? node_[key] : YAML::Node();
+  }
+
+  Status CheckUnknown() const {
+    if (!node_) return Status::Ok();
+    if (!node_.IsMap()) return InvalidArgument(path_ + ": expected a mapping");
+    for (const auto& kv : node_) {
+      const std::string key = kv.first.as<std::string>();
+      if (known_.count(key) == 0) return InvalidArgument(path_ + key + ": unknown key");
+    }
+    return Status::Ok();
+  }
+
+ private:
+  YAML::Node node_;
+  std::string path_;
+  std::set<std::string> known_;
+};
+
+std::string Resolve(const std::string& path, const std::string& base_dir) {
+  if (path.empty() || std::filesystem::path(path).is_absolute()) return path;
+  return (std::filesystem::path(base_dir) / path).lexically_normal().string();
+}
+
+#define ADPRO_TRY(expr)             \
+  do {                              \
+    if (Status s_ = (expr); !s_.ok()) return s_; \
+  } while (0)
+
+}  // namespace
+
+StatusOr<ServerConfig> ParseServerConfig(const std::string& yaml_text, const std::string& base_dir) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    return InvalidArgument(std::string("config: not valid YAML: ") + e.what());
+  }
+  ServerConfig c;
+  Section top(root, "");
+  ADPRO_TRY(top.Get("server_id", &c.server_id));
+  ADPRO_TRY(top.Get("log_level", &c.log_level));
+  ADPRO_TRY(top.Get("drain_timeout_ms", &c.drain_timeout_ms));
+
+  Section dds(top.Child("dds"), "dds.");
+  ADPRO_TRY(dds.Get("domain_id", &c.dds.domain_id));
+  ADPRO_TRY(dds.Get("service", &c.dds.service));
+  ADPRO_TRY(dds.Get("profiles_file", &c.dds.profiles_file));
+  ADPRO_TRY(dds.Get("participant_profile", &c.dds.participant_profile));
+  ADPRO_TRY(dds.Get("reply_match_timeout_ms", &c.dds.reply_match_timeout_ms));
+  ADPRO_TRY(dds.Get("status_period_ms", &c.dds.status_period_ms));
+  ADPRO_TRY(dds.CheckUnknown());
+
+  Section model(top.Child("model"), "model.");
+  ADPRO_TRY(model.Get("repository", &c.model.repository));
+  ADPRO_TRY(model.Get("name", &c.model.name));
+  ADPRO_TRY(model.Get("version", &c.model.version));
+  ADPRO_TRY(model.Get("poll_interval_s", &c.model.poll_interval_s));
+  ADPRO_TRY(model.CheckUnknown());
+
+  Section engine(top.Child("engine"), "engine.");
+  ADPRO_TRY(engine.Get("max_batch_size", &c.engine.max_batch_size));
+  ADPRO_TRY(engine.Get("max_queue_delay_ms", &c.engine.max_queue_delay_ms));
+  ADPRO_TRY(engine.Get("max_queue_size", &c.engine.max_queue_size));
+  ADPRO_TRY(engine.Get("registration_workers", &c.engine.registration_workers));
+  ADPRO_TRY(engine.Get("default_deadline_ms", &c.engine.default_deadline_ms));
+  ADPRO_TRY(engine.Get("max_deadline_ms", &c.engine.max_deadline_ms));
+  ADPRO_TRY(engine.CheckUnknown());
+
+  Section policy(top.Child("policy"), "policy.");
+  ADPRO_TRY(policy.Get("steps", &c.policy.sampler.steps));
+  ADPRO_TRY(policy.Get("inc_start_step", &c.policy.inc_start_step));
+  ADPRO_TRY(policy.Get("inc_min_fitness", &c.policy.inc_min_fitness));
+  ADPRO_TRY(policy.Get("guidance_rate", &c.policy.guidance.guidance_rate));
+  ADPRO_TRY(policy.Get("guidance_points", &c.policy.guidance_points));
+  ADPRO_TRY(policy.Get("registration_points", &c.policy.registration.num_points));
+  ADPRO_TRY(policy.CheckUnknown());
+  ADPRO_TRY(top.CheckUnknown());
+
+  if (c.model.repository.empty()) return InvalidArgument("model.repository: required");
+  if (c.model.name.empty()) return InvalidArgument("model.name: required");
+  if (c.dds.service.empty() || c.dds.service.front() == '/') {
+    return InvalidArgument("dds.service: must be a non-empty name without a leading '/'");
+  }
+  if (c.dds.domain_id < 0 || c.dds.domain_id > 232) return InvalidArgument("dds.domain_id: must be in [0, 232]");
+  if (!(c.dds.reply_match_timeout_ms >= 0 && c.dds.reply_match_timeout_ms <= 60000)) {
+    return InvalidArgument("dds.reply_match_timeout_ms: must be in [0, 60000]");
+  }
+  if (!(c.dds.status_period_ms >= 10 && c.dds.status_period_ms <= 60000)) {
+    return InvalidArgument("dds.status_period_ms: must be in [10, 60000]");
+  }
+  if (!(c.model.poll_interval_s >= 0)) return InvalidArgument("model.poll_interval_s: must be >= 0");
+  if (!(c.drain_timeout_ms >= 0 && c.drain_timeout_ms <= 600000)) {
+    return InvalidArgument("drain_timeout_ms: must be in [0, 600000]");
+  }
+  if (Status s = c.engine.Validate(); !s.ok()) return InvalidArgument("engine." + s.message());
+  if (Status s = c.policy.Validate(1000); !s.ok()) return InvalidArgument("policy: " + s.message());
+  c.dds.profiles_file = Resolve(c.dds.profiles_file, base_dir);
+  c.model.repository = Resolve(c.model.repository, base_dir);
+  return c;
+}
+
+StatusOr<ServerConfig> ReadServerConfig(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return NotFound("config: cannot open " + path);
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string base = std::filesystem::absolute(path).parent_path().string();
+  return ParseServerConfig(text.str(), base);
+}
+
+}  // namespace adpro::server

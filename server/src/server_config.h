@@ -1,0 +1,44 @@
+// adpro-server's configuration: one YAML file (deploy/server.yaml is the default), read
+// with yaml-cpp. Relative paths in it are relative to the file's own folder, so a config
+// works from any working directory. Unknown keys are refused (a typo must not silently
+// leave a default in place).
+#pragma once
+#include <cstdint>
+#include <string>
+
+#include "adpro/pipeline/policy.h"
+#include "adpro/serving/inference_engine.h"
+#include "adpro/status.h"
+
+namespace adpro::server {
+
+struct DdsConfig {
+  int domain_id = 0;
+  std::string service = "adpro";      // topics rq/<service>/denoiseRequest, ...
+  std::string profiles_file;          // Fast DDS XML profiles; empty = built-in defaults
+  std::string participant_profile;    // empty = the file's default profile
+  double reply_match_timeout_ms = 1000;  // how long a reply waits for the client's reader to match
+  double status_period_ms = 1000;
+};
+
+struct ModelConfig {
+  std::string repository;             // <repository>/<name>/<version>/{config.json, model.safetensors}
+  std::string name = "adp-reference";
+  std::uint64_t version = 0;          // 0 = the newest complete version
+  double poll_interval_s = 0;         // > 0: look for new versions this often
+};
+
+struct ServerConfig {
+  std::string server_id;              // empty = <hostname>-<pid>
+  DdsConfig dds;
+  ModelConfig model;
+  EngineOptions engine;
+  PolicyOptions policy;               // defaults for what a request leaves at 0
+  double drain_timeout_ms = 5000;     // SIGINT/SIGTERM: how long in-flight work may finish
+  std::string log_level = "info";
+};
+
+StatusOr<ServerConfig> ParseServerConfig(const std::string& yaml_text, const std::string& base_dir);
+StatusOr<ServerConfig> ReadServerConfig(const std::string& path);
+
+}  // namespace adpro::server

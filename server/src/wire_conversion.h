@@ -1,0 +1,30 @@
+// Wire messages <-> core's serving types. The only place that knows both; every check on a
+// wire field that core cannot name (multiples of 3, enum ranges, the pose, token counts)
+// happens here, with the wire's field name and the limit in the message.
+#pragma once
+#include <string>
+
+#include "adpro/msg/adpro.h"
+#include "adpro/serving/inference_engine.h"
+#include "adpro/status.h"
+
+namespace adpro::server {
+
+struct ConversionLimits {
+  unsigned max_instruction_tokens = 77;  // CLIP's context length
+};
+
+// `defaults` fills what the request leaves at 0 (steps) and the server-side knobs; the
+// request's own switches (sampler, INC / OG / SGC, guidance, seed) override them. Seed 0 is
+// replaced by a random one.
+StatusOr<ServeRequest> ServeRequestFromWire(const msg::DenoiseRequest& request, const PolicyOptions& defaults,
+                                            const ConversionLimits& limits = {});
+
+msg::StatusCode WireStatusCode(StatusCode code);
+
+// The reply for a finished request (any status).
+msg::DenoiseReply ReplyFromResult(const msg::DenoiseRequest& request_ids, const ServeResult& result);
+// The reply for a request refused before it reached the engine.
+msg::DenoiseReply ErrorReply(const std::string& client_id, unsigned long long request_id, const Status& status);
+
+}  // namespace adpro::server

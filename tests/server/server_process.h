@@ -1,0 +1,117 @@
+// Integration-test helpers: adpro-server as a real child process on a private DDS domain
+// and service name (FASTDDS.md: one domain per test process, wait for matching), and
+// clients of it in the test process.
+#pragma once
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "adpro/client/client.h"
+
+extern char** environ;
+
+namespace adpro::testing {
+
+// A domain id of this process's own (0 and the demo's default stay untouched); the
+// service name adds the pid, so even a collision of domains cannot cross-talk.
+inline int TestDomain() { return 1 + static_cast<int>(getpid() % 200); }
+inline std::string TestService(const std::string& test) { return "adpro_test_" + test + "_" + std::to_string(getpid()); }
+inline std::string TestProfiles() { return std::string(ADPRO_TEST_SERVER_DIR) + "/data/udp_loopback.xml"; }
+
+inline client::ClientOptions TestClientOptions(const std::string& service, const std::string& id = "") {
+  client::ClientOptions o;
+  o.domain_id = TestDomain();
+  o.service = service;
+  o.client_id = id;
+  o.profiles_file = TestProfiles();
+  o.participant_profile = "adpro_test";
+  return o;
+}
+
+inline pid_t Spawn(const std::vector<std::string>& argv, const std::string& log_path) {
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  std::vector<char*> args;
+  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  return rc == 0 ? pid : -1;
+}
+
+class ServerProcess {
+ public:
+  // `engine_yaml`: extra lines of the engine section, e.g. "  max_batch_size: 1\n".
+  ServerProcess(const std::string& service, const std::string& engine_yaml = "", const std::string& extra_yaml = "",
+                const std::string& profiles = "")
+      : service_(service) {
+    dir_ = std::filesystem::temp_directory_path() / ("adpro_" + service);
+    std::filesystem::create_directories(dir_);
+    config_ = (dir_ / "server.yaml").string();
+    log_ = (dir_ / "server.log").string();
+    std::ofstream(config_) << "server_id: test-server\n"
+                           << "log_level: info\n"
+                           << "drain_timeout_ms: 5000\n"
+                           << "dds:\n  domain_id: " << TestDomain() << "\n  service: " << service
+                           << "\n  profiles_file: " << (profiles.empty() ? TestProfiles() : profiles)
+                           << "\n  participant_profile: " << (profiles.empty() ? "adpro_test" : "adpro_same_host")
+                           << "\n  status_period_ms: 200\n"
+                           << "model:\n  repository: " << ADPRO_MODELS_DIR << "\n  name: adp-reference\n"
+                           << "engine:\n" << (engine_yaml.empty() ? "  max_batch_size: 32\n" : engine_yaml)
+                           << extra_yaml;
+  }
+  ~ServerProcess() { Kill(SIGKILL); }
+
+  bool Start() {
+    pid_ = Spawn({ADPRO_SERVER_EXE, "--config", config_}, log_);
+    return pid_ > 0;
+  }
+  // Sends `signal` and waits for the exit; returns the exit status (or -signal).
+  int Kill(int signal) {
+    if (pid_ <= 0) return 0;
+    ::kill(pid_, signal);
+    return Wait();
+  }
+  int Wait() {
+    int status = 0;
+    if (pid_ > 0) waitpid(pid_, &status, 0);
+    pid_ = -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+  }
+  bool Running() const {
+    if (pid_ <= 0) return false;
+    int status = 0;
+    return waitpid(pid_, &status, WNOHANG) == 0;
+  }
+  std::string Log() const {
+    std::ifstream in(log_);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }
+  const std::string& service() const { return service_; }
+  const std::string& config_path() const { return config_; }
+  pid_t pid() const { return pid_; }
+
+ private:
+  std::string service_;
+  std::filesystem::path dir_;
+  std::string config_, log_;
+  pid_t pid_ = -1;
+};
+
+}  // namespace adpro::testing
