@@ -22,6 +22,7 @@ engine:
   max_queue_delay_ms: 1.0
   max_queue_size: 64
   registration_workers: 1
+  step_threads: 2             # a batch's predictor step split over this many cores (1 or 2)
   default_deadline_ms: 10000
   max_deadline_ms: 120000
 

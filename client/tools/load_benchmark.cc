@@ -9,6 +9,8 @@
 #include <random>
 #include <thread>
 
+#include <unistd.h>
+
 #include "reply_json.h"
 
 namespace adpro::client {
@@ -96,13 +98,18 @@ class Recorder {
 
 void Progress(const std::string& label, Clock::time_point start, double total_s, const Recorder& rec,
               const std::atomic<bool>& finished) {
+  // A live line on a terminal; a line every 5 s in a log.
+  const bool tty = isatty(fileno(stderr)) != 0;
+  int tick = 0;
   while (!finished) {
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    if (!tty && ++tick % 10 != 0) continue;
     const double t = std::chrono::duration<double>(Clock::now() - start).count();
-    std::fprintf(stderr, "\r[%s] %5.1f / %.0f s  sent %llu  answered %llu   ", label.c_str(), std::min(t, total_s), total_s,
-                 static_cast<unsigned long long>(rec.sent()), static_cast<unsigned long long>(rec.done()));
+    std::fprintf(stderr, "%s[%s] %5.1f / %.0f s  sent %llu  answered %llu   %s", tty ? "\r" : "", label.c_str(),
+                 std::min(t, total_s), total_s, static_cast<unsigned long long>(rec.sent()),
+                 static_cast<unsigned long long>(rec.done()), tty ? "" : "\n");
   }
-  std::fprintf(stderr, "\n");
+  if (tty) std::fprintf(stderr, "\n");
 }
 
 // Waits until every request counted as sent has an outcome (the client's own timeout

@@ -131,6 +131,12 @@ void DenoiseService::OnRequest(msg::DenoiseRequest request, const dds::SampleInf
   envelope.reader_guid = reader;
   envelope.request_identity = info.sample_identity;
   const std::string client_key = envelope.addressed ? wire::GuidToString(reader) : "id:" + request.client_id();
+  if (config_.dds.echo_only) {
+    envelope.reply = ErrorReply(request.client_id(), request.request_id(), Status::Ok());
+    envelope.reply.timing_ms().total(
+        static_cast<float>(std::chrono::duration<double, std::milli>(Clock::now() - received).count()));
+    return EnqueueReply(std::move(envelope));
+  }
 
   auto serve = ServeRequestFromWire(request, config_.policy);
   if (!serve.ok()) {

@@ -57,6 +57,11 @@ int Run(int argc, char** argv) {
   app.add_option("--service", service, "service name: topics rq/<service>/denoiseRequest, ... (overrides dds.service)");
   app.add_option("--model-repository", repository, "model repository root (overrides model.repository)");
   app.add_option("--log-level", log_level, std::string("log level: ") + LogLevelNames());
+  std::size_t max_batch = 0;
+  bool echo_only = false;
+  app.add_option("--max-batch-size", max_batch, "requests per predictor step (overrides engine.max_batch_size)")
+      ->check(CLI::Range(1, 1024));
+  app.add_flag("--echo-only", echo_only, "benchmark B4's DDS floor: answer at once, do no work");
   CLI11_PARSE(app, argc, argv);
 
   // Signals go to sigwait below, never to a random thread.
@@ -76,6 +81,8 @@ int Run(int argc, char** argv) {
   if (!service.empty()) config->dds.service = service;
   if (!repository.empty()) config->model.repository = repository;
   if (!log_level.empty()) config->log_level = log_level;
+  if (max_batch > 0) config->engine.max_batch_size = max_batch;
+  if (echo_only) config->dds.echo_only = true;
   if (Status s = SetLogLevel(config->log_level); !s.ok()) {
     spdlog::error("log_level: {}", s.message());
     return 2;

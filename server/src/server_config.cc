@@ -80,6 +80,7 @@ StatusOr<ServerConfig> ParseServerConfig(const std::string& yaml_text, const std
   ADPRO_TRY(dds.Get("participant_profile", &c.dds.participant_profile));
   ADPRO_TRY(dds.Get("reply_match_timeout_ms", &c.dds.reply_match_timeout_ms));
   ADPRO_TRY(dds.Get("status_period_ms", &c.dds.status_period_ms));
+  ADPRO_TRY(dds.Get("echo_only", &c.dds.echo_only));
   ADPRO_TRY(dds.CheckUnknown());
 
   Section model(top.Child("model"), "model.");
@@ -94,6 +95,7 @@ StatusOr<ServerConfig> ParseServerConfig(const std::string& yaml_text, const std
   ADPRO_TRY(engine.Get("max_queue_delay_ms", &c.engine.max_queue_delay_ms));
   ADPRO_TRY(engine.Get("max_queue_size", &c.engine.max_queue_size));
   ADPRO_TRY(engine.Get("registration_workers", &c.engine.registration_workers));
+  ADPRO_TRY(engine.Get("step_threads", &c.engine.step_threads));
   ADPRO_TRY(engine.Get("default_deadline_ms", &c.engine.default_deadline_ms));
   ADPRO_TRY(engine.Get("max_deadline_ms", &c.engine.max_deadline_ms));
   ADPRO_TRY(engine.CheckUnknown());

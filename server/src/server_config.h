@@ -19,6 +19,9 @@ struct DdsConfig {
   std::string participant_profile;    // empty = the file's default profile
   double reply_match_timeout_ms = 1000;  // how long a reply waits for the client's reader to match
   double status_period_ms = 1000;
+  // Benchmarks only (B4's DDS floor): answer every request at once with an empty OK reply,
+  // no validation and no work.
+  bool echo_only = false;
 };
 
 struct ModelConfig {

@@ -5,6 +5,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include "helper_thread.h"
+
 namespace adpro {
 
 struct InferenceEngine::Work {
@@ -38,6 +40,7 @@ Status EngineOptions::Validate() const {
   if (registration_workers < 1 || registration_workers > 64) {
     return InvalidArgument("registration_workers must be in [1, 64]");
   }
+  if (step_threads < 1 || step_threads > 2) return InvalidArgument("step_threads must be 1 or 2");
   if (!(max_deadline_ms > 0)) return InvalidArgument("max_deadline_ms must be > 0");
   if (!(default_deadline_ms > 0 && default_deadline_ms <= max_deadline_ms)) {
     return InvalidArgument("default_deadline_ms must be in (0, max_deadline_ms]");
@@ -54,6 +57,7 @@ StatusOr<std::unique_ptr<InferenceEngine>> InferenceEngine::Create(const EngineO
 
 InferenceEngine::InferenceEngine(const EngineOptions& options, ModelRegistry* registry)
     : options_(options), registry_(registry) {
+  if (options_.step_threads > 1) step_helper_ = std::make_unique<internal::HelperThread>();
   for (int i = 0; i < options_.registration_workers; ++i) workers_.emplace_back([this] { WorkerLoop(); });
   batcher_ = std::thread([this] { BatcherLoop(); });
 }
@@ -245,7 +249,25 @@ void InferenceEngine::AdmitJoining(std::vector<std::unique_ptr<Work>>& joining,
       observations.push_back({&w->prepared->scene_input, &w->prepared->gripper_input, &w->prepared->instruction});
     }
     const auto start = Clock::now();
-    auto contexts = model->predictor->Encode(observations);
+    StatusOr<std::vector<EncodedObservation>> contexts = Status(StatusCode::kInternal, "not encoded");
+    if (step_helper_ && observations.size() >= 2) {
+      // Encoding is per request (no shared matrix products to gain from), so two threads
+      // each take half of the newcomers.
+      const std::size_t half = observations.size() / 2;
+      const std::vector<Observation> first(observations.begin(), observations.begin() + static_cast<std::ptrdiff_t>(half));
+      const std::vector<Observation> second(observations.begin() + static_cast<std::ptrdiff_t>(half), observations.end());
+      StatusOr<std::vector<EncodedObservation>> a = Status(StatusCode::kInternal, "not encoded"), b = a;
+      step_helper_->RunBoth([&] { a = model->predictor->Encode(first); }, [&] { b = model->predictor->Encode(second); });
+      if (!a.ok()) contexts = a.status();
+      else if (!b.ok()) contexts = b.status();
+      else {
+        std::vector<EncodedObservation> all = std::move(*a);
+        for (auto& c : *b) all.push_back(std::move(c));
+        contexts = std::move(all);
+      }
+    } else {
+      contexts = model->predictor->Encode(observations);
+    }
     const auto end = Clock::now();
     for (std::size_t i = 0; i < works.size(); ++i) {
       auto& w = works[i];
@@ -262,25 +284,37 @@ void InferenceEngine::AdmitJoining(std::vector<std::unique_ptr<Work>>& joining,
   }
 }
 
+void InferenceEngine::StepGroup(const NoisePredictor& predictor, Work* const* works, std::size_t count, int batch) {
+  std::vector<StepInput> inputs;
+  inputs.reserve(count);
+  for (std::size_t i = 0; i < count; ++i) inputs.push_back(works[i]->job->Input());
+  std::vector<StepOutput> outputs;
+  const Status s = predictor.Step(inputs, &outputs);
+  if (!s.ok()) spdlog::error("predictor step failed: {}", s.ToString());
+  for (std::size_t i = 0; i < count; ++i) {
+    Work* w = works[i];
+    w->max_batch = std::max(w->max_batch, batch);
+    if (!s.ok()) {
+      w->job.reset();
+      continue;
+    }
+    w->job->Advance(outputs[i]);  // the sampler update and this request's guidance
+  }
+}
+
 void InferenceEngine::StepActive(std::vector<std::unique_ptr<Work>>& active) {
   std::map<const NoisePredictor*, std::vector<Work*>> by_model;
   for (auto& w : active) by_model[w->model->predictor.get()].push_back(w.get());
-  std::vector<StepInput> inputs;
-  std::vector<StepOutput> outputs;
   for (auto& [predictor, works] : by_model) {
-    inputs.clear();
-    for (Work* w : works) inputs.push_back(w->job->Input());
-    const Status s = predictor->Step(inputs, &outputs);
     const int batch = static_cast<int>(works.size());
-    for (std::size_t i = 0; i < works.size(); ++i) {
-      Work* w = works[i];
-      w->max_batch = std::max(w->max_batch, batch);
-      if (!s.ok()) {
-        spdlog::error("predictor step failed: {}", s.ToString());
-        w->job.reset();
-        continue;
-      }
-      w->job->Advance(outputs[i]);
+    // The kernel gives every request the same numbers whatever its batch (dense.h), so
+    // splitting the batch over two threads changes no answer.
+    if (step_helper_ && works.size() >= options_.min_split_batch) {
+      const std::size_t half = works.size() / 2;
+      step_helper_->RunBoth([&] { StepGroup(*predictor, works.data(), half, batch); },
+                            [&] { StepGroup(*predictor, works.data() + half, works.size() - half, batch); });
+    } else {
+      StepGroup(*predictor, works.data(), works.size(), batch);
     }
   }
 }

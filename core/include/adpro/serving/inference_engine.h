@@ -32,6 +32,10 @@
 
 namespace adpro {
 
+namespace internal {
+class HelperThread;
+}  // namespace internal
+
 struct EngineOptions {
   std::size_t max_batch_size = 32;  // requests in one predictor step
   // An idle batcher waits this long after the first ready request for others to join, so a
@@ -39,6 +43,10 @@ struct EngineOptions {
   double max_queue_delay_ms = 1.0;
   std::size_t max_queue_size = 64;  // admitted, not yet running; beyond: kOverloaded
   int registration_workers = 1;     // threads that validate, subsample and register
+  // Threads that share one predictor step (1 or 2): the batch is split in halves, each
+  // stepped and guided on its own core. A request's answer never depends on this.
+  int step_threads = 2;
+  std::size_t min_split_batch = 4;  // smaller batches run on one thread
   double default_deadline_ms = 10'000;
   double max_deadline_ms = 120'000;
   Status Validate() const;
@@ -120,6 +128,7 @@ class InferenceEngine {
   bool CancelledLocked(const std::string& client_key) const;
   void AdmitJoining(std::vector<std::unique_ptr<Work>>& joining, std::vector<std::unique_ptr<Work>>& active);
   void StepActive(std::vector<std::unique_ptr<Work>>& active);
+  void StepGroup(const NoisePredictor& predictor, Work* const* works, std::size_t count, int batch);
   void RetireActive(std::vector<std::unique_ptr<Work>>& active);
 
   const EngineOptions options_;
@@ -138,6 +147,7 @@ class InferenceEngine {
   std::map<std::string, Clock::time_point> cancelled_clients_;
   std::vector<std::thread> workers_;
   std::thread batcher_;
+  std::unique_ptr<internal::HelperThread> step_helper_;  // the second step thread
 };
 
 }  // namespace adpro
