@@ -1,5 +1,6 @@
 #include "denoise_service.h"
 
+#include <pthread.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -72,8 +73,14 @@ StatusOr<std::unique_ptr<DenoiseService>> DenoiseService::Create(const ServerCon
                                                                  ModelRegistry* registry) {
   std::unique_ptr<DenoiseService> service(new DenoiseService(config, engine, registry));
   if (Status s = service->CreateEntities(); !s.ok()) return s;
-  service->reply_thread_ = std::thread([s = service.get()] { s->ReplyLoop(); });
-  service->status_thread_ = std::thread([s = service.get()] { s->StatusLoop(); });
+  service->reply_thread_ = std::thread([s = service.get()] {
+    pthread_setname_np(pthread_self(), "adpro-replies");
+    s->ReplyLoop();
+  });
+  service->status_thread_ = std::thread([s = service.get()] {
+    pthread_setname_np(pthread_self(), "adpro-status");
+    s->StatusLoop();
+  });
   return service;
 }
 

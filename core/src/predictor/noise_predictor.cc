@@ -202,6 +202,36 @@ StatusOr<std::shared_ptr<const NoisePredictor>> NoisePredictor::Create(Predictor
 }
 
 StatusOr<std::vector<EncodedObservation>> NoisePredictor::Encode(const std::vector<Observation>& batch) const {
+  // Encoding shares no matrix product worth batching across requests, and a large batch's
+  // point-MLP activations (groups x points x 64 floats per request) fall out of cache: two
+  // requests at a time measured fastest (docs/predictor.md). Results are per request, so
+  // chunking changes no number.
+  constexpr std::size_t kEncodeChunk = 2;
+  if (batch.size() > kEncodeChunk) {
+    std::vector<EncodedObservation> out;
+    out.reserve(batch.size());
+    for (std::size_t first = 0; first < batch.size(); first += kEncodeChunk) {
+      const std::size_t last = std::min(batch.size(), first + kEncodeChunk);
+      auto part = EncodeChunk(std::vector<Observation>(batch.begin() + static_cast<std::ptrdiff_t>(first),
+                                                       batch.begin() + static_cast<std::ptrdiff_t>(last)));
+      if (!part.ok()) {
+        // Name the request by its index in the whole batch.
+        const std::string& m = part.status().message();
+        if (m.rfind("request ", 0) == 0) {
+          const std::size_t colon = m.find(':');
+          const std::size_t index = first + std::stoul(m.substr(8, colon - 8));
+          return InvalidArgument("request " + std::to_string(index) + m.substr(colon));
+        }
+        return part.status();
+      }
+      for (auto& e : *part) out.push_back(std::move(e));
+    }
+    return out;
+  }
+  return EncodeChunk(batch);
+}
+
+StatusOr<std::vector<EncodedObservation>> NoisePredictor::EncodeChunk(const std::vector<Observation>& batch) const {
   const PredictorConfig& cfg = config_;
   const pi::Weights& w = *weights_;
   const Eigen::Index c = cfg.dim;

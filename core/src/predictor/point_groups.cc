@@ -42,10 +42,15 @@ PointGroups GroupPoints(const std::vector<Eigen::Vector3f>& points, int groups, 
     for (int a = 0; a < 3; ++a) out.centers(g, a) = c[a];
     for (std::size_t i = 0; i < n; ++i) d[i] = SquaredDistance(c, points[i]);
     std::iota(order.begin(), order.end(), 0);
-    std::partial_sort(order.begin(), order.begin() + k, order.end(), [&](std::int32_t a, std::int32_t b) {
+    // (distance, index) is a strict total order, so the k nearest and their order are
+    // unique: selecting them (linear time) and then sorting only those k gives exactly
+    // partial_sort's answer at a fraction of its cost.
+    const auto closer = [&](std::int32_t a, std::int32_t b) {
       return d[static_cast<std::size_t>(a)] < d[static_cast<std::size_t>(b)] ||
              (d[static_cast<std::size_t>(a)] == d[static_cast<std::size_t>(b)] && a < b);
-    });
+    };
+    if (static_cast<std::size_t>(k) < n) std::nth_element(order.begin(), order.begin() + k, order.end(), closer);
+    std::sort(order.begin(), order.begin() + k, closer);
     for (int j = 0; j < k; ++j) {
       // Component by component: Eigen's 3-float expressions under AVX-512 trip GCC 12's
       // -Warray-bounds, and scalar code keeps the arithmetic order explicit.

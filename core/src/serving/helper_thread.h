@@ -1,6 +1,8 @@
 // internal: one persistent thread that runs a task while the caller runs another, so the
 // batcher can split a predictor step over two cores without creating a thread per step.
 #pragma once
+#include <pthread.h>
+
 #include <condition_variable>
 #include <functional>
 #include <mutex>
@@ -36,6 +38,7 @@ class HelperThread {
 
  private:
   void Loop() {
+    pthread_setname_np(pthread_self(), "adpro-step2");
     std::unique_lock<std::mutex> lock(mutex_);
     for (;;) {
       cv_.wait(lock, [&] { return stop_ || task_ != nullptr; });

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <optional>
 
+#include <pthread.h>
+
 #include <spdlog/spdlog.h>
 
 #include "helper_thread.h"
@@ -58,8 +60,16 @@ StatusOr<std::unique_ptr<InferenceEngine>> InferenceEngine::Create(const EngineO
 InferenceEngine::InferenceEngine(const EngineOptions& options, ModelRegistry* registry)
     : options_(options), registry_(registry) {
   if (options_.step_threads > 1) step_helper_ = std::make_unique<internal::HelperThread>();
-  for (int i = 0; i < options_.registration_workers; ++i) workers_.emplace_back([this] { WorkerLoop(); });
-  batcher_ = std::thread([this] { BatcherLoop(); });
+  for (int i = 0; i < options_.registration_workers; ++i) {
+    workers_.emplace_back([this] {
+      pthread_setname_np(pthread_self(), "adpro-worker");  // names show in top -H and gdb
+      WorkerLoop();
+    });
+  }
+  batcher_ = std::thread([this] {
+    pthread_setname_np(pthread_self(), "adpro-batcher");
+    BatcherLoop();
+  });
 }
 
 InferenceEngine::~InferenceEngine() { Shutdown(std::chrono::milliseconds(0)); }

@@ -86,6 +86,7 @@ class NoisePredictor {
 
  private:
   NoisePredictor(PredictorConfig config, std::unique_ptr<predictor_internal::Weights> weights);
+  StatusOr<std::vector<EncodedObservation>> EncodeChunk(const std::vector<Observation>& batch) const;
   PredictorConfig config_;
   std::unique_ptr<predictor_internal::Weights> weights_;
 };
