@@ -75,7 +75,8 @@ add_library(adpro_serving
   src/serving/model_registry.cc
   src/serving/inference_engine.cc
   src/serving/latency_window.cc
-  src/serving/model_repository.cc)
+  src/serving/model_repository.cc
+  src/serving/model_manager.cc)
 add_library(adpro::serving ALIAS adpro_serving)
 target_include_directories(adpro_serving PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(adpro_serving PUBLIC adpro::pipeline Threads::Threads)

@@ -89,8 +89,8 @@ target_compile_definitions(core_pipeline_test PRIVATE
   ADPRO_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models/adp-reference/1")
 
 adpro_add_test(core_serving_test
-  SOURCES core/serving/inference_engine_test.cc core/serving/model_registry_test.cc
-  LIBS adpro::serving)
+  SOURCES core/serving/inference_engine_test.cc core/serving/model_registry_test.cc core/serving/model_manager_test.cc
+  LIBS adpro::serving nlohmann_json::nlohmann_json)
 target_compile_definitions(core_serving_test PRIVATE
   ADPRO_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models/adp-reference/1")
 

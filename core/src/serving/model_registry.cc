@@ -52,6 +52,19 @@ Status ModelRegistry::Rollback(const std::string& name) {
   return Status::Ok();
 }
 
+Status ModelRegistry::Remove(const std::string& name, std::uint64_t version) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = models_.find(name);
+  if (it == models_.end() || it->second.versions.count(version) == 0) {
+    return NotFound("version " + std::to_string(version) + " of model '" + name + "' is not loaded");
+  }
+  if (it->second.serving == version) {
+    return FailedPrecondition("version " + std::to_string(version) + " of model '" + name + "' is serving");
+  }
+  it->second.versions.erase(version);
+  return Status::Ok();
+}
+
 Status ModelRegistry::ServeLoaded(const std::string& name, std::uint64_t version) {
   std::lock_guard<std::mutex> lock(mutex_);
   auto it = models_.find(name);

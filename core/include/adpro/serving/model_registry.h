@@ -37,6 +37,9 @@ class ModelRegistry {
   void Add(std::shared_ptr<const ServedModel> model);
   // Serves the version that served before the last swap. kNotFound when there is none.
   Status Rollback(const std::string& name);
+  // Forgets a loaded version that is not serving (its folder was removed); requests still
+  // using it keep it alive until they end. kFailedPrecondition for the serving version.
+  Status Remove(const std::string& name, std::uint64_t version);
   // Serves an already loaded version. kNotFound when it is not loaded.
   Status ServeLoaded(const std::string& name, std::uint64_t version);
 
