@@ -16,6 +16,9 @@ model:
   repository: ../models       # <repository>/<name>/<version>/{config.json, model.safetensors}
   name: adp-reference
   version: 0                  # 0 = the newest complete version
+  poll_interval_s: 5          # look for new versions this often (0 = only on SIGHUP or `adpro models load`)
+  # A new version must appear under its final name complete: write <name>/.<v>.tmp, then
+  # rename it to <name>/<v> (docs/server.md, "Hot swap").
 
 engine:
   max_batch_size: 32

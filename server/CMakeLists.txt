@@ -3,7 +3,8 @@
 add_library(adpro_server_lib STATIC
   src/server_config.cc
   src/wire_conversion.cc
-  src/denoise_service.cc)
+  src/denoise_service.cc
+  src/model_control_service.cc)
 target_include_directories(adpro_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(adpro_server_lib PUBLIC adpro::serving adpro::wire PRIVATE yaml-cpp)
 adpro_set_warnings(adpro_server_lib)

@@ -108,3 +108,14 @@ target_compile_definitions(server_denoise_service_test PRIVATE
   ADPRO_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
 target_include_directories(server_denoise_service_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/server)
 add_dependencies(server_denoise_service_test adpro-server adpro_test_crash_client)
+
+adpro_add_test(server_model_swap_test
+  SOURCES server/model_swap_test.cc
+  LIBS adpro_client_tools nlohmann_json::nlohmann_json)
+target_compile_definitions(server_model_swap_test PRIVATE
+  ADPRO_SERVER_EXE="$<TARGET_FILE:adpro-server>"
+  ADPRO_CLI_EXE="$<TARGET_FILE:adpro>"
+  ADPRO_TEST_SERVER_DIR="${CMAKE_CURRENT_SOURCE_DIR}/server"
+  ADPRO_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+target_include_directories(server_model_swap_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/server)
+add_dependencies(server_model_swap_test adpro-server adpro)

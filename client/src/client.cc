@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <condition_variable>
+#include <future>
 #include <map>
 #include <mutex>
 #include <thread>
@@ -74,10 +75,15 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
     dds::TypeSupport request_type(new msg::DenoiseRequestPubSubType());
     dds::TypeSupport reply_type(new msg::DenoiseReplyPubSubType());
     dds::TypeSupport status_type(new msg::ServerStatusPubSubType());
+    dds::TypeSupport control_request_type(new msg::ModelControlRequestPubSubType());
+    dds::TypeSupport control_reply_type(new msg::ModelControlReplyPubSubType());
+    control_request_type.register_type(participant_);
+    control_reply_type.register_type(participant_);
     request_type.register_type(participant_);
     reply_type.register_type(participant_);
     status_type.register_type(participant_);
-    const wire::ServiceTopics names = wire::TopicsFor(options.service);
+    names_ = wire::TopicsFor(options.service);
+    const wire::ServiceTopics& names = names_;
     auto* request_topic = participant_->create_topic(names.denoise_request, request_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
     auto* reply_topic = participant_->create_topic(names.denoise_reply, reply_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
     auto* status_topic = participant_->create_topic(names.status, status_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
@@ -93,7 +99,19 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
     request_writer_ = publisher->create_datawriter(request_topic, wire::RequestReplyWriterQos(), this,
                                                    dds::StatusMask::publication_matched());
     status_reader_ = subscriber->create_datareader(status_topic, wire::StatusReaderQos());
-    if (!reply_reader_ || !request_writer_ || !status_reader_) {
+    auto* control_request_topic =
+        participant_->create_topic(names.model_request, control_request_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+    auto* control_reply_topic =
+        participant_->create_topic(names.model_reply, control_reply_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+    if (!control_request_topic || !control_reply_topic) {
+      *error = "dds: cannot create the model-control topics";
+      return false;
+    }
+    control_reader_ = subscriber->create_datareader(control_reply_topic, wire::RequestReplyReaderQos(), this,
+                                                    dds::StatusMask::data_available() << dds::StatusMask::subscription_matched());
+    control_writer_ = publisher->create_datawriter(control_request_topic, wire::RequestReplyWriterQos(), this,
+                                                   dds::StatusMask::publication_matched());
+    if (!reply_reader_ || !request_writer_ || !status_reader_ || !control_reader_ || !control_writer_) {
       *error = "dds: cannot create the client's reader or writer";
       return false;
     }
@@ -128,6 +146,7 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
 
   // DataReaderListener (replies).
   void on_data_available(dds::DataReader* reader) override {
+    if (IsControl(reader)) return OnControlReply(reader);
     msg::DenoiseReply reply;
     dds::SampleInfo info;
     while (reader->take_next_sample(&reply, &info) == ReturnCode_t::RETCODE_OK) {
@@ -147,14 +166,42 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
       reply = msg::DenoiseReply();
     }
   }
-  void on_subscription_matched(dds::DataReader*, const dds::SubscriptionMatchedStatus& status) override {
+  // By topic name: a listener can fire before create_datareader has returned the pointer.
+  bool IsControl(dds::DataReader* reader) const {
+    return reader->get_topicdescription()->get_name() == names_.model_reply;
+  }
+  bool IsControl(dds::DataWriter* writer) const { return writer->get_topic()->get_name() == names_.model_request; }
+
+  void OnControlReply(dds::DataReader* reader) {
+    msg::ModelControlReply reply;
+    dds::SampleInfo info;
+    while (reader->take_next_sample(&reply, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data || reply.client_id() != client_id_) continue;
+      std::lock_guard<std::mutex> lock(mutex_);
+      auto it = control_pending_.find(reply.request_id());
+      if (it == control_pending_.end()) continue;
+      it->second->set_value(reply);
+      control_pending_.erase(it);
+    }
+  }
+  void on_subscription_matched(dds::DataReader* reader, const dds::SubscriptionMatchedStatus& status) override {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (IsControl(reader)) {
+      control_reader_matches_ = status.current_count;
+      cv_.notify_all();
+      return;
+    }
     reader_matches_ = status.current_count;
     cv_.notify_all();
   }
   // DataWriterListener (requests).
-  void on_publication_matched(dds::DataWriter*, const dds::PublicationMatchedStatus& status) override {
+  void on_publication_matched(dds::DataWriter* writer, const dds::PublicationMatchedStatus& status) override {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (IsControl(writer)) {
+      control_writer_matches_ = status.current_count;
+      cv_.notify_all();
+      return;
+    }
     writer_matches_ = status.current_count;
     cv_.notify_all();
   }
@@ -255,16 +302,63 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
     return got;
   }
 
+  ControlResult Control(msg::ModelCommand command, const std::string& model, std::uint64_t version,
+                        std::chrono::milliseconds timeout) {
+    ControlResult out;
+    const auto until = Clock::now() + timeout;
+    auto promise = std::make_shared<std::promise<msg::ModelControlReply>>();
+    auto future = promise->get_future();
+    const unsigned long long id = ++next_request_id_;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      if (!cv_.wait_until(lock, until, [&] {
+            return closed_ || (control_writer_matches_ > 0 && control_reader_matches_ > 0);
+          }) || closed_) {
+        out.code = closed_ ? CallCode::kClosed : CallCode::kNoServer;
+        out.message = "no adpro server's model control matched within " + std::to_string(timeout.count()) + " ms";
+        return out;
+      }
+      control_pending_[id] = promise;
+    }
+    msg::ModelControlRequest request;
+    request.client_id(client_id_);
+    request.request_id(id);
+    request.command(command);
+    request.model_name(model);
+    request.version(version);
+    eprosima::fastrtps::rtps::WriteParams params;
+    params.related_sample_identity().writer_guid(control_reader_->guid());
+    if (!control_writer_->write(&request, params)) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      control_pending_.erase(id);
+      out.code = CallCode::kTransport;
+      out.message = "the DDS write of the model-control request failed";
+      return out;
+    }
+    if (future.wait_until(until) != std::future_status::ready) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      control_pending_.erase(id);
+      out.code = CallCode::kTimeout;
+      out.message = "no model-control reply within " + std::to_string(timeout.count()) + " ms";
+      return out;
+    }
+    out.reply = future.get();
+    return out;
+  }
+
   std::size_t PendingCalls() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return pending_.size();
   }
 
   std::string client_id_;
+  wire::ServiceTopics names_;
   dds::DomainParticipant* participant_ = nullptr;
   dds::DataWriter* request_writer_ = nullptr;
   dds::DataReader* reply_reader_ = nullptr;
   dds::DataReader* status_reader_ = nullptr;
+  dds::DataReader* control_reader_ = nullptr;
+  dds::DataWriter* control_writer_ = nullptr;
   eprosima::fastrtps::rtps::GUID_t reader_guid_;
   std::atomic<unsigned long long> next_request_id_{0};
 
@@ -272,6 +366,8 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
   std::condition_variable cv_;
   std::map<unsigned long long, Pending> pending_;
   int writer_matches_ = 0, reader_matches_ = 0;
+  int control_writer_matches_ = 0, control_reader_matches_ = 0;
+  std::map<unsigned long long, std::shared_ptr<std::promise<msg::ModelControlReply>>> control_pending_;
   bool closed_ = false;
   std::thread timer_;
 };
@@ -310,5 +406,10 @@ bool Client::ReadStatus(msg::ServerStatus* status, std::chrono::milliseconds tim
 }
 
 std::size_t Client::pending_calls() const { return impl_->PendingCalls(); }
+
+ControlResult Client::ModelControl(msg::ModelCommand command, const std::string& model_name, std::uint64_t version,
+                                   std::chrono::milliseconds timeout) {
+  return impl_->Control(command, model_name, version, timeout);
+}
 
 }  // namespace adpro::client

@@ -2,6 +2,7 @@
 //   adpro status                         the latest ServerStatus, as JSON
 //   adpro denoise --gripper G.pcd --scene S.pcd --embedding E.json --pose x y z qx qy qz qw
 //   adpro load --concurrency 1,8,32 --rate 20 --duration 10 --json out.json   (benchmark B4)
+//   adpro models list | load NAME VERSION | rollback NAME                      (hot swap)
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -159,10 +160,22 @@ int Load(const Connection& c, LoadOptions options, const RequestSettings& settin
   return accounted ? 0 : 4;
 }
 
+int Models(const Connection& c, msg::ModelCommand command, const std::string& name, std::uint64_t version) {
+  auto client = Connect(c);
+  if (!client) return 1;
+  const ControlResult r = client->ModelControl(command, name, version, std::chrono::milliseconds(c.timeout_ms));
+  if (r.code != CallCode::kOk) {
+    std::fprintf(stderr, "adpro: %s: %s\n", CallCodeName(r.code), r.message.c_str());
+    return 1;
+  }
+  std::printf("%s\n", ModelControlJson(r.reply).dump(2).c_str());
+  return r.reply.status() == msg::STATUS_OK ? 0 : 3;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"adpro: client of adpro-server (denoise, status, load)"};
+  CLI::App app{"adpro: client of adpro-server (denoise, status, load, models)"};
   app.require_subcommand(1);
   Connection connection;
 
@@ -198,7 +211,27 @@ int main(int argc, char** argv) {
   load->add_flag("!--no-progress", load_options.progress, "no live progress line");
   AddRequestOptions(load, &settings);
 
+  CLI::App* models = app.add_subcommand("models", "hot swap: list, load or roll back model versions");
+  models->require_subcommand(1);
+  std::string model_name;
+  std::uint64_t model_version = 0;
+  CLI::App* models_list = models->add_subcommand("list", "the repository's versions and their states");
+  AddConnectionOptions(models_list, &connection);
+  models_list->add_option("NAME", model_name, "model name (empty = the server's)");
+  CLI::App* models_load = models->add_subcommand("load", "load, check and serve a version");
+  AddConnectionOptions(models_load, &connection);
+  models_load->add_option("NAME", model_name, "model name")->required();
+  models_load->add_option("VERSION", model_version, "version (0 = the newest complete one)")->required();
+  CLI::App* models_rollback = models->add_subcommand("rollback", "serve the version served before the last swap");
+  AddConnectionOptions(models_rollback, &connection);
+  models_rollback->add_option("NAME", model_name, "model name")->required();
+
   CLI11_PARSE(app, argc, argv);
+  if (models->parsed()) {
+    if (models_list->parsed()) return Models(connection, msg::MODEL_LIST, model_name, 0);
+    if (models_load->parsed()) return Models(connection, msg::MODEL_LOAD, model_name, model_version);
+    return Models(connection, msg::MODEL_ROLLBACK, model_name, 0);
+  }
   if (status->parsed()) return PrintStatus(connection);
   if (denoise->parsed()) return Denoise(connection, gripper, scene, embedding, pose, width, settings);
   if (load_options.concurrency.empty() && load_options.rates.empty()) load_options.concurrency = {1, 2, 4, 8, 16, 32, 64};

@@ -24,6 +24,7 @@ struct Sample {
   double latency_ms = 0;
   float server[5] = {0, 0, 0, 0, 0};
   unsigned batch = 0;
+  std::uint64_t version = 0;
 };
 
 double Quantile(std::vector<double> v, double q) {
@@ -50,6 +51,7 @@ class Recorder {
       s.server[3] = t.denoise();
       s.server[4] = t.total();
       s.batch = r.reply.batch_size();
+      s.version = r.reply.model_version();
     }
     std::lock_guard<std::mutex> lock(mutex_);
     samples_.push_back(s);
@@ -79,6 +81,7 @@ class Recorder {
       overhead.push_back(s.latency_ms - s.server[4]);
       for (int i = 0; i < 5; ++i) server[i].push_back(s.server[i]);
       batch_sum += s.batch;
+      ++out.ok_by_version[s.version];
     }
     const double ok = static_cast<double>(out.by_status[msg::STATUS_OK]);
     out.throughput_rps = window_s > 0 ? ok / window_s : 0;
@@ -215,7 +218,12 @@ nlohmann::json LoadResultsJson(const std::vector<LevelResult>& results) {
                       {"server_ms_p50", {{"queue", r.server_ms[0]}, {"registration", r.server_ms[1]},
                                          {"encode", r.server_ms[2]}, {"denoise", r.server_ms[3]}, {"total", r.server_ms[4]}}},
                       {"overhead_p50_ms", r.overhead_p50_ms},
-                      {"mean_batch", r.mean_batch}});
+                      {"mean_batch", r.mean_batch},
+                      {"ok_by_version", [&] {
+                         nlohmann::json v = nlohmann::json::object();
+                         for (const auto& [version, n] : r.ok_by_version) v[std::to_string(version)] = n;
+                         return v;
+                       }()}});
   }
   return levels;
 }

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdint>
 #include <iosfwd>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,7 @@ struct LevelResult {
   double server_ms[5] = {0, 0, 0, 0, 0};  // medians of the reply's queue, registration, encode, denoise, total
   double overhead_p50_ms = 0;        // median of (client latency - server total)
   double mean_batch = 0;
+  std::map<std::uint64_t, std::uint64_t> ok_by_version;  // OK replies per model version
 };
 
 std::vector<LevelResult> RunLoad(Client& client, const std::vector<msg::DenoiseRequest>& payloads,

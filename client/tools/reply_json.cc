@@ -1,5 +1,7 @@
 #include "reply_json.h"
 
+#include <algorithm>
+
 namespace adpro::client {
 
 const char* WireStatusName(msg::StatusCode code) {
@@ -64,6 +66,22 @@ nlohmann::json StatusJson(const msg::ServerStatus& s) {
             {"internal", c.internal()}}},
           {"latency_ms", {{"p50", l.p50()}, {"p90", l.p90()}, {"p95", l.p95()}, {"p99", l.p99()}}},
           {"stamp_ns", s.stamp_ns()}};
+}
+
+nlohmann::json ModelControlJson(const msg::ModelControlReply& r) {
+  static const char* const kStates[] = {"AVAILABLE", "LOADING", "SERVING", "REFUSED"};
+  nlohmann::json versions = nlohmann::json::array();
+  for (const auto& v : r.versions()) {
+    versions.push_back({{"model_name", v.model_name()},
+                        {"version", v.version()},
+                        {"state", kStates[std::min<unsigned>(static_cast<unsigned>(v.state()), 3)]},
+                        {"message", v.message()}});
+  }
+  return {{"status", WireStatusName(r.status())},
+          {"message", r.message()},
+          {"model_name", r.model_name()},
+          {"serving_version", r.serving_version()},
+          {"versions", versions}};
 }
 
 }  // namespace adpro::client

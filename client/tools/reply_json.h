@@ -10,5 +10,6 @@ const char* WireStatusName(msg::StatusCode code);  // "OK", "INVALID_ARGUMENT", 
 nlohmann::json PoseJson(const msg::Pose& pose);
 nlohmann::json ReplyJson(const msg::DenoiseReply& reply);
 nlohmann::json StatusJson(const msg::ServerStatus& status);
+nlohmann::json ModelControlJson(const msg::ModelControlReply& reply);
 
 }  // namespace adpro::client

@@ -12,9 +12,10 @@
 #include <spdlog/spdlog.h>
 
 #include "adpro/logging.h"
-#include "adpro/serving/model_repository.h"
+#include "adpro/serving/model_manager.h"
 #include "adpro/task/place_twin.h"
 #include "denoise_service.h"
+#include "model_control_service.h"
 
 namespace {
 
@@ -89,25 +90,12 @@ int Run(int argc, char** argv) {
   }
   if (config->server_id.empty()) config->server_id = DefaultServerId();
 
-  StatusOr<RepositoryVersion> version = config->model.version == 0
-                                            ? NewestRepositoryVersion(config->model.repository, config->model.name)
-                                            : StatusOr<RepositoryVersion>(RepositoryVersion{
-                                                  config->model.version,
-                                                  config->model.repository + "/" + config->model.name + "/" +
-                                                      std::to_string(config->model.version),
-                                                  true});
-  if (!version.ok()) {
-    spdlog::error("{}", version.status().message());
-    return 1;
-  }
-  auto model = LoadServedModel(config->model.name, version->version, version->directory);
-  if (!model.ok()) {
-    spdlog::error("model {} version {}: {}", config->model.name, version->version, model.status().message());
-    return 1;
-  }
-  spdlog::info("model {} version {} loaded from {}", config->model.name, version->version, version->directory);
   ModelRegistry registry({config->model.name});
-  registry.Serve(*model);
+  ModelManager models({config->model.repository, config->model.name, config->model.poll_interval_s}, &registry);
+  if (auto served = models.LoadAndServe(config->model.version); !served.ok()) {
+    spdlog::error("model {}: {}", config->model.name, served.status().message());
+    return 1;
+  }
 
   auto engine = InferenceEngine::Create(config->engine, &registry);
   if (!engine.ok()) {
@@ -119,8 +107,14 @@ int Run(int argc, char** argv) {
     spdlog::error("{}", dds_service.status().message());
     return 1;
   }
+  auto control = server::ModelControlService::Create(*config, (*dds_service)->participant(), &models);
+  if (!control.ok()) {
+    spdlog::error("{}", control.status().message());
+    return 1;
+  }
   if (Status s = WarmUp(**engine, *config); !s.ok()) {
     spdlog::error("warm-up inference failed: {}", s.ToString());
+    (*control)->Stop();
     (*dds_service)->Stop(std::chrono::milliseconds(0));
     return 1;
   }
@@ -135,14 +129,17 @@ int Run(int argc, char** argv) {
     int signal_number = 0;
     if (sigwait(&signals, &signal_number) != 0) continue;
     if (signal_number == SIGHUP) {
-      spdlog::info("SIGHUP: nothing to reload yet");
+      spdlog::info("SIGHUP: rescanning the model repository {}", config->model.repository);
+      models.RescanAsync();
       continue;
     }
     spdlog::info("{}: draining (up to {} ms)", signal_number == SIGINT ? "SIGINT" : "SIGTERM", config->drain_timeout_ms);
     break;
   }
+  (*control)->Stop();
   (*dds_service)->Stop(std::chrono::milliseconds(static_cast<long>(config->drain_timeout_ms)));
   const auto& c = (*dds_service)->counters();
+  spdlog::info("model swaps: {}, refused versions: {}", models.swaps(), models.refusals());
   spdlog::info("stopped: {} ok, {} invalid, {} overloaded, {} deadline exceeded, {} internal, {} dropped", c.ok.load(),
                c.invalid_argument.load(), c.overloaded.load(), c.deadline_exceeded.load(), c.internal.load(),
                c.dropped.load());

@@ -12,6 +12,7 @@
 // the payload's ids, so replies addressed to other clients never reach this one's calls.
 #pragma once
 #include <chrono>
+#include <cstdint>
 #include <functional>
 #include <future>
 #include <memory>
@@ -45,6 +46,12 @@ struct CallResult {
   double latency_ms = 0;    // send to reply, measured here
 };
 
+struct ControlResult {
+  CallCode code = CallCode::kOk;
+  std::string message;
+  msg::ModelControlReply reply;  // valid when code == kOk
+};
+
 // A request with the server's defaults: INC, OG and SGC on, DDPM, the model's step count.
 msg::DenoiseRequest DefaultRequest();
 
@@ -74,6 +81,11 @@ class Client {
   bool ReadStatus(msg::ServerStatus* status, std::chrono::milliseconds timeout);
 
   std::size_t pending_calls() const;
+
+  // Model control (hot swap): list versions, load and serve one (0 = the newest), roll back.
+  // Waits for a server's model-control topics to match within the timeout.
+  ControlResult ModelControl(msg::ModelCommand command, const std::string& model_name, std::uint64_t version,
+                             std::chrono::milliseconds timeout);
 
   class Impl;
 
