@@ -39,7 +39,7 @@ adpro_add_test(idl_serialization_test
 
 adpro_add_test(deploy_fastdds_profile_test
   SOURCES deploy/fastdds_profile_test.cc
-  LIBS fastrtps)
+  LIBS adpro::wire)
 target_compile_definitions(deploy_fastdds_profile_test PRIVATE
   ADPRO_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
 
@@ -119,3 +119,15 @@ target_compile_definitions(server_model_swap_test PRIVATE
   ADPRO_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 target_include_directories(server_model_swap_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/server)
 add_dependencies(server_model_swap_test adpro-server adpro)
+
+adpro_add_test(client_adpro_cli_test
+  SOURCES client/adpro_cli_test.cc
+  LIBS adpro::client nlohmann_json::nlohmann_json)
+target_compile_definitions(client_adpro_cli_test PRIVATE
+  ADPRO_SERVER_EXE="$<TARGET_FILE:adpro-server>"
+  ADPRO_CLI_EXE="$<TARGET_FILE:adpro>"
+  ADPRO_TASK_EXE="$<TARGET_FILE:adpro-task>"
+  ADPRO_TEST_SERVER_DIR="${CMAKE_CURRENT_SOURCE_DIR}/server"
+  ADPRO_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+target_include_directories(client_adpro_cli_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/server)
+add_dependencies(client_adpro_cli_test adpro-server adpro adpro-task)

@@ -94,11 +94,11 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
       return false;
     }
     // The reply reader first: its GUID goes into every request.
-    reply_reader_ = subscriber->create_datareader(reply_topic, wire::RequestReplyReaderQos(), this,
+    reply_reader_ = subscriber->create_datareader(reply_topic, wire::RequestReplyReaderQos(subscriber), this,
                                                   dds::StatusMask::data_available() << dds::StatusMask::subscription_matched());
-    request_writer_ = publisher->create_datawriter(request_topic, wire::RequestReplyWriterQos(), this,
+    request_writer_ = publisher->create_datawriter(request_topic, wire::RequestReplyWriterQos(publisher), this,
                                                    dds::StatusMask::publication_matched());
-    status_reader_ = subscriber->create_datareader(status_topic, wire::StatusReaderQos());
+    status_reader_ = subscriber->create_datareader(status_topic, wire::StatusReaderQos(subscriber));
     auto* control_request_topic =
         participant_->create_topic(names.model_request, control_request_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
     auto* control_reply_topic =
@@ -107,9 +107,9 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
       *error = "dds: cannot create the model-control topics";
       return false;
     }
-    control_reader_ = subscriber->create_datareader(control_reply_topic, wire::RequestReplyReaderQos(), this,
+    control_reader_ = subscriber->create_datareader(control_reply_topic, wire::RequestReplyReaderQos(subscriber), this,
                                                     dds::StatusMask::data_available() << dds::StatusMask::subscription_matched());
-    control_writer_ = publisher->create_datawriter(control_request_topic, wire::RequestReplyWriterQos(), this,
+    control_writer_ = publisher->create_datawriter(control_request_topic, wire::RequestReplyWriterQos(publisher), this,
                                                    dds::StatusMask::publication_matched());
     if (!reply_reader_ || !request_writer_ || !status_reader_ || !control_reader_ || !control_writer_) {
       *error = "dds: cannot create the client's reader or writer";

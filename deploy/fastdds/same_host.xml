@@ -30,5 +30,44 @@
         <useBuiltinTransports>false</useBuiltinTransports>
       </rtps>
     </participant>
+    <!-- The topics' QoS (read by adpro's server and client; FASTDDS.md: what worked). -->
+    <data_writer profile_name="adpro_request_reply_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind><max_blocking_time><sec>1</sec></max_blocking_time></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <!-- A lost fragment is repaired after the next heartbeat (default 3 s). -->
+      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
+    </data_writer>
+    <data_reader profile_name="adpro_request_reply_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+    <data_writer profile_name="adpro_status_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="adpro_status_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_reader>
   </profiles>
 </dds>

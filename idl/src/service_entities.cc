@@ -36,8 +36,12 @@ void StatusCommon(Qos& qos) {
 
 }  // namespace
 
-dds::DataWriterQos RequestReplyWriterQos() {
+dds::DataWriterQos RequestReplyWriterQos(const dds::Publisher* publisher) {
   dds::DataWriterQos qos = dds::DATAWRITER_QOS_DEFAULT;
+  if (publisher != nullptr &&
+      publisher->get_datawriter_qos_from_profile("adpro_request_reply_writer", qos) == ReturnCode_t::RETCODE_OK) {
+    return qos;
+  }
   RequestReplyCommon(qos);
   // A lost fragment of a ~100 KB sample is repaired after the next heartbeat: 3 s by
   // default, far beyond any request's deadline.
@@ -45,20 +49,32 @@ dds::DataWriterQos RequestReplyWriterQos() {
   return qos;
 }
 
-dds::DataReaderQos RequestReplyReaderQos() {
+dds::DataReaderQos RequestReplyReaderQos(const dds::Subscriber* subscriber) {
   dds::DataReaderQos qos = dds::DATAREADER_QOS_DEFAULT;
+  if (subscriber != nullptr &&
+      subscriber->get_datareader_qos_from_profile("adpro_request_reply_reader", qos) == ReturnCode_t::RETCODE_OK) {
+    return qos;
+  }
   RequestReplyCommon(qos);
   return qos;
 }
 
-dds::DataWriterQos StatusWriterQos() {
+dds::DataWriterQos StatusWriterQos(const dds::Publisher* publisher) {
   dds::DataWriterQos qos = dds::DATAWRITER_QOS_DEFAULT;
+  if (publisher != nullptr &&
+      publisher->get_datawriter_qos_from_profile("adpro_status_writer", qos) == ReturnCode_t::RETCODE_OK) {
+    return qos;
+  }
   StatusCommon(qos);
   return qos;
 }
 
-dds::DataReaderQos StatusReaderQos() {
+dds::DataReaderQos StatusReaderQos(const dds::Subscriber* subscriber) {
   dds::DataReaderQos qos = dds::DATAREADER_QOS_DEFAULT;
+  if (subscriber != nullptr &&
+      subscriber->get_datareader_qos_from_profile("adpro_status_reader", qos) == ReturnCode_t::RETCODE_OK) {
+    return qos;
+  }
   StatusCommon(qos);
   return qos;
 }

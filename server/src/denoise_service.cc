@@ -110,9 +110,9 @@ Status DenoiseService::CreateEntities() {
     return Internal("dds: cannot create the topics, publisher or subscriber");
   }
   reply_listener_ = std::make_unique<ReplyWriterListener>(this);
-  reply_writer_ = publisher_->create_datawriter(reply_topic_, wire::RequestReplyWriterQos(), reply_listener_.get(),
+  reply_writer_ = publisher_->create_datawriter(reply_topic_, wire::RequestReplyWriterQos(publisher_), reply_listener_.get(),
                                                 dds::StatusMask::publication_matched());
-  status_writer_ = publisher_->create_datawriter(status_topic_, wire::StatusWriterQos());
+  status_writer_ = publisher_->create_datawriter(status_topic_, wire::StatusWriterQos(publisher_));
   if (!reply_writer_ || !status_writer_) return Internal("dds: cannot create the reply or status writer");
   spdlog::info("dds: domain {}, topics {} / {} / {}", config_.dds.domain_id, names.denoise_request,
                names.denoise_reply, names.status);
@@ -121,7 +121,7 @@ Status DenoiseService::CreateEntities() {
 
 Status DenoiseService::Start() {
   request_listener_ = std::make_unique<RequestListener>(this);
-  request_reader_ = subscriber_->create_datareader(request_topic_, wire::RequestReplyReaderQos(), request_listener_.get(),
+  request_reader_ = subscriber_->create_datareader(request_topic_, wire::RequestReplyReaderQos(subscriber_), request_listener_.get(),
                                                    dds::StatusMask::data_available());
   if (request_reader_ == nullptr) return Internal("dds: cannot create the request reader");
   ready_ = true;

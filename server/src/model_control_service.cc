@@ -137,9 +137,9 @@ Status ModelControlService::CreateEntities() {
   subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
   if (!request_topic_ || !reply_topic_ || !publisher_ || !subscriber_) return Internal("dds: model-control topics");
   listener_ = std::make_unique<Listener>(this);
-  writer_ = publisher_->create_datawriter(reply_topic_, wire::RequestReplyWriterQos(), listener_.get(),
+  writer_ = publisher_->create_datawriter(reply_topic_, wire::RequestReplyWriterQos(publisher_), listener_.get(),
                                           dds::StatusMask::publication_matched());
-  reader_ = subscriber_->create_datareader(request_topic_, wire::RequestReplyReaderQos(), listener_.get(),
+  reader_ = subscriber_->create_datareader(request_topic_, wire::RequestReplyReaderQos(subscriber_), listener_.get(),
                                            dds::StatusMask::data_available());
   if (!writer_ || !reader_) return Internal("dds: model-control reader or writer");
   return Status::Ok();

@@ -10,6 +10,8 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastrtps/types/TypesBase.h>
 
+#include "adpro/wire/service_entities.h"
+
 namespace {
 
 using eprosima::fastdds::dds::DomainParticipant;
@@ -25,6 +27,44 @@ TEST(FastddsProfileTest, SameHostProfileLoadsAndCreatesAParticipant) {
   const int domain = 100 + static_cast<int>(getpid() % 100);
   DomainParticipant* participant = factory->create_participant_with_profile(domain, "adpro_same_host");
   ASSERT_NE(participant, nullptr);
+  EXPECT_EQ(factory->delete_participant(participant), ReturnCode_t::RETCODE_OK);
+}
+
+TEST(FastddsProfileTest, LanProfileLoadsAndCreatesAParticipant) {
+  auto* factory = DomainParticipantFactory::get_instance();
+  ASSERT_EQ(factory->load_XML_profiles_file(std::string(ADPRO_DEPLOY_DIR) + "/fastdds/lan.xml"),
+            ReturnCode_t::RETCODE_OK);
+  const int domain = 100 + static_cast<int>(getpid() % 100);
+  DomainParticipant* participant = factory->create_participant_with_profile(domain, "adpro_lan");
+  ASSERT_NE(participant, nullptr);
+  EXPECT_EQ(factory->delete_participant(participant), ReturnCode_t::RETCODE_OK);
+}
+
+// The topics' QoS come from the profiles, and equal what the code would set without them.
+TEST(FastddsProfileTest, TopicQosComesFromTheProfiles) {
+  namespace dds = eprosima::fastdds::dds;
+  auto* factory = DomainParticipantFactory::get_instance();
+  ASSERT_EQ(factory->load_XML_profiles_file(std::string(ADPRO_DEPLOY_DIR) + "/fastdds/same_host.xml"),
+            ReturnCode_t::RETCODE_OK);
+  DomainParticipant* participant = factory->create_participant_with_profile(100 + static_cast<int>(getpid() % 100),
+                                                                            "adpro_same_host");
+  ASSERT_NE(participant, nullptr);
+  dds::Publisher* publisher = participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
+  dds::Subscriber* subscriber = participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
+  dds::DataWriterQos from_xml;
+  ASSERT_EQ(publisher->get_datawriter_qos_from_profile("adpro_request_reply_writer", from_xml), ReturnCode_t::RETCODE_OK);
+  const dds::DataWriterQos used = adpro::wire::RequestReplyWriterQos(publisher);
+  const dds::DataWriterQos coded = adpro::wire::RequestReplyWriterQos(nullptr);
+  EXPECT_EQ(used.history().depth, 16);
+  EXPECT_EQ(used.reliability().kind, dds::RELIABLE_RELIABILITY_QOS);
+  EXPECT_EQ(used.durability().kind, dds::VOLATILE_DURABILITY_QOS);
+  EXPECT_EQ(used.reliable_writer_qos().times.heartbeatPeriod.nanosec, 100'000'000u);
+  EXPECT_EQ(coded.history().depth, used.history().depth);
+  EXPECT_EQ(coded.reliable_writer_qos().times.heartbeatPeriod, used.reliable_writer_qos().times.heartbeatPeriod);
+  const dds::DataReaderQos status = adpro::wire::StatusReaderQos(subscriber);
+  EXPECT_EQ(status.durability().kind, dds::TRANSIENT_LOCAL_DURABILITY_QOS);
+  EXPECT_EQ(status.history().depth, 1);
+  participant->delete_contained_entities();
   EXPECT_EQ(factory->delete_participant(participant), ReturnCode_t::RETCODE_OK);
 }
 

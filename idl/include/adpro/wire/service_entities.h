@@ -6,7 +6,9 @@
 #include <string>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/rtps/common/Guid.h>
 
@@ -24,13 +26,17 @@ struct ServiceTopics {
 // each run its own so that concurrent runs never hear each other.
 ServiceTopics TopicsFor(const std::string& service);
 
-// Requests and replies: RELIABLE, VOLATILE (a late server must never replay old requests),
-// KEEP_LAST 16, 1 s max blocking time.
-eprosima::fastdds::dds::DataWriterQos RequestReplyWriterQos();
-eprosima::fastdds::dds::DataReaderQos RequestReplyReaderQos();
-// Status: RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1, so that a late reader gets the latest.
-eprosima::fastdds::dds::DataWriterQos StatusWriterQos();
-eprosima::fastdds::dds::DataReaderQos StatusReaderQos();
+// Each QoS comes from the loaded XML profiles when they define it (data_writer / data_reader
+// profiles named below, as deploy/fastdds/*.xml do), else from these coded values:
+// Requests and replies ("adpro_request_reply_writer" / "adpro_request_reply_reader"):
+// RELIABLE, VOLATILE (a late server must never replay old requests), KEEP_LAST 16, 1 s max
+// blocking time, 100 ms heartbeat.
+eprosima::fastdds::dds::DataWriterQos RequestReplyWriterQos(const eprosima::fastdds::dds::Publisher* publisher);
+eprosima::fastdds::dds::DataReaderQos RequestReplyReaderQos(const eprosima::fastdds::dds::Subscriber* subscriber);
+// Status ("adpro_status_writer" / "adpro_status_reader"): RELIABLE, TRANSIENT_LOCAL,
+// KEEP_LAST 1, so that a late reader gets the latest.
+eprosima::fastdds::dds::DataWriterQos StatusWriterQos(const eprosima::fastdds::dds::Publisher* publisher);
+eprosima::fastdds::dds::DataReaderQos StatusReaderQos(const eprosima::fastdds::dds::Subscriber* subscriber);
 
 struct ParticipantOptions {
   int domain_id = 0;

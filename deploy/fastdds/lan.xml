@@ -1,0 +1,69 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  LAN profile: robots on other hosts. UDPv4 only (shared memory carries nothing across
+  hosts), with 4 MiB socket buffers for bursts of ~65-100 KB requests; the kernel caps them
+  at net.core.rmem_max / wmem_max, so raise those to match (FASTDDS.md):
+    sysctl -w net.core.rmem_max=4194304 net.core.wmem_max=4194304
+  Use: adpro-server with dds.profiles_file: fastdds/lan.xml, participant_profile: adpro_lan.
+-->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>adpro_lan_udp</transport_id>
+        <type>UDPv4</type>
+        <sendBufferSize>4194304</sendBufferSize>
+        <receiveBufferSize>4194304</receiveBufferSize>
+      </transport_descriptor>
+    </transport_descriptors>
+    <participant profile_name="adpro_lan">
+      <rtps>
+        <sendSocketBufferSize>4194304</sendSocketBufferSize>
+        <listenSocketBufferSize>4194304</listenSocketBufferSize>
+        <userTransports>
+          <transport_id>adpro_lan_udp</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+    <!-- The topics' QoS (read by adpro's server and client; FASTDDS.md: what worked). -->
+    <data_writer profile_name="adpro_request_reply_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind><max_blocking_time><sec>1</sec></max_blocking_time></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <!-- A lost fragment is repaired after the next heartbeat (default 3 s). -->
+      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
+    </data_writer>
+    <data_reader profile_name="adpro_request_reply_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+    <data_writer profile_name="adpro_status_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="adpro_status_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_reader>
+  </profiles>
+</dds>
