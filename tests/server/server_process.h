@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -76,7 +77,14 @@ class ServerProcess {
                            << "engine:\n" << (engine_yaml.empty() ? "  max_batch_size: 32\n" : engine_yaml)
                            << extra_yaml;
   }
-  ~ServerProcess() { Kill(SIGKILL); }
+  // The config and log are removed with the process unless ADPRO_KEEP_TEST_LOGS is set.
+  ~ServerProcess() {
+    Kill(SIGKILL);
+    if (std::getenv("ADPRO_KEEP_TEST_LOGS") == nullptr) {
+      std::error_code ignored;
+      std::filesystem::remove_all(dir_, ignored);
+    }
+  }
 
   bool Start() {
     pid_ = Spawn({ADPRO_SERVER_EXE, "--config", config_}, log_);

@@ -26,10 +26,13 @@ std::string ErrorOf(const std::string& json, std::size_t data_bytes) {
 
 class SafetensorsFileTest : public ::testing::Test {
  protected:
+  void TearDown() override { std::filesystem::remove_all(Dir()); }
+  static std::filesystem::path Dir() {
+    return std::filesystem::temp_directory_path() / ("adpro_safetensors_" + std::to_string(::getpid()));
+  }
   std::string Path(const std::string& name) {
-    const auto dir = std::filesystem::temp_directory_path() / ("adpro_safetensors_" + std::to_string(::getpid()));
-    std::filesystem::create_directories(dir);
-    return (dir / name).string();
+    std::filesystem::create_directories(Dir());
+    return (Dir() / name).string();
   }
 };
 
