@@ -202,8 +202,9 @@ void DenoiseService::ReplyLoop() {
     const auto now = Clock::now();
     std::vector<OutgoingReply> to_write;
     for (auto& r : batch) {
-      if (!r.addressed || matched_readers_.count(r.reader_guid) > 0) to_write.push_back(std::move(r));
-      else if (now >= r.give_up || (stop_replies_ && now >= r.give_up)) {
+      if (!r.addressed || matched_readers_.count(r.reader_guid) > 0) {
+        to_write.push_back(std::move(r));
+      } else if (now >= r.give_up) {
         spdlog::warn("reply to {} request {} dropped: its reply reader never matched within {} ms",
                      r.reply.client_id(), r.reply.request_id(), config_.dds.reply_match_timeout_ms);
         ++counters_.dropped;
