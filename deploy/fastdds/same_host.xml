@@ -32,8 +32,15 @@
     </participant>
     <!-- The topics' QoS (read by adpro's server and client; FASTDDS.md: what worked). -->
     <data_writer profile_name="adpro_request_reply_writer">
+      <!-- KEEP_ALL within bounds: KEEP_LAST would replace unacknowledged samples in a burst. -->
       <topic>
-        <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>256</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>256</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind><max_blocking_time><sec>1</sec></max_blocking_time></reliability>
@@ -43,8 +50,15 @@
       <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
     </data_writer>
     <data_reader profile_name="adpro_request_reply_reader">
+      <!-- KEEP_ALL within bounds: KEEP_LAST would replace unacknowledged samples in a burst. -->
       <topic>
-        <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>256</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>256</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>

@@ -17,13 +17,23 @@ ServiceTopics TopicsFor(const std::string& service) {
 
 namespace {
 
+// KEEP_ALL within bounds, never KEEP_LAST: with KEEP_LAST a burst of more requests (or
+// replies) than the depth replaces samples not yet acknowledged, and one whose fragment was
+// lost on UDP is then gone for good (a call that times out). KEEP_ALL keeps each sample
+// until acknowledged; a writer whose kRequestReplyMaxSamples are all unacknowledged blocks
+// for max_blocking_time and then fails the write, which the caller sees.
+constexpr int kRequestReplyMaxSamples = 256;
+
 template <typename Qos>
 void RequestReplyCommon(Qos& qos) {
   qos.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
   qos.reliability().max_blocking_time = {1, 0};
   qos.durability().kind = dds::VOLATILE_DURABILITY_QOS;
-  qos.history().kind = dds::KEEP_LAST_HISTORY_QOS;
-  qos.history().depth = 16;
+  qos.history().kind = dds::KEEP_ALL_HISTORY_QOS;
+  qos.resource_limits().max_samples = kRequestReplyMaxSamples;
+  qos.resource_limits().max_instances = 1;
+  qos.resource_limits().max_samples_per_instance = kRequestReplyMaxSamples;
+  qos.resource_limits().allocated_samples = 16;
 }
 
 template <typename Qos>

@@ -55,11 +55,13 @@ TEST(FastddsProfileTest, TopicQosComesFromTheProfiles) {
   ASSERT_EQ(publisher->get_datawriter_qos_from_profile("adpro_request_reply_writer", from_xml), ReturnCode_t::RETCODE_OK);
   const dds::DataWriterQos used = adpro::wire::RequestReplyWriterQos(publisher);
   const dds::DataWriterQos coded = adpro::wire::RequestReplyWriterQos(nullptr);
-  EXPECT_EQ(used.history().depth, 16);
+  EXPECT_EQ(used.history().kind, dds::KEEP_ALL_HISTORY_QOS);
+  EXPECT_EQ(used.resource_limits().max_samples, 256);
   EXPECT_EQ(used.reliability().kind, dds::RELIABLE_RELIABILITY_QOS);
   EXPECT_EQ(used.durability().kind, dds::VOLATILE_DURABILITY_QOS);
   EXPECT_EQ(used.reliable_writer_qos().times.heartbeatPeriod.nanosec, 100'000'000u);
-  EXPECT_EQ(coded.history().depth, used.history().depth);
+  EXPECT_EQ(coded.history().kind, used.history().kind);
+  EXPECT_EQ(coded.resource_limits().max_samples, used.resource_limits().max_samples);
   EXPECT_EQ(coded.reliable_writer_qos().times.heartbeatPeriod, used.reliable_writer_qos().times.heartbeatPeriod);
   const dds::DataReaderQos status = adpro::wire::StatusReaderQos(subscriber);
   EXPECT_EQ(status.durability().kind, dds::TRANSIENT_LOCAL_DURABILITY_QOS);

@@ -29,8 +29,9 @@ ServiceTopics TopicsFor(const std::string& service);
 // Each QoS comes from the loaded XML profiles when they define it (data_writer / data_reader
 // profiles named below, as deploy/fastdds/*.xml do), else from these coded values:
 // Requests and replies ("adpro_request_reply_writer" / "adpro_request_reply_reader"):
-// RELIABLE, VOLATILE (a late server must never replay old requests), KEEP_LAST 16, 1 s max
-// blocking time, 100 ms heartbeat.
+// RELIABLE, VOLATILE (a late server must never replay old requests), KEEP_ALL bounded to
+// 256 samples (never a silent drop of an unacknowledged one), 1 s max blocking time, 100 ms
+// heartbeat.
 eprosima::fastdds::dds::DataWriterQos RequestReplyWriterQos(const eprosima::fastdds::dds::Publisher* publisher);
 eprosima::fastdds::dds::DataReaderQos RequestReplyReaderQos(const eprosima::fastdds::dds::Subscriber* subscriber);
 // Status ("adpro_status_writer" / "adpro_status_reader"): RELIABLE, TRANSIENT_LOCAL,
