@@ -3,6 +3,7 @@
 #   adpro_registration  FPFH + FGR + Ceres refinement (PCL, Ceres)
 add_library(adpro_core
   src/status.cc
+  src/percentile.cc
   src/logging.cc
   src/geometry/rotation.cc
   src/geometry/pose.cc

@@ -11,6 +11,7 @@
 
 #include <unistd.h>
 
+#include "adpro/percentile.h"
 #include "reply_json.h"
 
 namespace adpro::client {
@@ -27,12 +28,6 @@ struct Sample {
   std::uint64_t version = 0;
 };
 
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const std::size_t i = static_cast<std::size_t>(std::max(1.0, std::ceil(q * static_cast<double>(v.size())))) - 1;
-  return v[std::min(i, v.size() - 1)];
-}
 
 // Collects the outcomes of the requests sent inside the window.
 class Recorder {
@@ -86,9 +81,9 @@ class Recorder {
     const double ok = static_cast<double>(out.by_status[msg::STATUS_OK]);
     out.throughput_rps = window_s > 0 ? ok / window_s : 0;
     const double qs[4] = {0.50, 0.90, 0.95, 0.99};
-    for (int i = 0; i < 4; ++i) out.latency_ms[i] = Quantile(latency, qs[i]);
-    for (int i = 0; i < 5; ++i) out.server_ms[i] = Quantile(server[i], 0.5);
-    out.overhead_p50_ms = Quantile(overhead, 0.5);
+    for (int i = 0; i < 4; ++i) out.latency_ms[i] = Percentile(latency, qs[i]);
+    for (int i = 0; i < 5; ++i) out.server_ms[i] = Percentile(server[i], 0.5);
+    out.overhead_p50_ms = Percentile(overhead, 0.5);
     out.mean_batch = ok > 0 ? batch_sum / ok : 0;
     return out;
   }

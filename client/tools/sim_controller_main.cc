@@ -8,21 +8,12 @@
 #include <CLI/CLI.hpp>
 
 #include "adpro/client/client.h"
+#include "adpro/percentile.h"
 #include "episode_request.h"
 #include "reply_json.h"
 
-namespace {
-
 using namespace adpro;
 using namespace adpro::client;
-
-double Median(std::vector<double> v, double q = 0.5) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"adpro-sim-controller: place-twin episodes against adpro-server, with success and latency"};
@@ -92,7 +83,7 @@ int main(int argc, char** argv) {
   }
   std::printf("\nsuccess %d / %d episodes (%.0f%%), %d answered; latency p50 %.1f ms, p95 %.1f ms; server time p50 %.1f "
               "ms; median position error %.1f cm\n",
-              successes, episodes, 100.0 * successes / episodes, answered, Median(latency), Median(latency, 0.95),
-              Median(server_total), Median(position_error) * 100);
+              successes, episodes, 100.0 * successes / episodes, answered, Percentile(latency, 0.5), Percentile(latency, 0.95),
+              Percentile(server_total, 0.5), Percentile(position_error, 0.5) * 100);
   return answered == episodes ? 0 : 1;
 }

@@ -62,6 +62,13 @@ StatusOr<PreparedRequest> PrepareRequest(const PolicyInput& input, const PolicyO
                                          const PredictorConfig& config, const NoiseSchedule& schedule,
                                          FeatureCache* cache, const StatusOr<RegistrationResult>* precomputed) {
   if (Status s = ValidatePolicyInput(input, options, config); !s.ok()) return s;
+  return PrepareValidatedRequest(input, options, config, schedule, cache, precomputed);
+}
+
+StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, const PolicyOptions& options,
+                                                  const PredictorConfig& config, const NoiseSchedule& schedule,
+                                                  FeatureCache* cache,
+                                                  const StatusOr<RegistrationResult>* precomputed) {
   PreparedRequest out;
   out.world_T_gripper_current = input.world_T_gripper_current;
   out.instruction = input.instruction;

@@ -213,25 +213,18 @@ StatusOr<std::vector<EncodedObservation>> NoisePredictor::Encode(const std::vect
     for (std::size_t first = 0; first < batch.size(); first += kEncodeChunk) {
       const std::size_t last = std::min(batch.size(), first + kEncodeChunk);
       auto part = EncodeChunk(std::vector<Observation>(batch.begin() + static_cast<std::ptrdiff_t>(first),
-                                                       batch.begin() + static_cast<std::ptrdiff_t>(last)));
-      if (!part.ok()) {
-        // Name the request by its index in the whole batch.
-        const std::string& m = part.status().message();
-        if (m.rfind("request ", 0) == 0) {
-          const std::size_t colon = m.find(':');
-          const std::size_t index = first + std::stoul(m.substr(8, colon - 8));
-          return InvalidArgument("request " + std::to_string(index) + m.substr(colon));
-        }
-        return part.status();
-      }
+                                                       batch.begin() + static_cast<std::ptrdiff_t>(last)),
+                              first);
+      if (!part.ok()) return part.status();
       for (auto& e : *part) out.push_back(std::move(e));
     }
     return out;
   }
-  return EncodeChunk(batch);
+  return EncodeChunk(batch, 0);
 }
 
-StatusOr<std::vector<EncodedObservation>> NoisePredictor::EncodeChunk(const std::vector<Observation>& batch) const {
+StatusOr<std::vector<EncodedObservation>> NoisePredictor::EncodeChunk(const std::vector<Observation>& batch,
+                                                                     std::size_t first_index) const {
   const PredictorConfig& cfg = config_;
   const pi::Weights& w = *weights_;
   const Eigen::Index c = cfg.dim;
@@ -250,7 +243,7 @@ StatusOr<std::vector<EncodedObservation>> NoisePredictor::EncodeChunk(const std:
   std::vector<std::shared_ptr<pi::ContextData>> contexts;
   for (Eigen::Index r = 0; r < b; ++r) {
     const Observation& o = batch[static_cast<std::size_t>(r)];
-    const std::string where = "request " + std::to_string(r) + ": ";
+    const std::string where = "request " + std::to_string(first_index + static_cast<std::size_t>(r)) + ": ";
     if (o.scene == nullptr || o.gripper == nullptr || o.instruction == nullptr) {
       return InvalidArgument(where + "observation is incomplete");
     }

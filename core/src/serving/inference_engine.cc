@@ -15,7 +15,7 @@ struct InferenceEngine::Work {
   ServeRequest request;
   ServeCallback done;
   std::shared_ptr<const ServedModel> model;
-  Clock::time_point submitted, deadline, prepare_start, prepared_at, encode_start, denoise_start;
+  Clock::time_point submitted, deadline, prepare_start, prepared_at, denoise_start;
   double queue_ms = 0, registration_ms = 0, encode_ms = 0;
   std::optional<PreparedRequest> prepared;
   std::optional<DenoiseJob> job;
@@ -214,8 +214,9 @@ void InferenceEngine::WorkerLoop() {
       continue;
     }
     const ServedModel& model = *work->model;
-    auto prepared = PrepareRequest(work->request.input, work->request.options, model.predictor->config(),
-                                   model.schedule, &feature_cache_);
+    // Submit validated the input already: no second scan of the clouds.
+    auto prepared = PrepareValidatedRequest(work->request.input, work->request.options, model.predictor->config(),
+                                            model.schedule, &feature_cache_);
     work->prepared_at = Clock::now();
     work->registration_ms = Ms(work->prepared_at - work->prepare_start);
     if (!prepared.ok()) {
@@ -281,7 +282,6 @@ void InferenceEngine::AdmitJoining(std::vector<std::unique_ptr<Work>>& joining,
     const auto end = Clock::now();
     for (std::size_t i = 0; i < works.size(); ++i) {
       auto& w = works[i];
-      w->encode_start = start;
       w->encode_ms = Ms(end - start);
       if (!contexts.ok()) {
         Complete(std::move(w), contexts.status());

@@ -1,17 +1,11 @@
 #include "adpro/serving/latency_window.h"
 
+#include "adpro/percentile.h"
+
 #include <algorithm>
 #include <cmath>
 
 namespace adpro {
-
-double Percentile(std::vector<double>& values, double fraction) {
-  if (values.empty()) return 0.0;
-  std::sort(values.begin(), values.end());
-  const double rank = std::ceil(fraction * static_cast<double>(values.size()));
-  const std::size_t index = static_cast<std::size_t>(std::max(1.0, rank)) - 1;
-  return values[std::min(index, values.size() - 1)];
-}
 
 LatencyWindow::LatencyWindow(std::size_t capacity) : capacity_(std::max<std::size_t>(capacity, 1)) {
   ring_.reserve(capacity_);

@@ -120,6 +120,11 @@ TEST_F(PredictorParityTest, RefusesBadObservations) {
   PointCloud bad = scenes_[0];
   bad.points[7].x() = std::nanf("");
   EXPECT_FALSE(model_->Encode({{&bad, &grippers_[0], &instructions_[0]}}).ok());
+  // Encode works two requests at a time; the error still names the index in the batch.
+  std::vector<Observation> batch(6, Observation{&scenes_[0], &grippers_[0], &instructions_[0]});
+  batch[5].scene = &tiny;
+  status = model_->Encode(batch).status();
+  EXPECT_NE(status.message().find("request 5: scene has 3 points"), std::string::npos) << status.message();
   auto encoded = model_->Encode({{&scenes_[0], &grippers_[0], &instructions_[0]}});
   ASSERT_TRUE(encoded.ok());
   std::vector<StepOutput> out;

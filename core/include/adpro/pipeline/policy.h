@@ -78,6 +78,14 @@ StatusOr<PreparedRequest> PrepareRequest(const PolicyInput& input, const PolicyO
                                          FeatureCache* cache = nullptr,
                                          const StatusOr<RegistrationResult>* precomputed = nullptr);
 
+// PrepareRequest without its ValidatePolicyInput, for callers that validated already (the
+// serving engine does at admission). Input that was not validated is undefined behaviour
+// for the registration and the predictor.
+StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, const PolicyOptions& options,
+                                                  const PredictorConfig& config, const NoiseSchedule& schedule,
+                                                  FeatureCache* cache = nullptr,
+                                                  const StatusOr<RegistrationResult>* precomputed = nullptr);
+
 // The job for a prepared request once its observation is encoded.
 DenoiseJob MakeJob(const PreparedRequest& request, const NoiseSchedule& schedule, EncodedObservation context,
                    std::uint64_t seed);

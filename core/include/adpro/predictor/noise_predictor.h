@@ -86,7 +86,9 @@ class NoisePredictor {
 
  private:
   NoisePredictor(PredictorConfig config, std::unique_ptr<predictor_internal::Weights> weights);
-  StatusOr<std::vector<EncodedObservation>> EncodeChunk(const std::vector<Observation>& batch) const;
+  // `first_index`: the chunk's position in the caller's batch, for error messages.
+  StatusOr<std::vector<EncodedObservation>> EncodeChunk(const std::vector<Observation>& batch,
+                                                        std::size_t first_index) const;
   PredictorConfig config_;
   std::unique_ptr<predictor_internal::Weights> weights_;
 };

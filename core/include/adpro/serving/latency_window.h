@@ -11,9 +11,6 @@ struct LatencyPercentiles {
   std::size_t count = 0;  // samples they were computed from
 };
 
-// Nearest-rank percentile of `values` (sorted in place); 0 for an empty vector.
-double Percentile(std::vector<double>& values, double fraction);
-
 class LatencyWindow {
  public:
   explicit LatencyWindow(std::size_t capacity = 2048);
