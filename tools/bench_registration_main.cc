@@ -50,11 +50,18 @@ int main(int argc, char** argv) {
   app.add_option("--normal-voxels", options.features.normal_radius_voxels)->capture_default_str();
   app.add_option("--feature-voxels", options.features.feature_radius_voxels)->capture_default_str();
   app.add_option("--max-neighbors", options.features.max_feature_neighbors)->capture_default_str();
+  app.add_option("--smoothing-voxels", options.features.smoothing_radius_voxels)->capture_default_str();
   app.add_option("--refine-initial-voxels", options.refinement.initial_correspondence_voxels)->capture_default_str();
   app.add_option("--refine-final-voxels", options.refinement.final_correspondence_voxels)->capture_default_str();
   app.add_option("--refine-loss-voxels", options.refinement.loss_scale_voxels)->capture_default_str();
   app.add_option("--refine-outer", options.refinement.outer_iterations)->capture_default_str();
+  app.add_option("--retry-below-fitness", options.retry_below_fitness)->capture_default_str();
+  app.add_option("--max-attempts", options.max_attempts)->capture_default_str();
   app.add_option("--refine-solver-iterations", options.refinement.solver_iterations)->capture_default_str();
+  app.add_option("--refine-max-variation", options.refinement.max_plane_surface_variation)->capture_default_str();
+  app.add_option("--refine-points", options.refinement.max_points)->capture_default_str();
+  bool no_project = false;
+  app.add_flag("--refine-raw-points", no_project, "refine on the clouds as given, not on their smoothed points");
   app.add_option("--threads", options.features.threads)->capture_default_str();
   app.add_option("--min-thickness", pair_options.min_crop_thickness)->capture_default_str();
   app.add_option("--min-stability", pair_options.min_crop_stability)->capture_default_str();
@@ -64,6 +71,7 @@ int main(int argc, char** argv) {
   app.add_option("--keep-min", pair_options.keep_min_fraction)->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   options.refine = !no_refine;
+  options.refinement.match_smoothed_points = !no_project;
   options.fgr.threads = options.features.threads;
 
   adpro::PcdReadOptions read_options;

@@ -18,6 +18,8 @@ namespace {
 
 constexpr int kBins = 11;
 constexpr std::size_t kMstNeighbors = 10;
+// A quadric has 6 coefficients; fewer neighbours than this fit noise.
+constexpr std::size_t kQuadricMinNeighbors = 12;
 
 // Every point's neighbour list in one flat buffer of n x capacity slots: one allocation
 // instead of one growing vector per point (which, from two threads, made malloc the
@@ -160,6 +162,60 @@ void OrientNormalsConsistently(const PointCloud& cloud, const Eigen::Vector3f& c
   }
 }
 
+// Moves point i onto the surface fitted to its neighbours within sqrt(radius2): a
+// quadric height field z = h(x, y) over their PCA plane (moving least squares of degree 2),
+// or the plane itself when there are too few neighbours for the quadric. The quadric
+// matters on curved parts: a plane through the neighbours' centroid sits inside the
+// curve, by more where the sampling is sparse.
+void SmoothOntoLocalSurface(const PointCloud& cloud, std::size_t i, float radius2, const std::vector<Neighbor>& found,
+                            Eigen::Vector3f* smoothed) {
+  thread_local std::vector<Eigen::Vector3d> local;
+  local.clear();
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d second = Eigen::Matrix3d::Zero();
+  for (const Neighbor& nb : found) {
+    if (nb.squared_distance > radius2) continue;
+    const Eigen::Vector3d d = (cloud.points[nb.index] - cloud.points[i]).cast<double>();
+    local.push_back(d);
+    mean += d;
+    second.noalias() += d * d.transpose();
+  }
+  const std::size_t count = local.size();
+  if (count < 3) return;
+  mean /= static_cast<double>(count);
+  const Eigen::Matrix3d cov = second / static_cast<double>(count) - mean * mean.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+  eig.computeDirect(cov);
+  const Eigen::Matrix3d frame = eig.eigenvectors();  // columns: normal, then the two tangents
+  if (!frame.allFinite()) return;
+  const Eigen::Vector3d n = frame.col(0);
+  // The point itself is the origin: in the frame centred at `mean` it is at -mean.
+  const Eigen::Vector3d p = frame.transpose() * -mean;
+  double height = 0.0;  // h at the point's (x, y); the plane alone gives 0
+  if (count >= kQuadricMinNeighbors) {
+    // Least squares for z = c . (1, x, y, x^2, xy, y^2) in the tangent frame.
+    thread_local Eigen::Matrix<double, 6, Eigen::Dynamic> basis;
+    thread_local Eigen::VectorXd heights;
+    basis.resize(6, static_cast<Eigen::Index>(count));
+    heights.resize(static_cast<Eigen::Index>(count));
+    for (std::size_t j = 0; j < count; ++j) {
+      const Eigen::Vector3d q = frame.transpose() * (local[j] - mean);
+      basis.col(static_cast<Eigen::Index>(j)) << 1.0, q.y(), q.z(), q.y() * q.y(), q.y() * q.z(), q.z() * q.z();
+      heights[static_cast<Eigen::Index>(j)] = q.x();
+    }
+    const Eigen::Matrix<double, 6, 6> normal_matrix = basis * basis.transpose();
+    const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(normal_matrix);
+    if (ldlt.info() == Eigen::Success) {
+      const Eigen::Matrix<double, 6, 1> c = ldlt.solve(basis * heights);
+      Eigen::Matrix<double, 6, 1> at;
+      at << 1.0, p.y(), p.z(), p.y() * p.y(), p.y() * p.z(), p.z() * p.z();
+      const double h = c.dot(at);
+      if (std::isfinite(h)) height = h;
+    }
+  }
+  *smoothed = cloud.points[i] + ((height - p.x()) * n).cast<float>();
+}
+
 }  // namespace
 
 Status FeatureOptions::Validate() const {
@@ -172,6 +228,9 @@ Status FeatureOptions::Validate() const {
   if (max_feature_neighbors < 3) {
     return InvalidArgument("features: max_feature_neighbors must be >= 3");
   }
+  if (!(smoothing_radius_voxels > 0.0) || !(smoothing_radius_m >= 0.0)) {
+    return InvalidArgument("features: smoothing_radius_voxels must be > 0 and smoothing_radius_m >= 0");
+  }
   if (threads < 0) return InvalidArgument("features: threads must be >= 0 (0 = all)");
   return Status::Ok();
 }
@@ -181,7 +240,7 @@ std::size_t CloudFeatures::ValidCount() const {
 }
 
 std::size_t CloudFeatures::MemoryBytes() const {
-  return cloud.size() * (sizeof(Eigen::Vector3f) * 2 + sizeof(float) + 1) +
+  return cloud.size() * (sizeof(Eigen::Vector3f) * 3 + sizeof(float) + 1) +
          static_cast<std::size_t>(fpfh.size()) * sizeof(float);
 }
 
@@ -212,11 +271,15 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
   const internal::RadiusGrid grid(cloud, std::max(out.feature_radius_m, out.normal_radius_m));
   const Eigen::Vector3f centroid = Centroid(cloud).cast<float>();
   const float normal_r2 = static_cast<float>(out.normal_radius_m * out.normal_radius_m);
+  out.smoothing_radius_m = options.smoothing_radius_m > 0.0 ? options.smoothing_radius_m
+                                                            : options.smoothing_radius_voxels * voxel;
+  const float smoothing_r2 = static_cast<float>(out.smoothing_radius_m * out.smoothing_radius_m);
 
   // Pass 1: neighbourhoods and normals.
   NeighborLists neighbors(n, static_cast<std::size_t>(options.max_feature_neighbors));
   out.normals.assign(n, Eigen::Vector3f::Zero());
   out.surface_variation.assign(n, 1.f);
+  out.smoothed_points = cloud.points;
   out.valid.assign(n, 0);
   internal::ParallelFor(n, threads, [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) {
@@ -247,6 +310,7 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
       out.normals[i] = normal;
       out.surface_variation[i] = static_cast<float>(lambda[0] / sum);
       out.valid[i] = 1;
+      SmoothOntoLocalSurface(cloud, i, smoothing_r2, found, &out.smoothed_points[i]);
     }
   });
 

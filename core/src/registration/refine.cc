@@ -91,6 +91,13 @@ class PointToPointCost final : public ceres::SizedCostFunction<3, 4, 3> {
   Eigen::Vector3d s_, m_;
 };
 
+// The cloud with every point on its fitted local surface.
+PointCloud SmoothedCloud(const CloudFeatures& features) {
+  PointCloud out;
+  out.points = features.smoothed_points;
+  return out;
+}
+
 }  // namespace
 
 Status RefineOptions::Validate() const {
@@ -146,9 +153,13 @@ void ScoreAlignment(const PointCloud& source, const PointCloud& target,
   internal::ScoreWithTree(source, tree, target_T_source, inlier_distance_m, fitness, inlier_rmse_m);
 }
 
-StatusOr<RefineResult> RefineAlignment(const PointCloud& source, const CloudFeatures& target,
-                                       const Eigen::Matrix4d& initial_target_T_source,
-                                       const RefineOptions& options) {
+namespace {
+
+// `matched_source` and `matched_target` are what the residuals use (projected or as
+// given); `source` and `target.cloud` are what fitness and RMSE are measured on.
+StatusOr<RefineResult> Refine(const PointCloud& source, const PointCloud& matched_source,
+                              const CloudFeatures& target, const Eigen::Matrix4d& initial_target_T_source,
+                              const RefineOptions& options) {
   if (Status s = options.Validate(); !s.ok()) return s;
   if (!initial_target_T_source.allFinite()) return InvalidArgument("refine: initial transform is not finite");
   const double voxel = target.scale.voxel_equivalent_m();
@@ -161,9 +172,12 @@ StatusOr<RefineResult> RefineAlignment(const PointCloud& source, const CloudFeat
     return FailedPrecondition("refine: target spacing is zero; no correspondence radius can be derived");
   }
 
-  const PointKdTree tree(target.cloud);
-  const PointCloud residual_points =
-      options.max_points > 0 ? RandomSubsample(source, options.max_points, options.seed) : source;
+  const bool project = options.match_smoothed_points;
+  const PointCloud matched_target = project ? SmoothedCloud(target) : PointCloud{};
+  const PointKdTree tree(project ? matched_target : target.cloud);
+  const PointCloud residual_points = options.max_points > 0
+                                         ? RandomSubsample(matched_source, options.max_points, options.seed)
+                                         : matched_source;
   Eigen::Quaterniond q(Eigen::Matrix3d(initial_target_T_source.topLeftCorner<3, 3>()));
   q.normalize();
   Eigen::Vector3d t = initial_target_T_source.topRightCorner<3, 1>();
@@ -195,7 +209,7 @@ StatusOr<RefineResult> RefineAlignment(const PointCloud& source, const CloudFeat
       if (nn.squared_distance > radius2) continue;
       const std::uint32_t m = nn.index;
       const Eigen::Vector3d sd = s.cast<double>();
-      const Eigen::Vector3d md = target.cloud.points[m].cast<double>();
+      const Eigen::Vector3d md = (project ? matched_target : target.cloud).points[m].cast<double>();
       if (target.valid[m] && static_cast<double>(target.surface_variation[m]) < options.max_plane_surface_variation) {
         problem.AddResidualBlock(new PointToPlaneCost(sd, md, target.normals[m].cast<double>()), &loss,
                                  q_xyzw, translation);
@@ -246,9 +260,30 @@ StatusOr<RefineResult> RefineAlignment(const PointCloud& source, const CloudFeat
   result.target_T_source.topLeftCorner<3, 3>() = q.toRotationMatrix();
   result.target_T_source.topRightCorner<3, 1>() = t;
   result.inlier_distance_m = inlier_distance;
-  internal::ScoreWithTree(source, tree, result.target_T_source, inlier_distance, &result.fitness,
-                          &result.inlier_rmse_m);
+  if (project) {
+    const PointKdTree given_target(target.cloud);
+    internal::ScoreWithTree(source, given_target, result.target_T_source, inlier_distance, &result.fitness,
+                            &result.inlier_rmse_m);
+  } else {
+    internal::ScoreWithTree(source, tree, result.target_T_source, inlier_distance, &result.fitness,
+                            &result.inlier_rmse_m);
+  }
   return result;
+}
+
+}  // namespace
+
+StatusOr<RefineResult> RefineAlignment(const CloudFeatures& source, const CloudFeatures& target,
+                                       const Eigen::Matrix4d& initial_target_T_source,
+                                       const RefineOptions& options) {
+  if (!options.match_smoothed_points) return Refine(source.cloud, source.cloud, target, initial_target_T_source, options);
+  return Refine(source.cloud, SmoothedCloud(source), target, initial_target_T_source, options);
+}
+
+StatusOr<RefineResult> RefineAlignment(const PointCloud& source, const CloudFeatures& target,
+                                       const Eigen::Matrix4d& initial_target_T_source,
+                                       const RefineOptions& options) {
+  return Refine(source, source, target, initial_target_T_source, options);
 }
 
 }  // namespace adpro

@@ -58,6 +58,7 @@ std::uint64_t FeatureKey(const PointCloud& prepared, const FeatureOptions& f) {
   k.Value(f.normal_radius_m);
   k.Value(f.feature_radius_m);
   k.Value(f.max_feature_neighbors);
+  k.Value(f.smoothing_radius_m);
   return k.h;
 }
 
@@ -146,7 +147,8 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
   FeatureOptions feature_options = options.features;
   const CloudScale source_scale = EstimateCloudScale(*source_prepared);
   const CloudScale target_scale = EstimateCloudScale(*target_prepared);
-  if (feature_options.normal_radius_m == 0.0 || feature_options.feature_radius_m == 0.0) {
+  if (feature_options.normal_radius_m == 0.0 || feature_options.feature_radius_m == 0.0 ||
+      feature_options.smoothing_radius_m == 0.0) {
     const double voxel = std::max(source_scale.voxel_equivalent_m(), target_scale.voxel_equivalent_m());
     if (!(voxel > 0.0)) return FailedPrecondition("registration: zero point spacing; no radius can be derived");
     if (feature_options.normal_radius_m == 0.0) {
@@ -154,6 +156,9 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
     }
     if (feature_options.feature_radius_m == 0.0) {
       feature_options.feature_radius_m = feature_options.feature_radius_voxels * voxel;
+    }
+    if (feature_options.smoothing_radius_m == 0.0) {
+      feature_options.smoothing_radius_m = feature_options.smoothing_radius_voxels * voxel;
     }
   }
   result.normal_radius_m = feature_options.normal_radius_m;
@@ -178,7 +183,7 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
 
   const auto refine_start = Clock::now();
   if (options.refine) {
-    auto refined = RefineAlignment(sf.cloud, tf, result.fgr.target_T_source, options.refinement);
+    auto refined = RefineAlignment(sf, tf, result.fgr.target_T_source, options.refinement);
     const Status first_error = refined.ok() ? Status::Ok() : refined.status();
     bool have = refined.ok();
     if (have) result.refinement = *refined;
@@ -202,7 +207,7 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
       auto again = OptimizeFgr(sf.cloud, tf.cloud, remaining, options.fgr);
       if (!again.ok()) break;  // too few or degenerate leftovers: nothing more to try
       last_coarse = again->target_T_source;
-      auto retried = RefineAlignment(sf.cloud, tf, again->target_T_source, options.refinement);
+      auto retried = RefineAlignment(sf, tf, again->target_T_source, options.refinement);
       if (retried.ok() && (!have || retried->fitness > result.refinement.fitness)) {
         result.refinement = *retried;
         const std::size_t mutual = result.fgr.mutual_matches;

@@ -1,5 +1,8 @@
 #include "adpro/registration/features.h"
 
+#include <cmath>
+#include <random>
+
 #include <gtest/gtest.h>
 
 #include "registration_test_util.h"
@@ -70,6 +73,50 @@ TEST(FeaturesTest, TooFewPointsIsAnError) {
   FeatureOptions bad;
   bad.max_feature_neighbors = 1;
   EXPECT_EQ(ComputeFeatures(test::AsymmetricShape(100, 1), bad).status().code(), StatusCode::kInvalidArgument);
+}
+
+// A sphere of radius 5 cm sampled with 2 mm of noise: the smoothed points keep the
+// surface (no shrinkage, which a plane through each neighbourhood's centroid would give)
+// and lose most of the noise.
+TEST(FeaturesTest, SmoothedPointsLieOnTheSurfaceWithLessNoise) {
+  constexpr double kRadius = 0.05, kNoise = 0.002;
+  std::mt19937_64 rng(4);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  PointCloud sphere;
+  for (int i = 0; i < 4000; ++i) {
+    const Eigen::Vector3d dir = Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng)).normalized();
+    sphere.points.push_back((dir * (kRadius + kNoise * gauss(rng))).cast<float>());
+  }
+  FeatureOptions options;
+  options.threads = 2;
+  const auto f = ComputeFeatures(sphere, options);
+  ASSERT_TRUE(f.ok()) << f.status().ToString();
+  ASSERT_EQ(f->smoothed_points.size(), sphere.size());
+  const auto radial_error = [&](const std::vector<Eigen::Vector3f>& points, double* mean, double* rms) {
+    double sum = 0.0, sum2 = 0.0;
+    for (const auto& p : points) {
+      const double e = p.cast<double>().norm() - kRadius;
+      sum += e;
+      sum2 += e * e;
+    }
+    *mean = sum / static_cast<double>(points.size());
+    *rms = std::sqrt(sum2 / static_cast<double>(points.size()));
+  };
+  double raw_mean, raw_rms, smooth_mean, smooth_rms;
+  radial_error(sphere.points, &raw_mean, &raw_rms);
+  radial_error(f->smoothed_points, &smooth_mean, &smooth_rms);
+  EXPECT_NEAR(raw_rms, kNoise, 2e-4);
+  EXPECT_LT(smooth_rms, 0.4 * raw_rms);
+  EXPECT_LT(std::abs(smooth_mean), 0.15 * kNoise);
+}
+
+TEST(FeaturesTest, SmoothingRadiusIsValidated) {
+  FeatureOptions options;
+  options.smoothing_radius_voxels = 0.0;
+  EXPECT_EQ(ComputeFeatures(test::AsymmetricShape(500, 1), options).status().code(), StatusCode::kInvalidArgument);
+  options = FeatureOptions{};
+  options.smoothing_radius_m = -1.0;
+  EXPECT_EQ(ComputeFeatures(test::AsymmetricShape(500, 1), options).status().code(), StatusCode::kInvalidArgument);
 }
 
 }  // namespace

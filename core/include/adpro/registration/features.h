@@ -43,6 +43,11 @@ struct FeatureOptions {
   double feature_radius_voxels = 5.0;
   // Nearest neighbours kept inside the feature radius (caps the cost on dense clouds).
   int max_feature_neighbors = 100;
+  // Radius of the neighbourhood each point is moved onto the fitted surface of, for
+  // CloudFeatures::smoothed_points: smoothing_radius_m, or smoothing_radius_voxels of the
+  // scale when that is 0.
+  double smoothing_radius_m = 0.0;
+  double smoothing_radius_voxels = 3.0;
   // Worker threads; 0 = one per hardware thread.
   int threads = 0;
 
@@ -53,11 +58,18 @@ struct CloudFeatures {
   PointCloud cloud;                          // the points the features describe
   std::vector<Eigen::Vector3f> normals;      // unit, consistently oriented
   std::vector<float> surface_variation;      // lambda_min / (sum of lambdas), 0 = flat
+  // Each point moved along the local normal onto a quadric height field fitted to its
+  // neighbours within the smoothing radius (moving least squares of degree 2; the plane
+  // where there are fewer than 12): most of its sensor noise along the normal is gone,
+  // and that noise is what the refinement's point-to-plane residual measures. A plane
+  // alone would sit inside curved surfaces (1.1 -> 4.5 deg on bun0 -> bun4 at 3 voxels).
+  std::vector<Eigen::Vector3f> smoothed_points;
   std::vector<std::uint8_t> valid;           // 0 where the neighbourhood was too small
   Eigen::MatrixXf fpfh;                      // 33 x N, column i describes point i
   CloudScale scale;
   double normal_radius_m = 0.0;
   double feature_radius_m = 0.0;
+  double smoothing_radius_m = 0.0;
 
   std::size_t size() const { return cloud.size(); }
   std::size_t ValidCount() const;

@@ -35,12 +35,18 @@ struct RefineOptions {
   double inlier_distance_voxels = 1.0;
   int outer_iterations = 12;
   int solver_iterations = 5;             // Ceres iterations per outer iteration
-  // Point-to-plane where the target's surface variation is below this, else point-to-point.
-  double max_plane_surface_variation = 0.05;
+  // Point-to-plane where the target's surface variation is below this, else point-to-point
+  // (1/3 is an isotropic neighbourhood: no plane at all). A stricter bound (0.05) sent the
+  // curved and noisy parts to point-to-point, whose pairs slide slowly, and lost precision.
+  double max_plane_surface_variation = 0.25;
   // Stop when an outer iteration moves the pose by less than these.
   double convergence_rotation_rad = 2e-4;
   double convergence_translation_m = 2e-5;
   int min_correspondences = 6;
+  // Match and solve on the smoothed clouds (CloudFeatures::smoothed_points): each point loses most of its noise along the normal, so the
+  // residuals are smaller and the weakly constrained directions of a nearly flat scene
+  // are pinned better. Fitness and RMSE are still measured on the clouds as given.
+  bool match_smoothed_points = true;
   // Source points used per outer iteration: a seeded random subset when the source is
   // larger (the pose has 6 degrees of freedom; a few thousand residuals pin it as well as
   // all of them, at a fraction of the cost). Fitness and RMSE always use every point.
@@ -71,6 +77,10 @@ struct RefineResult {
 
 // kInvalidArgument for bad options; kFailedPrecondition when fewer than
 // min_correspondences pairs fall inside the correspondence radius.
+StatusOr<RefineResult> RefineAlignment(const CloudFeatures& source, const CloudFeatures& target,
+                                       const Eigen::Matrix4d& initial_target_T_source,
+                                       const RefineOptions& options);
+// The same without the source's normals: only the target is projected.
 StatusOr<RefineResult> RefineAlignment(const PointCloud& source, const CloudFeatures& target,
                                        const Eigen::Matrix4d& initial_target_T_source,
                                        const RefineOptions& options);
