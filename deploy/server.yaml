@@ -31,8 +31,16 @@ engine:
 
 policy:                       # what a request leaves to the server
   steps: 10                   # DDPM steps when the request says 0 (ADP's 10)
-  inc_start_step: 40          # M: INC starts at timestep M - 1
+  inc_start_step: 10          # M: INC starts at timestep M - 1 (10 with the self-filter below, docs/policy.md)
   inc_min_fitness: 0.3        # below: full-noise start, said in the reply
   guidance_rate: 0.5          # DSG's mix, tuned on validation seeds (docs/policy.md)
   guidance_points: 1024
   registration_points: 4096
+  # Registration radii for tabletop objects of 5-12 cm (0 = derived from the clouds' spacing).
+  registration_normal_radius_m: 0.012
+  registration_feature_radius_m: 0.03
+  # The gripper's own points (fingers, palm) are dropped before registration and guidance:
+  # in the gripper frame, |y| >= opening / 2 - margin_m or z >= palm_underside_z_m - margin_m.
+  gripper_self_filter: true
+  palm_underside_z_m: 0.03
+  margin_m: 0.0005

@@ -83,7 +83,7 @@ adpro_add_test(core_diffusion_test
   LIBS adpro::core)
 
 adpro_add_test(core_pipeline_test
-  SOURCES core/pipeline/denoise_job_test.cc core/pipeline/policy_test.cc
+  SOURCES core/pipeline/denoise_job_test.cc core/pipeline/inc_registration_test.cc core/pipeline/policy_test.cc
   LIBS adpro::pipeline)
 target_compile_definitions(core_pipeline_test PRIVATE
   ADPRO_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models/adp-reference/1")

@@ -131,6 +131,14 @@ int main(int argc, char** argv) {
   app.add_option("--step-size", base.guidance.step_size, "guided step without SGC")->capture_default_str();
   app.add_option("--chamfer", chamfer, "gripper-to-scene, symmetric or robust")->capture_default_str()
       ->check(CLI::IsMember({"gripper-to-scene", "symmetric", "robust"}));
+  app.add_flag("--inc-self-filter", base.inc_self_filter.enabled,
+               "INC: drop the gripper's fingers and palm from its cloud before registering");
+  app.add_option("--inc-palm-z", base.inc_self_filter.palm_underside_z_m, "INC self-filter: palm underside, gripper frame")
+      ->capture_default_str();
+  app.add_option("--inc-normal-radius", base.registration.features.normal_radius_m, "INC: normal radius (0 = derived)")
+      ->capture_default_str();
+  app.add_option("--inc-feature-radius", base.registration.features.feature_radius_m, "INC: FPFH radius (0 = derived)")
+      ->capture_default_str();
   app.add_option("--out", out_dir, "folder for results.csv, results.md and results.json");
   CLI11_PARSE(app, argc, argv);
   base.chamfer.variant = chamfer == "symmetric" ? adpro::ChamferVariant::kSymmetric
@@ -195,10 +203,10 @@ int main(int argc, char** argv) {
       adpro::StatusOr<adpro::RegistrationResult> registration = adpro::Status(adpro::StatusCode::kInternal, "not run");
       double registration_ms = 0;
       if (any_inc) {
-        adpro::RegistrationOptions r = base.registration;
-        r.seed = seed;
+        adpro::PolicyOptions o = base;
+        o.seed = seed;
         const auto t0 = Clock::now();
-        registration = adpro::RegisterClouds(input.gripper, input.scene, r, &cache);
+        registration = adpro::RegisterForInc(input, o, &cache);
         registration_ms = Ms(t0);
       }
       for (const Configuration& c : configs) {

@@ -32,6 +32,7 @@ Status PolicyOptions::Validate(int train_timesteps) const {
   }
   if (!(inc_min_fitness >= 0.0 && inc_min_fitness <= 1.0)) return InvalidArgument("inc_min_fitness must be in [0, 1]");
   if (Status s = guidance.Validate(); !s.ok()) return s;
+  if (Status s = inc_self_filter.Validate(); !s.ok()) return s;
   return registration.Validate();
 }
 
@@ -84,10 +85,8 @@ StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, cons
 
   if (options.use_inc) {
     const auto start = std::chrono::steady_clock::now();
-    RegistrationOptions registration = options.registration;
-    registration.seed = options.seed;
     const StatusOr<RegistrationResult> result =
-        precomputed != nullptr ? *precomputed : RegisterClouds(input.gripper, input.scene, registration, cache);
+        precomputed != nullptr ? *precomputed : RegisterForInc(input, options, cache);
     out.registration_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     if (!result.ok()) {
       out.inc_note = "registration failed (" + result.status().message() + "): full-noise start";
@@ -115,8 +114,13 @@ StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, cons
     }
   }
   if (options.use_og) {
+    // With the self-filter on, the guidance moves the held object only: the fingers and palm
+    // lie on nothing in the scene, and their Chamfer terms would pull off the placement.
+    PointCloud moved = HeldObjectPoints(input.gripper, input.world_T_gripper_current, input.gripper_width_m,
+                                        options.inc_self_filter);
+    if (moved.size() < 3) moved = input.gripper;
     out.guidance = std::make_unique<ChamferGuidance>(
-        RandomSubsample(input.gripper, options.guidance_points, options.seed * 2 + 3), input.world_T_gripper_current,
+        RandomSubsample(moved, options.guidance_points, options.seed * 2 + 3), input.world_T_gripper_current,
         input.scene, config.workspace, options.chamfer);
     out.guidance_options = options.guidance;
     if (!options.use_sgc) out.guidance_options.step = GuidanceStep::kAdditive;

@@ -14,6 +14,7 @@
 #include "adpro/diffusion/chamfer_guidance.h"
 #include "adpro/diffusion/noise_schedule.h"
 #include "adpro/geometry/pose.h"
+#include "adpro/pipeline/inc_registration.h"
 #include "adpro/pipeline/denoise_job.h"
 #include "adpro/predictor/noise_predictor.h"
 #include "adpro/registration/registration.h"
@@ -34,6 +35,7 @@ struct PolicyOptions {
   std::size_t guidance_points = 1024;  // gripper points the Chamfer guidance moves (seeded subsample)
   std::uint64_t seed = 1;        // drives subsampling, noise and sampling
   RegistrationOptions registration;
+  GripperSelfFilter inc_self_filter;  // drop the gripper's own points before registering
   CloudLimits gripper_limits{/*min_points=*/32, /*max_points=*/500'000, /*max_abs_coordinate_m=*/100};
   CloudLimits scene_limits{/*min_points=*/128, /*max_points=*/2'000'000, /*max_abs_coordinate_m=*/100};
   Status Validate(int train_timesteps) const;

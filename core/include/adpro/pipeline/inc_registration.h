@@ -1,0 +1,43 @@
+// The registration INC starts from: the held object onto the scene.
+//
+// The gripper cloud a robot sends holds its own fingers and palm as well as the object it
+// carries. Those match nothing in the scene, and in place-twin they are about 40% of the
+// cloud. The robot knows its gripper's geometry, so a self-filter (as robots apply to
+// their own links) drops them before the registration: in the gripper frame (origin
+// between the fingertips, z towards the palm, fingers closing along y), points at or
+// beyond the fingers' inner faces (|y| >= opening / 2 - margin_m) or at or above
+// the palm's underside (z >= palm_underside_z_m - margin_m) are the gripper's. The margin
+// sits between a surface and the object held against it, so sensor noise on either side
+// falls the right way more often than not.
+#pragma once
+
+#include "adpro/cloud/point_cloud.h"
+#include "adpro/geometry/pose.h"
+#include "adpro/registration/feature_cache.h"
+#include "adpro/registration/registration.h"
+#include "adpro/status.h"
+
+namespace adpro {
+
+struct PolicyInput;
+struct PolicyOptions;
+
+struct GripperSelfFilter {
+  bool enabled = false;
+  double margin_m = 0.0005;
+  double palm_underside_z_m = 0.03;
+
+  Status Validate() const;
+};
+
+// The points of `gripper` (world frame, the gripper at world_T_gripper with the given
+// inner opening) that are not the gripper's own.
+PointCloud HeldObjectPoints(const PointCloud& gripper, const Pose& world_T_gripper, double opening_m,
+                            const GripperSelfFilter& filter);
+
+// RegisterClouds(held object or whole gripper cloud, scene) with options.registration and
+// options.seed. kFailedPrecondition when the self-filter leaves too few points.
+StatusOr<RegistrationResult> RegisterForInc(const PolicyInput& input, const PolicyOptions& options,
+                                            FeatureCache* cache = nullptr);
+
+}  // namespace adpro
