@@ -139,6 +139,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--inc-feature-radius", base.registration.features.feature_radius_m, "INC: FPFH radius (0 = derived)")
       ->capture_default_str();
+  app.add_option("--inc-registration-points", base.registration.num_points, "INC: points kept per cloud (0 = all)")
+      ->capture_default_str();
   app.add_option("--out", out_dir, "folder for results.csv, results.md and results.json");
   CLI11_PARSE(app, argc, argv);
   base.chamfer.variant = chamfer == "symmetric" ? adpro::ChamferVariant::kSymmetric
