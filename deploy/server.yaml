@@ -40,7 +40,7 @@ policy:                       # what a request leaves to the server
   registration_normal_radius_m: 0.012
   registration_feature_radius_m: 0.03
   # The gripper's own points (fingers, palm) are dropped before registration and guidance:
-  # in the gripper frame, |y| >= opening / 2 - margin_m or z >= palm_underside_z_m - margin_m.
+  # in the gripper frame, |y| >= opening / 2 - gripper_margin_m or z >= palm_underside_z_m - gripper_margin_m.
   gripper_self_filter: true
   palm_underside_z_m: 0.03
-  margin_m: 0.0005
+  gripper_margin_m: 0.0005

@@ -131,3 +131,8 @@ target_compile_definitions(client_adpro_cli_test PRIVATE
   ADPRO_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 target_include_directories(client_adpro_cli_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/server)
 add_dependencies(client_adpro_cli_test adpro-server adpro adpro-task)
+
+adpro_add_test(server_config_test
+  SOURCES server/server_config_test.cc
+  LIBS adpro_server_lib)
+target_compile_definitions(server_config_test PRIVATE ADPRO_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")

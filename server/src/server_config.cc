@@ -111,7 +111,7 @@ StatusOr<ServerConfig> ParseServerConfig(const std::string& yaml_text, const std
   ADPRO_TRY(policy.Get("registration_feature_radius_m", &c.policy.registration.features.feature_radius_m));
   ADPRO_TRY(policy.Get("gripper_self_filter", &c.policy.inc_self_filter.enabled));
   ADPRO_TRY(policy.Get("palm_underside_z_m", &c.policy.inc_self_filter.palm_underside_z_m));
-  ADPRO_TRY(policy.Get("margin_m", &c.policy.inc_self_filter.margin_m));
+  ADPRO_TRY(policy.Get("gripper_margin_m", &c.policy.inc_self_filter.margin_m));
   ADPRO_TRY(policy.CheckUnknown());
   ADPRO_TRY(top.CheckUnknown());
 

@@ -1,0 +1,33 @@
+#include "server_config.h"
+
+#include <gtest/gtest.h>
+
+namespace adpro::server {
+namespace {
+
+// The configuration README's main command starts the server with.
+TEST(ServerConfigTest, TheShippedConfigParsesWithTheSelfFilterOn) {
+  const auto c = ReadServerConfig(std::string(ADPRO_DEPLOY_DIR) + "/server.yaml");
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_TRUE(c->policy.inc_self_filter.enabled);
+  EXPECT_DOUBLE_EQ(c->policy.inc_self_filter.palm_underside_z_m, 0.03);
+  EXPECT_DOUBLE_EQ(c->policy.inc_self_filter.margin_m, 0.0005);
+  EXPECT_DOUBLE_EQ(c->policy.registration.features.normal_radius_m, 0.012);
+  EXPECT_DOUBLE_EQ(c->policy.registration.features.feature_radius_m, 0.03);
+  EXPECT_EQ(c->policy.inc_start_step, 10);
+  EXPECT_TRUE(c->policy.Validate(100).ok());
+}
+
+TEST(ServerConfigTest, AWrongTypeOrAnUnknownPolicyKeyNamesTheKey) {
+  const auto wrong = ParseServerConfig("policy:\n  gripper_self_filter: maybe\n", "/tmp");
+  ASSERT_FALSE(wrong.ok());
+  EXPECT_NE(wrong.status().message().find("policy.gripper_self_filter"), std::string::npos)
+      << wrong.status().message();
+  const auto unknown = ParseServerConfig("policy:\n  margin_m: 0.001\n", "/tmp");
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_NE(unknown.status().message().find("policy.margin_m: unknown key"), std::string::npos)
+      << unknown.status().message();
+}
+
+}  // namespace
+}  // namespace adpro::server
