@@ -4,6 +4,7 @@ add_library(adpro_server_lib STATIC
   src/server_config.cc
   src/wire_conversion.cc
   src/denoise_service.cc
+  src/matched_readers.cc
   src/model_control_service.cc)
 target_include_directories(adpro_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(adpro_server_lib PUBLIC adpro::serving adpro::wire PRIVATE yaml-cpp)

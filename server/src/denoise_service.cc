@@ -57,9 +57,7 @@ class DenoiseService::ReplyWriterListener : public dds::DataWriterListener {
  public:
   explicit ReplyWriterListener(DenoiseService* service) : service_(service) {}
   void on_publication_matched(dds::DataWriter*, const dds::PublicationMatchedStatus& status) override {
-    if (status.current_count_change == 0) return;
-    service_->OnReaderMatched(eprosima::fastrtps::rtps::iHandle2GUID(status.last_subscription_handle),
-                              status.current_count_change > 0);
+    if (const auto change = service_->matched_readers_.Update(status)) service_->OnReaderMatched(*change);
   }
 
  private:
@@ -175,16 +173,14 @@ void DenoiseService::EnqueueReply(OutgoingReply reply) {
   reply_cv_.notify_one();
 }
 
-void DenoiseService::OnReaderMatched(const GUID_t& reader, bool matched) {
+void DenoiseService::OnReaderMatched(const ReaderMatchChange& change) {
   {
-    std::lock_guard<std::mutex> lock(reply_mutex_);
-    if (matched) matched_readers_.insert(reader);
-    else matched_readers_.erase(reader);
+    std::lock_guard<std::mutex> lock(reply_mutex_);  // a parked reply may now be written
     reply_cv_.notify_one();
   }
   // A client whose reply reader went away (closed, crashed and its lease expired) will never
   // read an answer: its queued and running work is dropped.
-  if (!matched) engine_->CancelClient(wire::GuidToString(reader));
+  if (!change.matched) engine_->CancelClient(wire::GuidToString(change.reader));
 }
 
 void DenoiseService::ReplyLoop() {
@@ -202,7 +198,7 @@ void DenoiseService::ReplyLoop() {
     const auto now = Clock::now();
     std::vector<OutgoingReply> to_write;
     for (auto& r : batch) {
-      if (!r.addressed || matched_readers_.count(r.reader_guid) > 0) {
+      if (!r.addressed || matched_readers_.Contains(r.reader_guid)) {
         to_write.push_back(std::move(r));
       } else if (now >= r.give_up) {
         spdlog::warn("reply to {} request {} dropped: its reply reader never matched within {} ms",

@@ -14,7 +14,6 @@
 #include <deque>
 #include <memory>
 #include <mutex>
-#include <set>
 #include <string>
 #include <thread>
 
@@ -24,6 +23,7 @@
 
 #include "adpro/msg/adpro.h"
 #include "adpro/serving/inference_engine.h"
+#include "matched_readers.h"
 #include "adpro/serving/latency_window.h"
 #include "server_config.h"
 
@@ -69,7 +69,7 @@ class DenoiseService {
   Status CreateEntities();
   void OnRequest(msg::DenoiseRequest request, const eprosima::fastdds::dds::SampleInfo& info);
   void EnqueueReply(OutgoingReply reply);
-  void OnReaderMatched(const eprosima::fastrtps::rtps::GUID_t& reader, bool matched);
+  void OnReaderMatched(const ReaderMatchChange& change);
   void ReplyLoop();
   void StatusLoop();
   void PublishStatus(bool ready);
@@ -92,10 +92,10 @@ class DenoiseService {
   std::unique_ptr<RequestListener> request_listener_;
   std::unique_ptr<ReplyWriterListener> reply_listener_;
 
-  std::mutex reply_mutex_;  // guards the reply queue, matched readers and stop flags
+  MatchedReaders matched_readers_;
+  std::mutex reply_mutex_;  // guards the reply queue and stop flags
   std::condition_variable reply_cv_;
   std::deque<OutgoingReply> replies_;
-  std::set<eprosima::fastrtps::rtps::GUID_t> matched_readers_;
   bool stop_replies_ = false;
   std::thread reply_thread_;
 

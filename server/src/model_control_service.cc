@@ -94,11 +94,7 @@ class ModelControlService::Listener : public dds::DataReaderListener, public dds
     }
   }
   void on_publication_matched(dds::DataWriter*, const dds::PublicationMatchedStatus& status) override {
-    const GUID_t reader = eprosima::fastrtps::rtps::iHandle2GUID(status.last_subscription_handle);
-    std::lock_guard<std::mutex> lock(s_->mutex_);
-    if (status.current_count_change > 0) s_->matched_.insert(reader);
-    else if (status.current_count_change < 0) s_->matched_.erase(reader);
-    s_->cv_.notify_all();
+    s_->matched_.Update(status);
   }
 
  private:
@@ -156,19 +152,17 @@ void ModelControlService::Loop() {
     spdlog::info("model control from {}: command {} version {}", p.request.client_id(),
                  static_cast<unsigned>(p.request.command()), p.request.version());
     msg::ModelControlReply reply = HandleModelControl(p.request, *manager_, config_.model.name);
-    lock.lock();
     const bool addressed = p.reader != GUID_t::unknown();
     const auto until = std::chrono::steady_clock::now() +
                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                            std::chrono::duration<double, std::milli>(config_.dds.reply_match_timeout_ms));
-    if (addressed && !cv_.wait_until(lock, until, [&] { return stop_ || matched_.count(p.reader) > 0; })) {
+    if (addressed && !matched_.WaitFor(p.reader, until)) {
       spdlog::warn("model-control reply to {} dropped: its reader never matched", p.request.client_id());
-      continue;
+    } else {
+      eprosima::fastrtps::rtps::WriteParams params;
+      if (addressed) params.related_sample_identity(p.identity);
+      writer_->write(&reply, params);
     }
-    lock.unlock();
-    eprosima::fastrtps::rtps::WriteParams params;
-    if (addressed) params.related_sample_identity(p.identity);
-    writer_->write(&reply, params);
     lock.lock();
   }
 }
@@ -180,6 +174,7 @@ void ModelControlService::Stop() {
     stop_ = true;
   }
   cv_.notify_all();
+  matched_.Close();  // a reply waiting for its reader gives up now
   if (thread_.joinable()) thread_.join();
   if (reader_ != nullptr) subscriber_->delete_datareader(reader_);
   if (writer_ != nullptr) publisher_->delete_datawriter(writer_);

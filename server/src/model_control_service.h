@@ -7,7 +7,6 @@
 #include <deque>
 #include <memory>
 #include <mutex>
-#include <set>
 #include <thread>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -16,6 +15,7 @@
 
 #include "adpro/msg/adpro.h"
 #include "adpro/serving/model_manager.h"
+#include "matched_readers.h"
 #include "server_config.h"
 
 namespace adpro::server {
@@ -56,10 +56,10 @@ class ModelControlService {
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
   std::unique_ptr<Listener> listener_;
 
+  MatchedReaders matched_;
   std::mutex mutex_;  // guards below
   std::condition_variable cv_;
   std::deque<Pending> queue_;
-  std::set<eprosima::fastrtps::rtps::GUID_t> matched_;
   bool stop_ = false;
   std::thread thread_;
 };
