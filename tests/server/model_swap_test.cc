@@ -12,6 +12,7 @@
 
 #include "episode_request.h"
 #include "server_process.h"
+#include "testing/model_versions.h"
 
 namespace adpro::testing {
 namespace {
@@ -37,15 +38,14 @@ class ModelSwapTest : public ::testing::Test {
   void TearDown() override { fs::remove_all(repo_); }
 
   void AddVersion(std::uint64_t v, bool broken = false) {
-    const fs::path tmp = repo_ / "adp-reference" / ("." + std::to_string(v) + ".tmp");
-    fs::create_directories(tmp);
-    for (const char* f : {"config.json", "model.safetensors"}) fs::copy_file(fs::path(ADPRO_MODELS_DIR) / "adp-reference/1" / f, tmp / f);
-    if (broken) fs::resize_file(tmp / "model.safetensors", fs::file_size(tmp / "model.safetensors") - 1000);
-    fs::rename(tmp, repo_ / "adp-reference" / std::to_string(v));
+    PublishModelVersion(fs::path(ADPRO_MODELS_DIR) / "adp-reference/1", repo_ / "adp-reference", v,
+                        [broken](const fs::path& tmp) {
+                          // A truncated weights file: the loader must refuse it.
+                          if (broken) fs::resize_file(tmp / "model.safetensors", fs::file_size(tmp / "model.safetensors") - 1000);
+                        });
   }
 
   std::unique_ptr<ServerProcess> Start(const std::string& name, double poll_s) {
-    std::ostringstream extra;
     auto server = std::make_unique<ServerProcess>(TestService(name), "  max_batch_size: 8\n", "");
     // Point the server at this test's repository.
     std::ifstream in(server->config_path());

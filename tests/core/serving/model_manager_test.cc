@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "adpro/tensor/safetensors.h"
+#include "testing/model_versions.h"
 
 namespace adpro {
 namespace {
@@ -37,12 +38,7 @@ class ModelManagerTest : public ::testing::Test {
 
   // The documented rule: write elsewhere, then rename into place.
   void AddVersion(std::uint64_t v, const std::function<void(const fs::path&)>& spoil = {}) {
-    const fs::path tmp = root_ / "m" / ("." + std::to_string(v) + ".tmp");
-    fs::create_directories(tmp);
-    fs::copy_file(fs::path(ADPRO_DEFAULT_MODEL_DIR) / "config.json", tmp / "config.json");
-    fs::copy_file(fs::path(ADPRO_DEFAULT_MODEL_DIR) / "model.safetensors", tmp / "model.safetensors");
-    if (spoil) spoil(tmp);
-    fs::rename(tmp, VersionDir(v));
+    testing::PublishModelVersion(ADPRO_DEFAULT_MODEL_DIR, root_ / "m", v, spoil);
   }
 
   std::unique_ptr<ModelManager> Manager() {
