@@ -278,6 +278,13 @@ void DenoiseService::Stop(std::chrono::milliseconds drain) {
       reply_cv_.notify_one();
     }
     if (reply_thread_.joinable()) reply_thread_.join();
+    // The last replies are written but maybe not yet delivered (a lost fragment is resent
+    // on the reader's NACK): deleting the participant now would lose them. Bounded, so a
+    // client that vanished cannot hold the shutdown.
+    if (reply_writer_ != nullptr &&
+        reply_writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0)) != ReturnCode_t::RETCODE_OK) {
+      spdlog::warn("shutdown: some replies were not acknowledged within 2 s");
+    }
     {
       std::lock_guard<std::mutex> lock(status_mutex_);
       stop_status_ = true;
