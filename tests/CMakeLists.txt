@@ -49,6 +49,7 @@ adpro_add_test(core_registration_test
     core/registration/features_test.cc
     core/registration/feature_matching_test.cc
     core/registration/fgr_test.cc
+    core/registration/compatible_hypotheses_test.cc
     core/registration/refine_test.cc
     core/registration/registration_test.cc
   LIBS adpro::registration)

@@ -46,7 +46,9 @@ nlohmann::json ResultJson(const adpro::RegistrationResult& r) {
     j["refine"] = {{"outer_iterations", r.refinement.outer_iterations},
                    {"correspondences", r.refinement.correspondences},
                    {"point_to_plane", r.refinement.point_to_plane},
-                   {"converged", r.refinement.converged}};
+                   {"converged", r.refinement.converged},
+                   {"attempts", r.attempts},
+                   {"answer_attempt", r.answer_attempt}};
   }
   j["time_ms"] = {{"features", r.time_ms.features}, {"matching", r.time_ms.matching},
                   {"fgr", r.time_ms.fgr},           {"refine", r.time_ms.refine},
@@ -67,8 +69,8 @@ void PrintText(const adpro::RegistrationResult& r) {
   std::printf("fgr: %zu mutual matches, %zu correspondences, %d iterations\n", r.fgr.mutual_matches,
               r.fgr.correspondences, r.fgr.iterations);
   if (r.refined) {
-    std::printf("refine: %d outer iterations, %s\n", r.refinement.outer_iterations,
-                r.refinement.converged ? "converged" : "not converged (iteration limit)");
+    std::printf("refine: %d outer iterations, %s; answer %d of %d tried (1 = FGR's)\n", r.refinement.outer_iterations,
+                r.refinement.converged ? "converged" : "not converged (iteration limit)", r.answer_attempt, r.attempts);
   } else {
     std::printf("refine: off\n");
   }

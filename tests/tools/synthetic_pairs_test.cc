@@ -54,5 +54,37 @@ TEST(SyntheticPairsTest, SceneCropPairsRegister) {
   EXPECT_GE(success, 6) << success << " of " << pairs;
 }
 
+TEST(SyntheticPairsTest, AFlippedFgrAnswerIsReplacedByACompatibleHypothesis) {
+  // B1's pair milk_49 (100 pairs per base): FGR's largest consistent group is a ~180 deg
+  // flip whose refined fitness is below the retry threshold; a compatible-match hypothesis
+  // refines to the truth with a higher fitness.
+  const auto milk = ReadPcd(std::string(ADPRO_TEST_DATA_DIR) + "/milk.pcd");
+  ASSERT_TRUE(milk.ok());
+  const PairBase& base = B1Bases()[0];
+  ASSERT_STREQ(base.name, "milk");
+  const auto pair = MakePair(milk->cloud, base, PairSeed(1, 0, 100, 49), PairOptions{});
+  ASSERT_TRUE(pair.ok()) << pair.status().ToString();
+  RegistrationOptions fgr_only;
+  fgr_only.num_points = 0;
+  fgr_only.max_attempts = 1;
+  const auto flipped = RegisterClouds(pair->source, pair->target, fgr_only);
+  ASSERT_TRUE(flipped.ok()) << flipped.status().ToString();
+  EXPECT_GT(EvaluatePair(*pair, flipped->target_T_source).rotation_deg, 90.0);
+  EXPECT_LT(flipped->fitness, fgr_only.retry_below_fitness);
+  EXPECT_EQ(flipped->attempts, 1);
+
+  RegistrationOptions options;
+  options.num_points = 0;
+  const auto r = RegisterClouds(pair->source, pair->target, options);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  const PairError e = EvaluatePair(*pair, r->target_T_source);
+  EXPECT_LT(e.rotation_deg, 1.0);
+  EXPECT_LT(e.translation_fraction, 0.005);
+  EXPECT_GT(r->answer_attempt, 1);
+  EXPECT_LE(r->attempts, options.max_attempts);
+  EXPECT_GT(r->fitness, flipped->fitness + 0.1);
+  EXPECT_GT(EvaluatePair(*pair, r->fgr.target_T_source).rotation_deg, 90.0);  // FGR's own answer is kept as it was
+}
+
 }  // namespace
 }  // namespace adpro::tools

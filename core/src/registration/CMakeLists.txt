@@ -6,6 +6,7 @@ add_library(adpro_registration
   features.cc
   feature_matching.cc
   fgr.cc
+  compatible_hypotheses.cc
   refine.cc
   feature_cache.cc
   registration.cc)

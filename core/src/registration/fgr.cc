@@ -125,25 +125,31 @@ StatusOr<FgrResult> OptimizeFgr(const PointCloud& source, const PointCloud& targ
 }
 
 std::vector<Correspondence> FgrCorrespondences(const CloudFeatures& source, const CloudFeatures& target,
-                                               const FgrOptions& options, std::size_t* mutual_count) {
+                                               const FgrOptions& options, std::vector<Correspondence>* mutual_out) {
   const auto start = std::chrono::steady_clock::now();
   std::vector<Correspondence> mutual = MutualFeatureMatches(source, target, options.threads);
-  if (mutual_count != nullptr) *mutual_count = mutual.size();
   spdlog::debug("fgr: {} mutual matches in {:.1f} ms", mutual.size(), MsSince(start));
-  if (!options.tuple_test) return mutual;
-  TupleTestOptions tuple;
-  tuple.tuple_scale = options.tuple_scale;
-  tuple.maximum_tuple_count = options.maximum_tuple_count;
-  tuple.seed = options.seed;
-  return TupleTest(mutual, source.cloud, target.cloud, tuple);
+  std::vector<Correspondence> used;
+  if (options.tuple_test) {
+    TupleTestOptions tuple;
+    tuple.tuple_scale = options.tuple_scale;
+    tuple.maximum_tuple_count = options.maximum_tuple_count;
+    tuple.seed = options.seed;
+    used = TupleTest(mutual, source.cloud, target.cloud, tuple);
+  } else {
+    used = mutual;
+  }
+  if (mutual_out != nullptr) *mutual_out = std::move(mutual);
+  return used;
 }
 
 StatusOr<FgrResult> RegisterFgr(const CloudFeatures& source, const CloudFeatures& target,
                                 const FgrOptions& options) {
   if (Status s = options.Validate(); !s.ok()) return s;
   const auto start = std::chrono::steady_clock::now();
-  std::size_t mutual = 0;
-  const std::vector<Correspondence> used = FgrCorrespondences(source, target, options, &mutual);
+  std::vector<Correspondence> mutual_matches;
+  const std::vector<Correspondence> used = FgrCorrespondences(source, target, options, &mutual_matches);
+  const std::size_t mutual = mutual_matches.size();
   const double matching_ms = MsSince(start);
   if (used.size() < static_cast<std::size_t>(options.min_correspondences)) {
     return FailedPrecondition("fgr: too few correspondences: " + std::to_string(mutual) +
@@ -153,6 +159,7 @@ StatusOr<FgrResult> RegisterFgr(const CloudFeatures& source, const CloudFeatures
   auto result = OptimizeFgr(source.cloud, target.cloud, used, options);
   if (!result.ok()) return result.status();
   result->mutual_matches = mutual;
+  result->mutual = std::move(mutual_matches);
   result->matching_ms = matching_ms;
   return result;
 }

@@ -1,5 +1,6 @@
 #include "adpro/registration/registration.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <string>
@@ -81,6 +82,11 @@ StatusOr<std::shared_ptr<const CloudFeatures>> FeaturesFor(const PointCloud& pre
   return shared;
 }
 
+double RotationBetweenDeg(const Eigen::Matrix4d& a, const Eigen::Matrix4d& b) {
+  const Eigen::Matrix3d d = a.topLeftCorner<3, 3>().transpose() * b.topLeftCorner<3, 3>();
+  return std::acos(std::clamp((d.trace() - 1.0) / 2.0, -1.0, 1.0)) * 180.0 / 3.14159265358979323846;
+}
+
 Status Prefix(const Status& s, const char* field) {
   return Status(s.code(), std::string(field) + ": " + s.message());
 }
@@ -98,7 +104,10 @@ Status RegistrationOptions::Validate() const {
   if (Status s = features.Validate(); !s.ok()) return s;
   if (Status s = fgr.Validate(); !s.ok()) return s;
   if (max_attempts < 1 || max_attempts > 16) return InvalidArgument("registration: max_attempts must be in [1, 16]");
-  if (!(retry_explained_voxels > 0.0)) return InvalidArgument("registration: retry_explained_voxels must be > 0");
+  if (!(retry_below_fitness >= 0.0 && retry_below_fitness <= 1.0)) {
+    return InvalidArgument("registration: retry_below_fitness must be in [0, 1]");
+  }
+  if (Status s = hypotheses.Validate(); !s.ok()) return s;
   if (refine) {
     if (Status s = refinement.Validate(); !s.ok()) return s;
   }
@@ -174,12 +183,14 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
   const CloudFeatures& tf = **target_features;
   auto fgr = RegisterFgr(sf, tf, options.fgr);
   if (!fgr.ok()) return fgr.status();
-  std::vector<Correspondence> remaining = std::move(fgr->used);
+  const std::vector<Correspondence> mutual_matches = std::move(fgr->mutual);
   result.fgr = std::move(fgr).value();
   result.time_ms.matching = result.fgr.matching_ms;
   result.time_ms.fgr = result.fgr.optimization_ms;
   result.target_T_source = result.fgr.target_T_source;
+  result.coarse_target_T_source = result.fgr.target_T_source;
   result.attempts = 1;
+  result.answer_attempt = 1;
 
   const auto refine_start = Clock::now();
   if (options.refine) {
@@ -187,34 +198,25 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
     const Status first_error = refined.ok() ? Status::Ok() : refined.status();
     bool have = refined.ok();
     if (have) result.refinement = *refined;
-    // Retry while the answer explains little of the source: FGR settled on the largest
-    // consistent group of correspondences, which can be a wrong one. Drop the
-    // correspondences that answer explains and run FGR + refinement on the rest; keep the
-    // answer with the highest fitness.
-    const float explained2 = static_cast<float>(std::pow(options.retry_explained_voxels * tf.scale.voxel_equivalent_m(), 2));
-    Eigen::Matrix4d last_coarse = result.fgr.target_T_source;
-    while ((!have || result.refinement.fitness < options.retry_below_fitness) && result.attempts < options.max_attempts) {
-      const Eigen::Matrix3f r = last_coarse.topLeftCorner<3, 3>().cast<float>();
-      const Eigen::Vector3f t = last_coarse.topRightCorner<3, 1>().cast<float>();
-      std::vector<Correspondence> unexplained;
-      for (const Correspondence& c : remaining) {
-        if ((r * sf.cloud.points[c.source] + t - tf.cloud.points[c.target]).squaredNorm() > explained2) {
-          unexplained.push_back(c);
+    // FGR takes the largest consistent group of correspondences, which on near-symmetric
+    // input can be a wrong one (a 180 degree flip); when its answer explains little of the
+    // source, refine the distinct alternatives the compatible matches support and keep
+    // the highest fitness.
+    if (!have || result.refinement.fitness < options.retry_below_fitness) {
+      CompatibleHypothesesOptions hypotheses = options.hypotheses;
+      hypotheses.max_hypotheses = options.max_attempts;  // one may coincide with FGR's answer
+      for (const AlignmentHypothesis& h : CompatibleHypotheses(sf, tf, mutual_matches, hypotheses)) {
+        if (result.attempts >= options.max_attempts) break;
+        const Eigen::Matrix4d& current = have ? result.refinement.target_T_source : result.fgr.target_T_source;
+        if (RotationBetweenDeg(h.target_T_source, current) < hypotheses.distinct_rotation_deg) continue;
+        ++result.attempts;
+        auto retried = RefineAlignment(sf, tf, h.target_T_source, options.refinement);
+        if (retried.ok() && (!have || retried->fitness > result.refinement.fitness)) {
+          result.refinement = *retried;
+          result.coarse_target_T_source = h.target_T_source;
+          result.answer_attempt = result.attempts;
+          have = true;
         }
-      }
-      remaining = std::move(unexplained);
-      ++result.attempts;
-      auto again = OptimizeFgr(sf.cloud, tf.cloud, remaining, options.fgr);
-      if (!again.ok()) break;  // too few or degenerate leftovers: nothing more to try
-      last_coarse = again->target_T_source;
-      auto retried = RefineAlignment(sf, tf, again->target_T_source, options.refinement);
-      if (retried.ok() && (!have || retried->fitness > result.refinement.fitness)) {
-        result.refinement = *retried;
-        const std::size_t mutual = result.fgr.mutual_matches;
-        result.fgr = std::move(again).value();
-        result.fgr.mutual_matches = mutual;
-        result.fgr.matching_ms = result.time_ms.matching;
-        have = true;
       }
     }
     if (!have) return first_error;
@@ -230,6 +232,7 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
                    &result.inlier_rmse_m);
   }
   result.fgr.used.clear();  // not needed past this point; keeps the result small
+  result.fgr.mutual.clear();
   result.time_ms.refine = MsSince(refine_start);
   result.time_ms.total = MsSince(start);
   return result;

@@ -42,6 +42,8 @@ struct FgrOptions {
 struct FgrResult {
   // The correspondences the optimization used (source, target indices).
   std::vector<Correspondence> used;
+  // The mutual feature matches before the tuple test (RegisterFgr only).
+  std::vector<Correspondence> mutual;
   Eigen::Matrix4d target_T_source = Eigen::Matrix4d::Identity();
   std::size_t mutual_matches = 0;     // after the reciprocity test
   std::size_t correspondences = 0;    // used by the optimization (after the tuple test)
@@ -55,9 +57,10 @@ struct FgrResult {
 };
 
 // Correspondences for FGR: mutual feature matches, then the tuple test when enabled.
-// `mutual_count` receives the number of mutual matches.
+// `mutual` (optional) receives the mutual matches themselves.
 std::vector<Correspondence> FgrCorrespondences(const CloudFeatures& source, const CloudFeatures& target,
-                                               const FgrOptions& options, std::size_t* mutual_count);
+                                               const FgrOptions& options,
+                                               std::vector<Correspondence>* mutual = nullptr);
 
 // kInvalidArgument for bad options, kFailedPrecondition when too few correspondences
 // survive or the normal equations are singular.

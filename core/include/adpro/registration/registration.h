@@ -19,6 +19,7 @@
 
 #include "adpro/cloud/cloud_validation.h"
 #include "adpro/cloud/point_cloud.h"
+#include "adpro/registration/compatible_hypotheses.h"
 #include "adpro/registration/feature_cache.h"
 #include "adpro/registration/features.h"
 #include "adpro/registration/fgr.h"
@@ -38,14 +39,15 @@ struct RegistrationOptions {
   FgrOptions fgr;
   bool refine = true;
   RefineOptions refinement;
-  // With refinement on: while the refined fitness is below retry_below_fitness, drop the
-  // correspondences the last FGR answer explains (within retry_explained_voxels of the
-  // target spacing), run FGR and the refinement on the rest, and keep the answer with
-  // the highest fitness; at most max_attempts answers in all. Costs nothing when the
-  // first answer fits.
-  double retry_below_fitness = 0.3;
-  double retry_explained_voxels = 3.0;
-  int max_attempts = 3;
+  // With refinement on: when the refined fitness of FGR's answer is below
+  // retry_below_fitness (or its refinement fails), the alternative alignments that the
+  // geometrically compatible mutual matches support (CompatibleHypotheses) are refined
+  // too, and the highest fitness wins; at most max_attempts refined answers in all, FGR's
+  // included. Costs nothing when FGR's answer fits. On the B1 scene crops the correct
+  // answers' fitness is above 0.6 in 95% of pairs, the flipped ones' mostly below.
+  double retry_below_fitness = 0.6;
+  int max_attempts = 4;
+  CompatibleHypothesesOptions hypotheses;
 
   Status Validate() const;
 };
@@ -54,7 +56,7 @@ struct RegistrationTimingMs {
   double features = 0.0;  // preprocessing, normals and FPFH of both clouds
   double matching = 0.0;  // mutual feature matches and tuple test
   double fgr = 0.0;       // FGR's Gauss-Newton
-  double refine = 0.0;    // Ceres refinement and scoring, plus any retries (FGR + refinement)
+  double refine = 0.0;    // Ceres refinement and scoring, plus any retries (hypotheses + refinement)
   double total = 0.0;
 };
 
@@ -65,9 +67,13 @@ struct RegistrationResult {
   double inlier_distance_m = 0.0;
   bool refined = false;
   bool refine_converged = false;
-  FgrResult fgr;                   // the coarse answer (its `used` list is cleared)
+  FgrResult fgr;                   // FGR's answer (its `used` and `mutual` lists are cleared)
   RefineResult refinement;         // valid when refined
-  int attempts = 0;                // FGR answers tried (see RegistrationOptions::max_attempts)
+  // The coarse alignment the returned answer was refined from: FGR's, or the compatible
+  // hypothesis that won (answer_attempt > 1).
+  Eigen::Matrix4d coarse_target_T_source = Eigen::Matrix4d::Identity();
+  int attempts = 0;                // refined answers tried (see RegistrationOptions::max_attempts)
+  int answer_attempt = 0;          // which of them was returned; 1 = FGR's
   std::size_t source_points = 0;   // after preprocessing
   std::size_t target_points = 0;
   double normal_radius_m = 0.0;
