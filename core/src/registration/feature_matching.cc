@@ -1,5 +1,6 @@
 #include "adpro/registration/feature_matching.h"
 
+#include <cstring>
 #include <limits>
 #include <random>
 #include <thread>
@@ -25,31 +26,46 @@ void CompactValid(const CloudFeatures& f, Matrix* columns, std::vector<std::uint
 }
 
 constexpr int kQueriesPerPass = 4;
+constexpr int kTargetsPerTile = 16;
 
 // out_q[t] = ||targets[:, t] - query_q||^2 for kQueriesPerPass queries at once, targets
-// stored dimension-major (row k holds coordinate k of every target, stride nt). Plain
-// loops the compiler vectorizes, built for AVX2 and for the baseline and picked at run
-// time (GCC function multi-versioning). No Eigen in here: Eigen code compiled for two
-// SIMD widths in one binary would break the one-definition rule (FASTDDS.md, "Eigen, PCL
-// and SIMD").
+// stored dimension-major (row k holds coordinate k of every target, stride `stride`, a
+// multiple of kTargetsPerTile; the padding is computed and never read). Tiles of 16
+// targets x 4 queries keep their sums in registers across all dimensions: the earlier
+// form, one pass over every target per dimension, spent its time streaming the four
+// output rows through the cache (47 -> ~15 ms for 4096 x 4096 on 2 threads). The sum
+// over dimensions runs in the same order as a plain loop. Plain loops the compiler
+// vectorizes, built for AVX2 and for the baseline and picked at run time (GCC function
+// multi-versioning). No Eigen in here: Eigen code compiled for two SIMD widths in one
+// binary would break the one-definition rule (FASTDDS.md, "Eigen, PCL and SIMD").
+// Eight floats as one value (GCC vector extension): the AVX2 clone keeps each in one
+// register, the baseline clone in two SSE registers.
+typedef float Float8 __attribute__((vector_size(32)));
+
 __attribute__((target_clones("avx2", "default"), optimize("O3")))
-void SquaredDistances(const float* targets, int dims, int nt, const float* const* queries, float* const* out) {
-  float* __restrict o0 = out[0];
-  float* __restrict o1 = out[1];
-  float* __restrict o2 = out[2];
-  float* __restrict o3 = out[3];
-  for (int t = 0; t < nt; ++t) o0[t] = o1[t] = o2[t] = o3[t] = 0.f;
-  for (int k = 0; k < dims; ++k) {
-    const float* __restrict row = targets + static_cast<std::ptrdiff_t>(k) * nt;
-    const float q0 = queries[0][k], q1 = queries[1][k], q2 = queries[2][k], q3 = queries[3][k];
-    for (int t = 0; t < nt; ++t) {
-      const float r = row[t];
-      const float d0 = r - q0, d1 = r - q1, d2 = r - q2, d3 = r - q3;
-      o0[t] += d0 * d0;
-      o1[t] += d1 * d1;
-      o2[t] += d2 * d2;
-      o3[t] += d3 * d3;
+void SquaredDistances(const float* targets, int dims, int stride, const float* const* queries, float* const* out) {
+  static_assert(kQueriesPerPass == 4 && kTargetsPerTile == 16, "the tile below is written out for 4 x 16");
+  const float* __restrict q0 = queries[0];
+  const float* __restrict q1 = queries[1];
+  const float* __restrict q2 = queries[2];
+  const float* __restrict q3 = queries[3];
+  for (int t0 = 0; t0 < stride; t0 += kTargetsPerTile) {
+    Float8 a0 = {}, b0 = {}, a1 = {}, b1 = {}, a2 = {}, b2 = {}, a3 = {}, b3 = {};
+    const float* row = targets + t0;
+    for (int k = 0; k < dims; ++k, row += stride) {
+      Float8 lo, hi;
+      std::memcpy(&lo, row, sizeof lo);
+      std::memcpy(&hi, row + 8, sizeof hi);
+      Float8 d;
+      d = lo - q0[k]; a0 += d * d; d = hi - q0[k]; b0 += d * d;
+      d = lo - q1[k]; a1 += d * d; d = hi - q1[k]; b1 += d * d;
+      d = lo - q2[k]; a2 += d * d; d = hi - q2[k]; b2 += d * d;
+      d = lo - q3[k]; a3 += d * d; d = hi - q3[k]; b3 += d * d;
     }
+    std::memcpy(out[0] + t0, &a0, sizeof a0); std::memcpy(out[0] + t0 + 8, &b0, sizeof b0);
+    std::memcpy(out[1] + t0, &a1, sizeof a1); std::memcpy(out[1] + t0 + 8, &b1, sizeof b1);
+    std::memcpy(out[2] + t0, &a2, sizeof a2); std::memcpy(out[2] + t0 + 8, &b2, sizeof b2);
+    std::memcpy(out[3] + t0, &a3, sizeof a3); std::memcpy(out[3] + t0 + 8, &b3, sizeof b3);
   }
 }
 
@@ -89,6 +105,12 @@ std::vector<Correspondence> MutualFeatureMatches(const CloudFeatures& source,
   const int nt = static_cast<int>(targets_by_dim.cols());
   if (ns == 0 || nt == 0) return {};
   const int dims = static_cast<int>(targets_by_dim.rows());
+  const int stride = (nt + kTargetsPerTile - 1) / kTargetsPerTile * kTargetsPerTile;
+  std::vector<float> padded_targets(static_cast<std::size_t>(dims) * static_cast<std::size_t>(stride), 0.f);
+  for (int k = 0; k < dims; ++k) {
+    std::copy(targets_by_dim.row(k).data(), targets_by_dim.row(k).data() + nt,
+              padded_targets.begin() + static_cast<std::ptrdiff_t>(k) * stride);
+  }
 
   // Each thread scans a contiguous range of sources and keeps its own per-target minima.
   const int workers_count =
@@ -102,16 +124,16 @@ std::vector<Correspondence> MutualFeatureMatches(const CloudFeatures& source,
   auto work = [&](int worker) {
     const int begin = worker * chunk;
     const int end = std::min(ns, begin + chunk);
-    std::vector<float> buffer(static_cast<std::size_t>(kQueriesPerPass) * unt);
+    std::vector<float> buffer(static_cast<std::size_t>(kQueriesPerPass) * static_cast<std::size_t>(stride));
     float* out[kQueriesPerPass];
-    for (int q = 0; q < kQueriesPerPass; ++q) out[q] = buffer.data() + static_cast<std::ptrdiff_t>(q) * nt;
+    for (int q = 0; q < kQueriesPerPass; ++q) out[q] = buffer.data() + static_cast<std::ptrdiff_t>(q) * stride;
     float* best = thread_best[static_cast<std::size_t>(worker)].data();
     int* best_source = thread_best_source[static_cast<std::size_t>(worker)].data();
     for (int s = begin; s < end; s += kQueriesPerPass) {
       const int count = std::min(kQueriesPerPass, end - s);
       const float* queries[kQueriesPerPass];
       for (int q = 0; q < kQueriesPerPass; ++q) queries[q] = fs.col(s + std::min(q, count - 1)).data();
-      SquaredDistances(targets_by_dim.data(), dims, nt, queries, out);
+      SquaredDistances(padded_targets.data(), dims, stride, queries, out);
       for (int q = 0; q < count; ++q) {
         UpdateMinima(out[q], nt, s + q, best, best_source);
         target_of_source[static_cast<std::size_t>(s + q)] = ArgMin(out[q], nt);

@@ -34,6 +34,8 @@ RadiusGrid::RadiusGrid(const PointCloud& cloud, double radius)
   order_.resize(cloud.size());
   std::iota(order_.begin(), order_.end(), 0u);
   std::sort(order_.begin(), order_.end(), [&](std::uint32_t a, std::uint32_t b) { return keys[a] < keys[b]; });
+  sorted_points_.resize(cloud.size());
+  for (std::size_t k = 0; k < order_.size(); ++k) sorted_points_[k] = cloud.points[order_[k]];
   cells_.reserve(cloud.size());
   for (std::uint32_t begin = 0; begin < order_.size();) {
     std::uint32_t end = begin + 1;
@@ -53,9 +55,8 @@ void RadiusGrid::Neighbors(const Eigen::Vector3f& query, int max_neighbors, std:
         const auto it = cells_.find(Key(c.x() + dx, c.y() + dy, c.z() + dz));
         if (it == cells_.end()) continue;
         for (std::uint32_t k = it->second.first; k < it->second.second; ++k) {
-          const std::uint32_t i = order_[k];
-          const float d2 = (cloud_.points[i] - query).squaredNorm();
-          if (d2 <= radius2_) out->push_back({i, d2});
+          const float d2 = (sorted_points_[k] - query).squaredNorm();
+          if (d2 <= radius2_) out->push_back({order_[k], d2});
         }
       }
     }

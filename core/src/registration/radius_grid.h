@@ -34,6 +34,9 @@ class RadiusGrid {
   float inverse_cell_;
   Eigen::Vector3f origin_;
   std::vector<std::uint32_t> order_;  // point indices sorted by cell
+  // The points in that order: a cell's candidates are contiguous in memory, which the
+  // indirect reads through order_ were not (the subsampled clouds come in random order).
+  std::vector<Eigen::Vector3f> sorted_points_;
   // cell key -> [begin, end) into order_
   std::unordered_map<std::int64_t, std::pair<std::uint32_t, std::uint32_t>> cells_;
 };

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "adpro/cloud/subsample.h"
@@ -63,18 +64,16 @@ std::uint64_t FeatureKey(const PointCloud& prepared, const FeatureOptions& f) {
   return k.h;
 }
 
-StatusOr<std::shared_ptr<const CloudFeatures>> FeaturesFor(const PointCloud& prepared, const CloudScale& scale,
-                                                           const FeatureOptions& options,
-                                                           FeatureCache* cache, bool* cached) {
-  *cached = false;
-  std::uint64_t key = 0;
-  if (cache != nullptr) {
-    key = FeatureKey(prepared, options);
-    if (auto hit = cache->Find(key)) {
-      *cached = true;
-      return hit;
-    }
-  }
+std::shared_ptr<const CloudFeatures> CachedFeatures(const PointCloud& prepared, const FeatureOptions& options,
+                                                    FeatureCache* cache, std::uint64_t* key) {
+  if (cache == nullptr) return nullptr;
+  *key = FeatureKey(prepared, options);
+  return cache->Find(*key);
+}
+
+StatusOr<std::shared_ptr<const CloudFeatures>> ComputeAndCache(const PointCloud& prepared, const CloudScale& scale,
+                                                               const FeatureOptions& options, FeatureCache* cache,
+                                                               std::uint64_t key) {
   auto computed = ComputeFeatures(prepared, options, &scale);
   if (!computed.ok()) return computed.status();
   auto shared = std::make_shared<const CloudFeatures>(std::move(computed).value());
@@ -173,9 +172,35 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
   result.normal_radius_m = feature_options.normal_radius_m;
   result.feature_radius_m = feature_options.feature_radius_m;
 
-  auto source_features = FeaturesFor(*source_prepared, source_scale, feature_options, cache, &result.source_features_cached);
+  // Features of both clouds. When both must be computed, each gets half the threads and
+  // they run side by side: their serial parts (grid, normal orientation) then overlap.
+  std::uint64_t source_key = 0, target_key = 0;
+  StatusOr<std::shared_ptr<const CloudFeatures>> source_features =
+      CachedFeatures(*source_prepared, feature_options, cache, &source_key);
+  StatusOr<std::shared_ptr<const CloudFeatures>> target_features =
+      CachedFeatures(*target_prepared, feature_options, cache, &target_key);
+  result.source_features_cached = *source_features != nullptr;
+  result.target_features_cached = *target_features != nullptr;
+  const int threads = feature_options.threads > 0 ? feature_options.threads
+                                                  : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (!result.source_features_cached && !result.target_features_cached && threads >= 2) {
+    FeatureOptions half = feature_options;
+    half.threads = threads / 2;
+    std::thread source_worker([&] {
+      source_features = ComputeAndCache(*source_prepared, source_scale, half, cache, source_key);
+    });
+    half.threads = threads - threads / 2;
+    target_features = ComputeAndCache(*target_prepared, target_scale, half, cache, target_key);
+    source_worker.join();
+  } else {
+    if (!result.source_features_cached) {
+      source_features = ComputeAndCache(*source_prepared, source_scale, feature_options, cache, source_key);
+    }
+    if (!result.target_features_cached && source_features.ok()) {
+      target_features = ComputeAndCache(*target_prepared, target_scale, feature_options, cache, target_key);
+    }
+  }
   if (!source_features.ok()) return Prefix(source_features.status(), "source");
-  auto target_features = FeaturesFor(*target_prepared, target_scale, feature_options, cache, &result.target_features_cached);
   if (!target_features.ok()) return Prefix(target_features.status(), "target");
   result.time_ms.features = MsSince(start);
 
