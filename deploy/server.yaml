@@ -39,6 +39,11 @@ policy:                       # what a request leaves to the server
   # Registration radii for tabletop objects of 5-12 cm (0 = derived from the clouds' spacing).
   registration_normal_radius_m: 0.012
   registration_feature_radius_m: 0.03
+  # Below this refined fitness, up to registration_max_attempts - 1 other answers (from
+  # geometrically compatible feature matches) are refined too and the best fit wins
+  # (docs/registration.md); 1 = FGR's answer only, the fastest.
+  registration_retry_below_fitness: 0.75
+  registration_max_attempts: 5
   # The gripper's own points (fingers, palm) are dropped before registration and guidance:
   # in the gripper frame, |y| >= opening / 2 - gripper_margin_m or z >= palm_underside_z_m - gripper_margin_m.
   gripper_self_filter: true

@@ -141,6 +141,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--inc-registration-points", base.registration.num_points, "INC: points kept per cloud (0 = all)")
       ->capture_default_str();
+  app.add_option("--inc-max-attempts", base.registration.max_attempts,
+                 "INC: refined registration answers at most (1 = FGR's only)")->capture_default_str();
+  app.add_option("--inc-retry-below-fitness", base.registration.retry_below_fitness,
+                 "INC: try other registration answers below this fitness")->capture_default_str();
   app.add_option("--out", out_dir, "folder for results.csv, results.md and results.json");
   CLI11_PARSE(app, argc, argv);
   base.chamfer.variant = chamfer == "symmetric" ? adpro::ChamferVariant::kSymmetric

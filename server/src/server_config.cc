@@ -109,6 +109,8 @@ StatusOr<ServerConfig> ParseServerConfig(const std::string& yaml_text, const std
   ADPRO_TRY(policy.Get("registration_points", &c.policy.registration.num_points));
   ADPRO_TRY(policy.Get("registration_normal_radius_m", &c.policy.registration.features.normal_radius_m));
   ADPRO_TRY(policy.Get("registration_feature_radius_m", &c.policy.registration.features.feature_radius_m));
+  ADPRO_TRY(policy.Get("registration_max_attempts", &c.policy.registration.max_attempts));
+  ADPRO_TRY(policy.Get("registration_retry_below_fitness", &c.policy.registration.retry_below_fitness));
   ADPRO_TRY(policy.Get("gripper_self_filter", &c.policy.inc_self_filter.enabled));
   ADPRO_TRY(policy.Get("palm_underside_z_m", &c.policy.inc_self_filter.palm_underside_z_m));
   ADPRO_TRY(policy.Get("gripper_margin_m", &c.policy.inc_self_filter.margin_m));

@@ -1,5 +1,9 @@
 #include "server_config.h"
 
+#include <fstream>
+#include <iterator>
+#include <string>
+
 #include <gtest/gtest.h>
 
 namespace adpro::server {
@@ -15,7 +19,21 @@ TEST(ServerConfigTest, TheShippedConfigParsesWithTheSelfFilterOn) {
   EXPECT_DOUBLE_EQ(c->policy.registration.features.normal_radius_m, 0.012);
   EXPECT_DOUBLE_EQ(c->policy.registration.features.feature_radius_m, 0.03);
   EXPECT_EQ(c->policy.inc_start_step, 10);
+  EXPECT_EQ(c->policy.registration.max_attempts, 5);
+  EXPECT_DOUBLE_EQ(c->policy.registration.retry_below_fitness, 0.75);
   EXPECT_TRUE(c->policy.Validate(100).ok());
+}
+
+TEST(ServerConfigTest, RegistrationAttemptsBeyondTheLimitNameTheFieldAndTheLimit) {
+  std::ifstream in(std::string(ADPRO_DEPLOY_DIR) + "/server.yaml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string shipped = "registration_max_attempts: 5";
+  const auto at = text.find(shipped);
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, shipped.size(), "registration_max_attempts: 40");
+  const auto c = ParseServerConfig(text, ADPRO_DEPLOY_DIR);
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.status().message().find("max_attempts must be in [1, 16]"), std::string::npos) << c.status().message();
 }
 
 TEST(ServerConfigTest, AWrongTypeOrAnUnknownPolicyKeyNamesTheKey) {

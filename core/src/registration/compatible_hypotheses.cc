@@ -8,7 +8,10 @@
 
 #include <Eigen/Geometry>
 
+#include "adpro/cloud/kdtree.h"
+#include "adpro/cloud/subsample.h"
 #include "adpro/random.h"
+#include "alignment_score.h"
 
 namespace adpro {
 namespace {
@@ -137,16 +140,18 @@ std::vector<AlignmentHypothesis> CompatibleHypotheses(const CloudFeatures& sourc
   for (std::size_t i = 0; i < n; ++i) degree[i] = compatible.RowCount(i);
   std::vector<std::uint32_t> order(n);
   std::iota(order.begin(), order.end(), 0u);
-  const std::size_t seeds = std::min<std::size_t>(n, static_cast<std::size_t>(options.seeds));
-  std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(seeds), order.end(),
-                    [&](std::uint32_t a, std::uint32_t b) { return degree[a] > degree[b]; });
+  std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return degree[a] > degree[b]; });
 
   const float inlier2 = static_cast<float>(std::pow(options.inlier_voxels * voxel, 2));
   std::vector<AlignmentHypothesis> candidates;
   std::vector<std::pair<std::size_t, std::uint32_t>> partners;
-  for (std::size_t s = 0; s < seeds; ++s) {
+  // A seed that an earlier hypothesis already explains would mostly grow the same group
+  // again: skip it, so that one dominant group cannot take every seed.
+  std::vector<std::uint8_t> explained(n, 0);
+  for (std::size_t s = 0; s < n && candidates.size() < static_cast<std::size_t>(options.seeds); ++s) {
     const std::uint32_t i = order[s];
     if (degree[i] < 2) break;
+    if (explained[i]) continue;
     partners.clear();
     for (std::uint32_t j = 0; j < n; ++j) {
       if (compatible.Get(i, j)) partners.emplace_back(compatible.CommonCount(i, j), j);
@@ -169,10 +174,26 @@ std::vector<AlignmentHypothesis> CompatibleHypotheses(const CloudFeatures& sourc
       pose = refit;
     }
     const std::size_t agreeing = Agreeing(source, target, all_matches, pose, inlier2).size();
-    candidates.push_back({pose, agreeing});
+    candidates.push_back({pose, agreeing, 0.0});
+    explained[i] = 1;
+    for (std::uint32_t k : Agreeing(source, target, matches, pose, inlier2)) explained[k] = 1;
   }
-  std::stable_sort(candidates.begin(), candidates.end(),
-                   [](const auto& a, const auto& b) { return a.agreeing_matches > b.agreeing_matches; });
+  // Rank by how much of the source each answer puts on the target, not by its support
+  // among the matches: the wrong group FGR took is usually the best supported one, while
+  // the truth fits the clouds better (B1's flipped pairs: fitness 0.3-0.5 against 0.6-0.8).
+  if (options.score_points > 0 && !candidates.empty()) {
+    const PointKdTree tree(target.cloud);
+    const PointCloud probe = RandomSubsample(source.cloud, options.score_points, options.seed);
+    const double inlier = options.inlier_voxels * voxel;
+    for (AlignmentHypothesis& h : candidates) {
+      double rmse = 0.0;
+      internal::ScoreWithTree(probe, tree, h.target_T_source, inlier, &h.coarse_fitness, &rmse);
+    }
+  }
+  std::stable_sort(candidates.begin(), candidates.end(), [](const auto& a, const auto& b) {
+    return a.coarse_fitness != b.coarse_fitness ? a.coarse_fitness > b.coarse_fitness
+                                                : a.agreeing_matches > b.agreeing_matches;
+  });
   for (const AlignmentHypothesis& h : candidates) {
     bool distinct = true;
     for (const AlignmentHypothesis& kept : out) {

@@ -84,6 +84,54 @@ TEST(CompatibleHypothesesTest, SameInputSameAnswers) {
   EXPECT_LT(test::RotationErrorDeg(a[0].target_T_source, s.gt), 2.0);
 }
 
+TEST(CompatibleHypothesesTest, RanksByHowWellTheCloudsFitNotByHowManyMatchesAgree) {
+  // The target holds the source twice: whole at the true pose, and its half with x < 0 at a
+  // second pose. 80 matches point at the half copy, 30 at the whole one: by support the
+  // half copy wins; by fitness (all of the source against half of it) the whole one.
+  const PointCloud shape = test::AsymmetricShape(2000, 15);
+  const Eigen::Matrix4d truth = test::MakeTransform(0.7, {0, 0, 1}, {0.05, 0.0, 0.0});
+  const Eigen::Matrix4d other = test::MakeTransform(2.5, {1, 1, 0}, {0.6, 0.4, 0.2});
+  PointCloud target = test::Transformed(shape, truth);
+  std::vector<std::uint32_t> half_copy_of;  // target index of source point i's half copy
+  const PointCloud moved = test::Transformed(shape, other);
+  std::vector<std::uint32_t> half_sources;
+  for (std::uint32_t i = 0; i < shape.size(); ++i) {
+    if (shape.points[i].x() < 0.f) {
+      half_sources.push_back(i);
+      half_copy_of.push_back(static_cast<std::uint32_t>(target.size()));
+      target.points.push_back(moved.points[i]);
+    }
+  }
+  auto sf = ComputeFeatures(shape, FeatureOptions{});
+  auto tf = ComputeFeatures(target, FeatureOptions{});
+  ASSERT_TRUE(sf.ok() && tf.ok());
+  std::mt19937_64 rng(9);
+  std::vector<Correspondence> matches;
+  for (int k = 0; k < 30; ++k) {
+    const auto i = static_cast<std::uint32_t>(UniformIndex(rng, shape.size()));
+    matches.push_back({i, i});
+  }
+  for (int k = 0; k < 80; ++k) {
+    const std::size_t h = UniformIndex(rng, half_sources.size());
+    matches.push_back({half_sources[h], half_copy_of[h]});
+  }
+  for (int k = 0; k < 900; ++k) {
+    matches.push_back({static_cast<std::uint32_t>(UniformIndex(rng, shape.size())),
+                       static_cast<std::uint32_t>(UniformIndex(rng, target.size()))});
+  }
+  std::shuffle(matches.begin(), matches.end(), rng);
+  const auto ranked = CompatibleHypotheses(*sf, *tf, matches, CompatibleHypothesesOptions{});
+  ASSERT_GE(ranked.size(), 2u);
+  EXPECT_LT(test::RotationErrorDeg(ranked[0].target_T_source, truth), 2.0);
+  EXPECT_GT(ranked[0].coarse_fitness, 0.9);
+  CompatibleHypothesesOptions by_support;
+  by_support.score_points = 0;
+  const auto supported = CompatibleHypotheses(*sf, *tf, matches, by_support);
+  ASSERT_FALSE(supported.empty());
+  EXPECT_LT(test::RotationErrorDeg(supported[0].target_T_source, other), 2.0);
+  EXPECT_GT(supported[0].agreeing_matches, ranked[0].agreeing_matches);
+}
+
 TEST(CompatibleHypothesesTest, TooFewMatchesOrBadOptionsGiveNothing) {
   const Scene s = MakeScene(14);
   EXPECT_TRUE(CompatibleHypotheses(s.source, s.target, {{0, 0}, {1, 1}}, CompatibleHypothesesOptions{}).empty());

@@ -35,10 +35,15 @@ struct CompatibleHypothesesOptions {
   double normal_tolerance = 0.15;          // on |cos| of the three normal angles
   double inlier_voxels = 2.0;              // a match agrees with a hypothesis within this
   std::size_t max_matches = 1500;          // seeded random subset above this (the test is quadratic)
-  int seeds = 64;                          // matches with the most compatible partners
+  int seeds = 64;                          // hypotheses grown, from the matches with the most compatible
+                                           // partners that no earlier hypothesis explains
   int consensus_size = 30;                 // partners per seed, by second-order score
   int max_hypotheses = 4;                  // distinct answers returned, best first
   double distinct_rotation_deg = 10.0;     // closer hypotheses count as one
+  // Source points (seeded subset) on which each hypothesis' coarse fitness is measured
+  // (share within inlier_voxels of the target); hypotheses are ranked by it. 0 ranks by
+  // agreeing matches alone.
+  std::size_t score_points = 512;
   std::uint64_t seed = 1;
 
   Status Validate() const;
@@ -47,9 +52,11 @@ struct CompatibleHypothesesOptions {
 struct AlignmentHypothesis {
   Eigen::Matrix4d target_T_source = Eigen::Matrix4d::Identity();
   std::size_t agreeing_matches = 0;  // of all the matches given, within inlier_voxels
+  double coarse_fitness = 0.0;       // share of score_points source points within inlier_voxels of the target
 };
 
-// Best first by agreeing matches. Empty when fewer than 3 matches are usable.
+// Best first by coarse fitness, then agreeing matches. Empty when fewer than 3 matches
+// are usable.
 std::vector<AlignmentHypothesis> CompatibleHypotheses(const CloudFeatures& source, const CloudFeatures& target,
                                                       const std::vector<Correspondence>& matches,
                                                       const CompatibleHypothesesOptions& options);

@@ -43,10 +43,11 @@ struct RegistrationOptions {
   // retry_below_fitness (or its refinement fails), the alternative alignments that the
   // geometrically compatible mutual matches support (CompatibleHypotheses) are refined
   // too, and the highest fitness wins; at most max_attempts refined answers in all, FGR's
-  // included. Costs nothing when FGR's answer fits. On the B1 scene crops the correct
-  // answers' fitness is above 0.6 in 95% of pairs, the flipped ones' mostly below.
-  double retry_below_fitness = 0.6;
-  int max_attempts = 4;
+  // included. Costs nothing when FGR's answer fits. On B1's scene crops the flipped answers'
+  // fitness is mostly 0.3-0.7, the right ones' 0.6-0.9; at 0.75 the retry runs on ~19% of
+  // the pairs (200 pairs: 0.6 / 4 answers 191 successes, 0.75 / 5 answers 193).
+  double retry_below_fitness = 0.75;
+  int max_attempts = 5;
   CompatibleHypothesesOptions hypotheses;
 
   Status Validate() const;
