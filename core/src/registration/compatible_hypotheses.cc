@@ -100,6 +100,9 @@ std::vector<AlignmentHypothesis> CompatibleHypotheses(const CloudFeatures& sourc
                                                       const CompatibleHypothesesOptions& options) {
   std::vector<AlignmentHypothesis> out;
   if (!options.Validate().ok() || all_matches.size() < 3) return out;
+  for (const Correspondence& c : all_matches) {
+    if (c.source >= source.size() || c.target >= target.size()) return out;  // not matches of these clouds
+  }
   const double voxel = target.scale.voxel_equivalent_m();
   // The quadratic test runs on a seeded subset; agreement is counted on all matches.
   std::vector<Correspondence> matches = all_matches;

@@ -11,9 +11,11 @@
 //
 // FGR takes the largest group its tuple test samples, which on near-symmetric crops
 // (a table plane with a cylinder on it) is often the group of a 180 degree flip: with 2-3%
-// of the mutual matches true, the tuple test draws almost no all-true triples. Here every
-// strongly connected seed gets its own hypothesis, so the true group need not be the
-// largest; the caller refines a few and keeps the best fitness.
+// of the mutual matches true, the tuple test draws almost no all-true triple. Here each
+// well-connected match that no earlier hypothesis explains seeds its own hypothesis, so
+// the true group need not be the largest, and the hypotheses are ranked by how much of
+// the source they put on the target (the flip is the best supported group, not the best
+// fit). The caller refines a few and keeps the best refined fitness.
 #pragma once
 
 #include <cstddef>
@@ -56,7 +58,7 @@ struct AlignmentHypothesis {
 };
 
 // Best first by coarse fitness, then agreeing matches. Empty when fewer than 3 matches
-// are usable.
+// are usable, when a match indexes past either cloud, or when the options are invalid.
 std::vector<AlignmentHypothesis> CompatibleHypotheses(const CloudFeatures& source, const CloudFeatures& target,
                                                       const std::vector<Correspondence>& matches,
                                                       const CompatibleHypothesesOptions& options);
