@@ -57,6 +57,7 @@ int main(int argc, char** argv) {
   app.add_option("--refine-outer", options.refinement.outer_iterations)->capture_default_str();
   app.add_option("--retry-below-fitness", options.retry_below_fitness)->capture_default_str();
   app.add_option("--max-attempts", options.max_attempts)->capture_default_str();
+  app.add_option("--retry-min-gain", options.retry_min_gain)->capture_default_str();
   app.add_option("--hypothesis-distance-voxels", options.hypotheses.distance_tolerance_voxels)->capture_default_str();
   app.add_option("--hypothesis-normal-tolerance", options.hypotheses.normal_tolerance)->capture_default_str();
   app.add_option("--refine-solver-iterations", options.refinement.solver_iterations)->capture_default_str();
@@ -135,14 +136,15 @@ int main(int argc, char** argv) {
                   {"symmetric_pct", 100 * e.symmetric_fraction}, {"fgr_rotation_deg", e_fgr.rotation_deg},
                   {"fgr_translation_pct", 100 * e_fgr.translation_fraction}, {"success", ok},
                   {"fitness", result->fitness}, {"gt_fitness", gt_fitness},
-                  {"attempts", result->attempts}, {"answer_attempt", result->answer_attempt}, {"time_ms", result->time_ms.total},
+                  {"attempts", result->attempts}, {"answer_attempt", result->answer_attempt},
+                  {"fgr_refined_fitness", result->fgr_refined_fitness}, {"time_ms", result->time_ms.total},
                   {"noise_pct", 100 * pair->noise_sigma_m / pair->diameter_m},
                   {"keep", {pair->source_keep, pair->target_keep}}});
       if (verbose) {
-        std::printf("%-16s %s rot %7.3f deg  trans %6.3f%%  sym %6.3f%%  | fgr rot %7.3f trans %6.3f%% | fit %.2f (gt %.2f) answer %d/%d  noise %.2f%%  keep %.2f/%.2f  stab %.3f  %.0f ms\n",
+        std::printf("%-16s %s rot %7.3f deg  trans %6.3f%%  sym %6.3f%%  | fgr rot %7.3f trans %6.3f%% | fit %.2f (gt %.2f, fgr %.2f) answer %d/%d  noise %.2f%%  keep %.2f/%.2f  stab %.3f  %.0f ms\n",
                     row["name"].get<std::string>().c_str(), ok ? "ok  " : "FAIL", e.rotation_deg,
                     100 * e.translation_fraction, 100 * e.symmetric_fraction, e_fgr.rotation_deg,
-                    100 * e_fgr.translation_fraction, result->fitness, gt_fitness, result->answer_attempt, result->attempts, 100 * pair->noise_sigma_m / pair->diameter_m,
+                    100 * e_fgr.translation_fraction, result->fitness, gt_fitness, result->fgr_refined_fitness, result->answer_attempt, result->attempts, 100 * pair->noise_sigma_m / pair->diameter_m,
                     pair->source_keep, pair->target_keep, pair->stability, result->time_ms.total);
       }
       rows.push_back(row);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 #include <cmath>
 #include <string>
 #include <thread>
@@ -105,6 +106,9 @@ Status RegistrationOptions::Validate() const {
   if (max_attempts < 1 || max_attempts > 16) return InvalidArgument("registration: max_attempts must be in [1, 16]");
   if (!(retry_below_fitness >= 0.0 && retry_below_fitness <= 1.0)) {
     return InvalidArgument("registration: retry_below_fitness must be in [0, 1]");
+  }
+  if (!(retry_min_gain >= 0.0 && retry_min_gain < 1.0)) {
+    return InvalidArgument("registration: retry_min_gain must be in [0, 1)");
   }
   if (Status s = hypotheses.Validate(); !s.ok()) return s;
   if (refine) {
@@ -222,7 +226,10 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
     auto refined = RefineAlignment(sf, tf, result.fgr.target_T_source, options.refinement);
     const Status first_error = refined.ok() ? Status::Ok() : refined.status();
     bool have = refined.ok();
-    if (have) result.refinement = *refined;
+    if (have) {
+      result.refinement = *refined;
+      result.fgr_refined_fitness = refined->fitness;
+    }
     // FGR takes the largest consistent group of correspondences, which on near-symmetric
     // input can be a wrong one (a 180 degree flip); when its answer explains little of the
     // source, refine the distinct alternatives the compatible matches support and keep
@@ -230,18 +237,27 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
     if (!have || result.refinement.fitness < options.retry_below_fitness) {
       CompatibleHypothesesOptions hypotheses = options.hypotheses;
       hypotheses.max_hypotheses = options.max_attempts;  // one may coincide with FGR's answer
+      std::optional<RefineResult> best_alternative;
+      Eigen::Matrix4d best_alternative_start = Eigen::Matrix4d::Identity();
+      int best_alternative_attempt = 0;
       for (const AlignmentHypothesis& h : CompatibleHypotheses(sf, tf, mutual_matches, hypotheses)) {
         if (result.attempts >= options.max_attempts) break;
-        const Eigen::Matrix4d& current = have ? result.refinement.target_T_source : result.fgr.target_T_source;
-        if (RotationBetweenDeg(h.target_T_source, current) < hypotheses.distinct_rotation_deg) continue;
+        const Eigen::Matrix4d& fgr_answer = have ? result.refinement.target_T_source : result.fgr.target_T_source;
+        if (RotationBetweenDeg(h.target_T_source, fgr_answer) < hypotheses.distinct_rotation_deg) continue;
         ++result.attempts;
         auto retried = RefineAlignment(sf, tf, h.target_T_source, options.refinement);
-        if (retried.ok() && (!have || retried->fitness > result.refinement.fitness)) {
-          result.refinement = *retried;
-          result.coarse_target_T_source = h.target_T_source;
-          result.answer_attempt = result.attempts;
-          have = true;
+        if (retried.ok() && (!best_alternative || retried->fitness > best_alternative->fitness)) {
+          best_alternative = *retried;
+          best_alternative_start = h.target_T_source;
+          best_alternative_attempt = result.attempts;
         }
+      }
+      // The best alternative must beat FGR's answer by a margin (see retry_min_gain).
+      if (best_alternative && (!have || best_alternative->fitness > result.refinement.fitness + options.retry_min_gain)) {
+        result.refinement = *best_alternative;
+        result.coarse_target_T_source = best_alternative_start;
+        result.answer_attempt = best_alternative_attempt;
+        have = true;
       }
     }
     if (!have) return first_error;

@@ -48,6 +48,10 @@ struct RegistrationOptions {
   // the pairs (200 pairs: 0.6 / 4 answers 191 successes, 0.75 / 5 answers 193).
   double retry_below_fitness = 0.75;
   int max_attempts = 5;
+  // An alternative replaces the answer in hand only when its refined fitness is higher by
+  // more than this: on a box seen in part, sliding the view along a face can fit a little
+  // better than the truth (B1: such switches gained 0.01-0.08, the rescued flips 0.12-0.72).
+  double retry_min_gain = 0.1;
   CompatibleHypothesesOptions hypotheses;
 
   Status Validate() const;
@@ -75,6 +79,7 @@ struct RegistrationResult {
   Eigen::Matrix4d coarse_target_T_source = Eigen::Matrix4d::Identity();
   int attempts = 0;                // refined answers tried (see RegistrationOptions::max_attempts)
   int answer_attempt = 0;          // which of them was returned; 1 = FGR's
+  double fgr_refined_fitness = 0.0;  // fitness of FGR's answer after refinement (0 if that failed)
   std::size_t source_points = 0;   // after preprocessing
   std::size_t target_points = 0;
   double normal_radius_m = 0.0;
