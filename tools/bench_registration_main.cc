@@ -58,6 +58,8 @@ int main(int argc, char** argv) {
   app.add_option("--retry-below-fitness", options.retry_below_fitness)->capture_default_str();
   app.add_option("--max-attempts", options.max_attempts)->capture_default_str();
   app.add_option("--retry-min-gain", options.retry_min_gain)->capture_default_str();
+  app.add_option("--screen-points", options.screen_points)->capture_default_str();
+  app.add_option("--screen-outer", options.screen_outer_iterations)->capture_default_str();
   app.add_option("--hypothesis-distance-voxels", options.hypotheses.distance_tolerance_voxels)->capture_default_str();
   app.add_option("--hypothesis-normal-tolerance", options.hypotheses.normal_tolerance)->capture_default_str();
   app.add_option("--refine-solver-iterations", options.refinement.solver_iterations)->capture_default_str();

@@ -111,6 +111,9 @@ Status RegistrationOptions::Validate() const {
     return InvalidArgument("registration: retry_min_gain must be in [0, 1)");
   }
   if (Status s = hypotheses.Validate(); !s.ok()) return s;
+  if (screen_points < 16 || screen_outer_iterations < 1) {
+    return InvalidArgument("registration: screen_points must be >= 16 and screen_outer_iterations >= 1");
+  }
   if (refine) {
     if (Status s = refinement.Validate(); !s.ok()) return s;
   }
@@ -237,19 +240,51 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
     if (!have || result.refinement.fitness < options.retry_below_fitness) {
       CompatibleHypothesesOptions hypotheses = options.hypotheses;
       hypotheses.max_hypotheses = options.max_attempts;  // one may coincide with FGR's answer
+      // Each alternative is first refined cheaply (screen_points, screen_outer_iterations);
+      // only the best of them gets the full refinement, from where the screening left it.
+      RefineOptions screening = options.refinement;
+      screening.max_points = options.screen_points;
+      screening.outer_iterations = options.screen_outer_iterations;
+      std::vector<const AlignmentHypothesis*> alternatives;
+      const auto candidates = CompatibleHypotheses(sf, tf, mutual_matches, hypotheses);
+      for (const AlignmentHypothesis& h : candidates) {
+        if (result.attempts + static_cast<int>(alternatives.size()) >= options.max_attempts) break;
+        const Eigen::Matrix4d& fgr_answer = have ? result.refinement.target_T_source : result.fgr.target_T_source;
+        if (RotationBetweenDeg(h.target_T_source, fgr_answer) < hypotheses.distinct_rotation_deg) continue;
+        alternatives.push_back(&h);
+      }
+      // The screenings are independent (single-threaded Ceres each): two run side by side.
+      std::vector<std::optional<StatusOr<RefineResult>>> screened(alternatives.size());
+      const auto screen = [&](std::size_t first, std::size_t step) {
+        for (std::size_t k = first; k < alternatives.size(); k += step) {
+          screened[k] = RefineAlignment(sf, tf, alternatives[k]->target_T_source, screening);
+        }
+      };
+      if (threads >= 2 && alternatives.size() >= 2) {
+        std::thread second(screen, std::size_t{1}, std::size_t{2});
+        screen(0, 2);
+        second.join();
+      } else {
+        screen(0, 1);
+      }
       std::optional<RefineResult> best_alternative;
       Eigen::Matrix4d best_alternative_start = Eigen::Matrix4d::Identity();
       int best_alternative_attempt = 0;
-      for (const AlignmentHypothesis& h : CompatibleHypotheses(sf, tf, mutual_matches, hypotheses)) {
-        if (result.attempts >= options.max_attempts) break;
-        const Eigen::Matrix4d& fgr_answer = have ? result.refinement.target_T_source : result.fgr.target_T_source;
-        if (RotationBetweenDeg(h.target_T_source, fgr_answer) < hypotheses.distinct_rotation_deg) continue;
+      for (std::size_t k = 0; k < alternatives.size(); ++k) {
         ++result.attempts;
-        auto retried = RefineAlignment(sf, tf, h.target_T_source, options.refinement);
-        if (retried.ok() && (!best_alternative || retried->fitness > best_alternative->fitness)) {
-          best_alternative = *retried;
-          best_alternative_start = h.target_T_source;
+        const StatusOr<RefineResult>& r = *screened[k];
+        if (r.ok() && (!best_alternative || r->fitness > best_alternative->fitness)) {
+          best_alternative = *r;
+          best_alternative_start = alternatives[k]->target_T_source;
           best_alternative_attempt = result.attempts;
+        }
+      }
+      if (best_alternative) {
+        auto full = RefineAlignment(sf, tf, best_alternative->target_T_source, options.refinement);
+        if (full.ok()) {
+          best_alternative = *full;
+        } else {
+          best_alternative.reset();
         }
       }
       // The best alternative must beat FGR's answer by a margin (see retry_min_gain).

@@ -52,6 +52,12 @@ struct RegistrationOptions {
   // more than this: on a box seen in part, sliding the view along a face can fit a little
   // better than the truth (B1: such switches gained 0.01-0.08, the rescued flips 0.12-0.72).
   double retry_min_gain = 0.1;
+  // Alternatives are first refined on screen_points source points with
+  // screen_outer_iterations outer iterations; only the best gets the full refinement
+  // (B1: the retried pairs took 342 -> 258 ms at the median, the same successes; 512
+  // points and 6 iterations: 213 ms, one success fewer).
+  std::size_t screen_points = 1024;
+  int screen_outer_iterations = 8;
   CompatibleHypothesesOptions hypotheses;
 
   Status Validate() const;
