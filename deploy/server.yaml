@@ -42,7 +42,7 @@ policy:                       # what a request leaves to the server
   # Below this refined fitness, up to registration_max_attempts - 1 other answers (from
   # geometrically compatible feature matches) are refined too and the best fit wins
   # (docs/registration.md); 1 = FGR's answer only, the fastest.
-  registration_retry_below_fitness: 0.75
+  registration_retry_below_fitness: 0.7
   registration_max_attempts: 5
   # The gripper's own points (fingers, palm) are dropped before registration and guidance:
   # in the gripper frame, |y| >= opening / 2 - gripper_margin_m or z >= palm_underside_z_m - gripper_margin_m.

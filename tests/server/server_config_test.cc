@@ -20,7 +20,7 @@ TEST(ServerConfigTest, TheShippedConfigParsesWithTheSelfFilterOn) {
   EXPECT_DOUBLE_EQ(c->policy.registration.features.feature_radius_m, 0.03);
   EXPECT_EQ(c->policy.inc_start_step, 10);
   EXPECT_EQ(c->policy.registration.max_attempts, 5);
-  EXPECT_DOUBLE_EQ(c->policy.registration.retry_below_fitness, 0.75);
+  EXPECT_DOUBLE_EQ(c->policy.registration.retry_below_fitness, 0.7);
   EXPECT_TRUE(c->policy.Validate(100).ok());
 }
 

@@ -235,8 +235,8 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
     }
     // FGR takes the largest consistent group of correspondences, which on near-symmetric
     // input can be a wrong one (a 180 degree flip); when its answer explains little of the
-    // source, refine the distinct alternatives the compatible matches support and keep
-    // the highest fitness.
+    // source, try the distinct alternatives the compatible matches support, and take the
+    // best of them if it fits clearly better than FGR's.
     if (!have || result.refinement.fitness < options.retry_below_fitness) {
       CompatibleHypothesesOptions hypotheses = options.hypotheses;
       hypotheses.max_hypotheses = options.max_attempts;  // one may coincide with FGR's answer

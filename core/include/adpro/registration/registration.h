@@ -41,12 +41,14 @@ struct RegistrationOptions {
   RefineOptions refinement;
   // With refinement on: when the refined fitness of FGR's answer is below
   // retry_below_fitness (or its refinement fails), the alternative alignments that the
-  // geometrically compatible mutual matches support (CompatibleHypotheses) are refined
-  // too, and the highest fitness wins; at most max_attempts refined answers in all, FGR's
-  // included. Costs nothing when FGR's answer fits. On B1's scene crops the flipped answers'
-  // fitness is mostly 0.3-0.7, the right ones' 0.6-0.9; at 0.75 the retry runs on ~19% of
-  // the pairs (200 pairs: 0.6 / 4 answers 191 successes, 0.75 / 5 answers 193).
-  double retry_below_fitness = 0.75;
+  // geometrically compatible mutual matches support (CompatibleHypotheses) are screened
+  // with a cheap refinement, the best of them is refined fully and replaces FGR's answer
+  // when it fits better by more than retry_min_gain; at most max_attempts answers in all,
+  // FGR's included. Costs nothing when FGR's answer fits. On B1's scene crops the flipped answers'
+  // fitness is mostly 0.3-0.7, the right ones' 0.6-0.9 (B1, 200 asymmetric pairs: 194
+  // successes at 0.75, 193 at 0.7). At 0.7 the retry runs on 22-25% of the pairs instead of
+  // 29-39%; on the milk box that kept the median time under half of Open3D's.
+  double retry_below_fitness = 0.7;
   int max_attempts = 5;
   // An alternative replaces the answer in hand only when its refined fitness is higher by
   // more than this: on a box seen in part, sliding the view along a face can fit a little
@@ -55,7 +57,8 @@ struct RegistrationOptions {
   // Alternatives are first refined on screen_points source points with
   // screen_outer_iterations outer iterations; only the best gets the full refinement
   // (B1: the retried pairs took 342 -> 258 ms at the median, the same successes; 512
-  // points and 6 iterations: 213 ms, one success fewer).
+  // points and 6 iterations: 213 ms, one success fewer). Two screenings run side by side
+  // when features.threads allows (-> 195 ms).
   std::size_t screen_points = 1024;
   int screen_outer_iterations = 8;
   CompatibleHypothesesOptions hypotheses;
