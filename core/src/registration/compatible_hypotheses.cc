@@ -10,11 +10,14 @@
 
 #include "adpro/cloud/kdtree.h"
 #include "adpro/cloud/subsample.h"
+#include "adpro/geometry/rotation.h"
 #include "adpro/random.h"
 #include "alignment_score.h"
 
 namespace adpro {
 namespace {
+
+constexpr double kRadiansPerDegree = 3.14159265358979323846 / 180.0;
 
 // Rows of a symmetric boolean matrix as 64-bit words.
 class BitMatrix {
@@ -69,11 +72,6 @@ std::vector<std::uint32_t> Agreeing(const CloudFeatures& source, const CloudFeat
   return out;
 }
 
-double RotationAngleDeg(const Eigen::Matrix4d& a, const Eigen::Matrix4d& b) {
-  const Eigen::Matrix3d d = a.topLeftCorner<3, 3>().transpose() * b.topLeftCorner<3, 3>();
-  const double c = std::clamp((d.trace() - 1.0) / 2.0, -1.0, 1.0);
-  return std::acos(c) * 180.0 / 3.14159265358979323846;
-}
 
 }  // namespace
 
@@ -200,7 +198,8 @@ std::vector<AlignmentHypothesis> CompatibleHypotheses(const CloudFeatures& sourc
   for (const AlignmentHypothesis& h : candidates) {
     bool distinct = true;
     for (const AlignmentHypothesis& kept : out) {
-      if (RotationAngleDeg(h.target_T_source, kept.target_T_source) < options.distinct_rotation_deg) {
+      if (RotationAngleBetween(h.target_T_source.topLeftCorner<3, 3>(), kept.target_T_source.topLeftCorner<3, 3>()) <
+          options.distinct_rotation_deg * kRadiansPerDegree) {
         distinct = false;
         break;
       }

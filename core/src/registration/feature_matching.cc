@@ -11,10 +11,8 @@
 namespace adpro {
 namespace {
 
-// Columns of `features` at the valid points, and their original indices. Any storage
-// order: the targets go straight into the dimension-major layout the kernel reads.
-template <typename Matrix>
-void CompactValid(const CloudFeatures& f, Matrix* columns, std::vector<std::uint32_t>* index) {
+// Columns of `features` at the valid points, and their original indices.
+void CompactValid(const CloudFeatures& f, Eigen::MatrixXf* columns, std::vector<std::uint32_t>* index) {
   index->clear();
   for (std::size_t i = 0; i < f.size(); ++i) {
     if (f.valid[i]) index->push_back(static_cast<std::uint32_t>(i));
@@ -96,20 +94,24 @@ int ArgMin(const float* d, int nt) {
 std::vector<Correspondence> MutualFeatureMatches(const CloudFeatures& source,
                                                  const CloudFeatures& target, int threads) {
   Eigen::MatrixXf fs;  // column s = source feature s
-  // Dimension-major targets: row k = coordinate k of every target.
-  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> targets_by_dim;
   std::vector<std::uint32_t> source_index, target_index;
   CompactValid(source, &fs, &source_index);
-  CompactValid(target, &targets_by_dim, &target_index);
+  for (std::size_t i = 0; i < target.size(); ++i) {
+    if (target.valid[i]) target_index.push_back(static_cast<std::uint32_t>(i));
+  }
   const int ns = static_cast<int>(fs.cols());
-  const int nt = static_cast<int>(targets_by_dim.cols());
+  const int nt = static_cast<int>(target_index.size());
   if (ns == 0 || nt == 0) return {};
-  const int dims = static_cast<int>(targets_by_dim.rows());
+  const int dims = kFpfhDimension;
+  // Dimension-major targets, each row padded to whole tiles: row k holds coordinate k of
+  // every target.
   const int stride = (nt + kTargetsPerTile - 1) / kTargetsPerTile * kTargetsPerTile;
   std::vector<float> padded_targets(static_cast<std::size_t>(dims) * static_cast<std::size_t>(stride), 0.f);
-  for (int k = 0; k < dims; ++k) {
-    std::copy(targets_by_dim.row(k).data(), targets_by_dim.row(k).data() + nt,
-              padded_targets.begin() + static_cast<std::ptrdiff_t>(k) * stride);
+  for (int t = 0; t < nt; ++t) {
+    const float* feature = target.fpfh.col(target_index[static_cast<std::size_t>(t)]).data();
+    for (int k = 0; k < dims; ++k) {
+      padded_targets[static_cast<std::size_t>(k) * static_cast<std::size_t>(stride) + static_cast<std::size_t>(t)] = feature[k];
+    }
   }
 
   // Each thread scans a contiguous range of sources and keeps its own per-target minima.

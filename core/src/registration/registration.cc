@@ -2,14 +2,15 @@
 
 #include <algorithm>
 #include <chrono>
-#include <optional>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "adpro/cloud/subsample.h"
 #include "adpro/cloud/voxel_grid.h"
+#include "adpro/geometry/rotation.h"
 
 namespace adpro {
 namespace {
@@ -82,10 +83,6 @@ StatusOr<std::shared_ptr<const CloudFeatures>> ComputeAndCache(const PointCloud&
   return shared;
 }
 
-double RotationBetweenDeg(const Eigen::Matrix4d& a, const Eigen::Matrix4d& b) {
-  const Eigen::Matrix3d d = a.topLeftCorner<3, 3>().transpose() * b.topLeftCorner<3, 3>();
-  return std::acos(std::clamp((d.trace() - 1.0) / 2.0, -1.0, 1.0)) * 180.0 / 3.14159265358979323846;
-}
 
 Status Prefix(const Status& s, const char* field) {
   return Status(s.code(), std::string(field) + ": " + s.message());
@@ -250,7 +247,10 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
       for (const AlignmentHypothesis& h : candidates) {
         if (result.attempts + static_cast<int>(alternatives.size()) >= options.max_attempts) break;
         const Eigen::Matrix4d& fgr_answer = have ? result.refinement.target_T_source : result.fgr.target_T_source;
-        if (RotationBetweenDeg(h.target_T_source, fgr_answer) < hypotheses.distinct_rotation_deg) continue;
+        if (RotationAngleBetween(h.target_T_source.topLeftCorner<3, 3>(), fgr_answer.topLeftCorner<3, 3>()) <
+            hypotheses.distinct_rotation_deg * 3.14159265358979323846 / 180.0) {
+          continue;  // FGR's answer again
+        }
         alternatives.push_back(&h);
       }
       // The screenings are independent (single-threaded Ceres each): two run side by side.
