@@ -95,7 +95,8 @@ Status CompatibleHypothesesOptions::Validate() const {
 
 std::vector<AlignmentHypothesis> CompatibleHypotheses(const CloudFeatures& source, const CloudFeatures& target,
                                                       const std::vector<Correspondence>& all_matches,
-                                                      const CompatibleHypothesesOptions& options) {
+                                                      const CompatibleHypothesesOptions& options,
+                                                      const Eigen::Matrix4d* known_answer) {
   std::vector<AlignmentHypothesis> out;
   if (!options.Validate().ok() || all_matches.size() < 3) return out;
   for (const Correspondence& c : all_matches) {
@@ -165,8 +166,8 @@ std::vector<AlignmentHypothesis> CompatibleHypotheses(const CloudFeatures& sourc
     if (members.size() < 3) continue;
     Eigen::Matrix4d pose = FitRigid(source, target, matches, members);
     if (!pose.allFinite()) continue;
-    // Refit on every match that agrees (all matches, not only the subset), then on those
-    // within half the distance: chance agreements inside the wider radius would tilt it.
+    // Refit on every match that agrees (all matches, not only the subset), then twice on
+    // those within half the distance: chance agreements inside the wider radius would tilt it.
     for (const float radius2 : {inlier2, inlier2 / 4.f, inlier2 / 4.f}) {
       const std::vector<std::uint32_t> fit_on = Agreeing(source, target, all_matches, pose, radius2);
       if (fit_on.size() < 3) break;
@@ -174,10 +175,12 @@ std::vector<AlignmentHypothesis> CompatibleHypotheses(const CloudFeatures& sourc
       if (!refit.allFinite()) break;
       pose = refit;
     }
-    const std::size_t agreeing = Agreeing(source, target, all_matches, pose, inlier2).size();
-    candidates.push_back({pose, agreeing, 0.0});
+    const std::vector<std::uint32_t> agreeing = Agreeing(source, target, all_matches, pose, inlier2);
+    candidates.push_back({pose, agreeing.size(), 0.0});
     explained[i] = 1;
-    for (std::uint32_t k : Agreeing(source, target, matches, pose, inlier2)) explained[k] = 1;
+    // Indices into the subset: the same as into all matches unless it was subsampled.
+    const bool subsampled = matches.size() < all_matches.size();
+    for (std::uint32_t k : subsampled ? Agreeing(source, target, matches, pose, inlier2) : agreeing) explained[k] = 1;
   }
   // Rank by how much of the source each answer puts on the target, not by its support
   // among the matches: the wrong group FGR took is usually the best supported one, while
@@ -195,11 +198,15 @@ std::vector<AlignmentHypothesis> CompatibleHypotheses(const CloudFeatures& sourc
     return a.coarse_fitness != b.coarse_fitness ? a.coarse_fitness > b.coarse_fitness
                                                 : a.agreeing_matches > b.agreeing_matches;
   });
+  const double distinct_rad = options.distinct_rotation_deg * kRadiansPerDegree;
+  const auto near = [distinct_rad](const Eigen::Matrix4d& a, const Eigen::Matrix4d& b) {
+    return RotationAngleBetween(a.topLeftCorner<3, 3>(), b.topLeftCorner<3, 3>()) < distinct_rad;
+  };
   for (const AlignmentHypothesis& h : candidates) {
+    if (known_answer != nullptr && near(h.target_T_source, *known_answer)) continue;
     bool distinct = true;
     for (const AlignmentHypothesis& kept : out) {
-      if (RotationAngleBetween(h.target_T_source.topLeftCorner<3, 3>(), kept.target_T_source.topLeftCorner<3, 3>()) <
-          options.distinct_rotation_deg * kRadiansPerDegree) {
+      if (near(h.target_T_source, kept.target_T_source)) {
         distinct = false;
         break;
       }

@@ -15,10 +15,13 @@ inline int ResolveThreadCount(int requested) {
   return hw == 0 ? 1 : static_cast<int>(hw);
 }
 
-// Calls body(begin, end) on `threads` threads (the calling thread takes the first chunk).
+// Calls body(begin, end) on `threads` threads (the calling thread takes the first chunk),
+// each given at least min_per_thread items (per-point passes: 64; a few expensive items,
+// such as refinements: 1).
 template <typename Body>
-void ParallelFor(std::size_t n, int threads, const Body& body) {
-  const std::size_t t = std::max<std::size_t>(1, std::min<std::size_t>(static_cast<std::size_t>(threads), n / 64 + 1));
+void ParallelFor(std::size_t n, int threads, const Body& body, std::size_t min_per_thread = 64) {
+  const std::size_t t = std::max<std::size_t>(
+      1, std::min<std::size_t>(static_cast<std::size_t>(threads), (n + min_per_thread - 1) / std::max<std::size_t>(1, min_per_thread)));
   if (t == 1) {
     body(std::size_t{0}, n);
     return;

@@ -10,7 +10,7 @@
 
 #include "adpro/cloud/subsample.h"
 #include "adpro/cloud/voxel_grid.h"
-#include "adpro/geometry/rotation.h"
+#include "parallel_for.h"
 
 namespace adpro {
 namespace {
@@ -185,8 +185,7 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
       CachedFeatures(*target_prepared, feature_options, cache, &target_key);
   result.source_features_cached = *source_features != nullptr;
   result.target_features_cached = *target_features != nullptr;
-  const int threads = feature_options.threads > 0 ? feature_options.threads
-                                                  : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = internal::ResolveThreadCount(feature_options.threads);
   if (!result.source_features_cached && !result.target_features_cached && threads >= 2) {
     FeatureOptions half = feature_options;
     half.threads = threads / 2;
@@ -236,37 +235,23 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
     // best of them if it fits clearly better than FGR's.
     if (!have || result.refinement.fitness < options.retry_below_fitness) {
       CompatibleHypothesesOptions hypotheses = options.hypotheses;
-      hypotheses.max_hypotheses = options.max_attempts;  // one may coincide with FGR's answer
+      hypotheses.max_hypotheses = options.max_attempts - 1;  // FGR's answer is the first attempt
       // Each alternative is first refined cheaply (screen_points, screen_outer_iterations);
       // only the best of them gets the full refinement, from where the screening left it.
       RefineOptions screening = options.refinement;
       screening.max_points = options.screen_points;
       screening.outer_iterations = options.screen_outer_iterations;
-      std::vector<const AlignmentHypothesis*> alternatives;
-      const auto candidates = CompatibleHypotheses(sf, tf, mutual_matches, hypotheses);
-      for (const AlignmentHypothesis& h : candidates) {
-        if (result.attempts + static_cast<int>(alternatives.size()) >= options.max_attempts) break;
-        const Eigen::Matrix4d& fgr_answer = have ? result.refinement.target_T_source : result.fgr.target_T_source;
-        if (RotationAngleBetween(h.target_T_source.topLeftCorner<3, 3>(), fgr_answer.topLeftCorner<3, 3>()) <
-            hypotheses.distinct_rotation_deg * 3.14159265358979323846 / 180.0) {
-          continue;  // FGR's answer again
-        }
-        alternatives.push_back(&h);
-      }
-      // The screenings are independent (single-threaded Ceres each): two run side by side.
+      const Eigen::Matrix4d& fgr_answer = have ? result.refinement.target_T_source : result.fgr.target_T_source;
+      const std::vector<AlignmentHypothesis> alternatives =
+          options.max_attempts > 1 ? CompatibleHypotheses(sf, tf, mutual_matches, hypotheses, &fgr_answer)
+                                   : std::vector<AlignmentHypothesis>{};
+      // The screenings are independent (single-threaded Ceres each), so they share the threads.
       std::vector<std::optional<StatusOr<RefineResult>>> screened(alternatives.size());
-      const auto screen = [&](std::size_t first, std::size_t step) {
-        for (std::size_t k = first; k < alternatives.size(); k += step) {
-          screened[k] = RefineAlignment(sf, tf, alternatives[k]->target_T_source, screening);
+      internal::ParallelFor(alternatives.size(), threads, [&](std::size_t begin, std::size_t end) {
+        for (std::size_t k = begin; k < end; ++k) {
+          screened[k] = RefineAlignment(sf, tf, alternatives[k].target_T_source, screening);
         }
-      };
-      if (threads >= 2 && alternatives.size() >= 2) {
-        std::thread second(screen, std::size_t{1}, std::size_t{2});
-        screen(0, 2);
-        second.join();
-      } else {
-        screen(0, 1);
-      }
+      }, /*min_per_thread=*/1);
       std::optional<RefineResult> best_alternative;
       Eigen::Matrix4d best_alternative_start = Eigen::Matrix4d::Identity();
       int best_alternative_attempt = 0;
@@ -275,7 +260,7 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
         const StatusOr<RefineResult>& r = *screened[k];
         if (r.ok() && (!best_alternative || r->fitness > best_alternative->fitness)) {
           best_alternative = *r;
-          best_alternative_start = alternatives[k]->target_T_source;
+          best_alternative_start = alternatives[k].target_T_source;
           best_alternative_attempt = result.attempts;
         }
       }

@@ -52,6 +52,9 @@ TEST(CompatibleHypothesesTest, FindsTheTruthWhenThreePercentOfTheMatchesAreRight
   EXPECT_LT(test::TranslationError(hypotheses[0].target_T_source, s.gt), 0.004);
   EXPECT_GE(hypotheses[0].agreeing_matches, 25u);
   EXPECT_LT(hypotheses[0].agreeing_matches, 60u);  // chance agreements stay few
+  // With the truth already in hand, only other answers come back.
+  const auto others = CompatibleHypotheses(s.source, s.target, matches, CompatibleHypothesesOptions{}, &s.gt);
+  for (const auto& h : others) EXPECT_GE(test::RotationErrorDeg(h.target_T_source, s.gt), 10.0);
 }
 
 TEST(CompatibleHypothesesTest, ReturnsDistinctAnswersBestFirstAndAtMostTheLimit) {

@@ -57,10 +57,13 @@ struct AlignmentHypothesis {
   double coarse_fitness = 0.0;       // share of score_points source points within inlier_voxels of the target
 };
 
-// Best first by coarse fitness, then agreeing matches. Empty when fewer than 3 matches
-// are usable, when a match indexes past either cloud, or when the options are invalid.
+// Best first by coarse fitness, then agreeing matches; hypotheses within
+// distinct_rotation_deg of `known_answer` (when given: the answer the caller already has)
+// are left out. Empty when fewer than 3 matches are usable, when a match indexes past
+// either cloud, or when the options are invalid.
 std::vector<AlignmentHypothesis> CompatibleHypotheses(const CloudFeatures& source, const CloudFeatures& target,
                                                       const std::vector<Correspondence>& matches,
-                                                      const CompatibleHypothesesOptions& options);
+                                                      const CompatibleHypothesesOptions& options,
+                                                      const Eigen::Matrix4d* known_answer = nullptr);
 
 }  // namespace adpro

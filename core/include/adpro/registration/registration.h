@@ -61,7 +61,7 @@ struct RegistrationOptions {
   // when features.threads allows (-> 195 ms).
   std::size_t screen_points = 1024;
   int screen_outer_iterations = 8;
-  CompatibleHypothesesOptions hypotheses;
+  CompatibleHypothesesOptions hypotheses;  // its max_hypotheses is set to max_attempts - 1 here
 
   Status Validate() const;
 };
