@@ -36,30 +36,61 @@ target_include_directories(adpro_safetensors PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(adpro_safetensors PUBLIC adpro::core PRIVATE nlohmann_json::nlohmann_json)
 adpro_set_warnings(adpro_safetensors)
 
-# The noise predictor: compiled for the host's SIMD (FASTDDS.md: AVX-512 GEMM is ~4x
-# SSE2 here) and kept free of PCL headers, which crash under AVX. EIGEN_MAX_ALIGN_BYTES=16
-# keeps Eigen's heap allocation identical to the SSE2 code it links with (the allocation
-# helpers are inline functions that the linker merges across libraries).
-set(ADPRO_PREDICTOR_ARCH "native" CACHE STRING "-march for the predictor library")
+# The noise predictor: compiled for the build's baseline target (x86-64: SSE2; aarch64:
+# NEON), so that a binary runs on any CPU of its architecture, and kept free of PCL headers
+# (FASTDDS.md). Only the dense kernels exist once per instruction set: dense_kernels.inc,
+# compiled by dense_baseline.cc, dense_avx2.cc (-march=x86-64-v3) and dense_avx512.cc
+# (-march=x86-64-v4), which include no header with inline code (the linker would merge an
+# AVX-512 copy of an inline function with the baseline one); dense.cc picks the best this
+# CPU runs (adpro/predictor/isa.h, docs/predictor.md "Portability"). Eigen is compiled only
+# for the baseline. EIGEN_MAX_ALIGN_BYTES=16 keeps Eigen's heap allocation identical to the
+# rest of the project's whatever flags a build adds (the allocation helpers are inline
+# functions that the linker merges across libraries).
 add_library(adpro_predictor
   src/predictor/predictor_config.cc
   src/predictor/point_groups.cc
   src/predictor/noise_predictor.cc
   src/predictor/dense.cc
+  src/predictor/dense_baseline.cc
   src/predictor/gemm_reference.cc)
 add_library(adpro::predictor ALIAS adpro_predictor)
 target_include_directories(adpro_predictor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_compile_options(adpro_predictor PRIVATE -march=${ADPRO_PREDICTOR_ARCH})
 target_compile_definitions(adpro_predictor PRIVATE EIGEN_MAX_ALIGN_BYTES=16)
 # The grouping must choose the same points as PyTorch: no fused multiply-add there.
 set_source_files_properties(src/predictor/point_groups.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
-# The dense kernel: fully vectorized, with every multiply-add fused (dense.h says why).
-set_source_files_properties(src/predictor/dense.cc PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=fast;-mprefer-vector-width=512")
-target_link_libraries(adpro_predictor PUBLIC adpro::core adpro::safetensors PRIVATE nlohmann_json::nlohmann_json)
+# The dense kernels: fully vectorized, every multiply-add fused where the ISA has FMA
+# (dense.h says why); -fno-trapping-math (which changes no value) lets GCC vectorize the
+# clamps and selects in exp.
+set(ADPRO_DENSE_KERNEL_OPTIONS -O3 -ffp-contract=fast -fno-trapping-math)
+set_source_files_properties(src/predictor/dense_baseline.cc PROPERTIES COMPILE_OPTIONS "${ADPRO_DENSE_KERNEL_OPTIONS}")
+target_link_libraries(adpro_predictor PUBLIC adpro::core adpro::safetensors PRIVATE nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 adpro_set_warnings(adpro_predictor)
-# GCC 12 reports false positives inside its own AVX-512 intrinsic headers when Eigen
-# vectorizes small fixed-size expressions (GCC bugs 105593, 106190).
-target_compile_options(adpro_predictor PRIVATE -Wno-maybe-uninitialized -Wno-uninitialized -Wno-array-bounds)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  target_sources(adpro_predictor PRIVATE src/predictor/dense_avx2.cc src/predictor/dense_avx512.cc)
+  set_source_files_properties(src/predictor/dense_avx2.cc PROPERTIES
+    COMPILE_OPTIONS "${ADPRO_DENSE_KERNEL_OPTIONS};-march=x86-64-v3")
+  set_source_files_properties(src/predictor/dense_avx512.cc PROPERTIES
+    COMPILE_OPTIONS "${ADPRO_DENSE_KERNEL_OPTIONS};-march=x86-64-v4;-mprefer-vector-width=512")
+  # Benchmark B2's Eigen GEMM reference for AVX2 and AVX-512: shared modules with hidden
+  # visibility, loaded with dlopen only on a CPU that runs them (gemm_reference.h). Built
+  # with the predictor so the benchmark finds them; nothing else loads them.
+  foreach(isa_level avx2:x86-64-v3 avx512:x86-64-v4)
+    string(REPLACE ":" ";" isa_level "${isa_level}")
+    list(GET isa_level 0 isa)
+    list(GET isa_level 1 level)
+    add_library(adpro_gemm_reference_${isa} MODULE src/predictor/gemm_reference_module.cc)
+    set_target_properties(adpro_gemm_reference_${isa} PROPERTIES
+      PREFIX "lib" CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+    target_compile_options(adpro_gemm_reference_${isa} PRIVATE -march=${level})
+    target_compile_definitions(adpro_gemm_reference_${isa} PRIVATE EIGEN_MAX_ALIGN_BYTES=16)
+    target_link_libraries(adpro_gemm_reference_${isa} PRIVATE Eigen3::Eigen)
+    adpro_set_warnings(adpro_gemm_reference_${isa})
+    target_compile_options(adpro_gemm_reference_${isa} PRIVATE -Wno-maybe-uninitialized -Wno-uninitialized -Wno-array-bounds)
+    add_dependencies(adpro_predictor adpro_gemm_reference_${isa})
+  endforeach()
+  target_compile_definitions(adpro_predictor PRIVATE
+    ADPRO_GEMM_REFERENCE_DIR="$<TARGET_FILE_DIR:adpro_gemm_reference_avx512>")
+endif()
 
 add_subdirectory(src/registration)
 

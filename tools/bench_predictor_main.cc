@@ -1,7 +1,9 @@
 // adpro-bench-predictor: benchmark B2 (../shared/BENCHMARKS.md). For batch sizes 1..64:
 // time per denoising step, encode time per request, GFLOP/s, requests per second through
 // the step, and the ratio to a plain Eigen GEMM of the largest layer's shape measured in the
-// same run with the same compiler flags. Inputs are real place-twin episodes.
+// same run (for the best instruction set this CPU runs, as the predictor's dense kernels
+// choose theirs). `--isa` runs the predictor on another of its kernel variants
+// (adpro/predictor/isa.h). Inputs are real place-twin episodes.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -15,6 +17,7 @@
 #include "adpro/cloud/subsample.h"
 #include "adpro/diffusion/noise_schedule.h"
 #include "adpro/predictor/gemm_reference.h"
+#include "adpro/predictor/isa.h"
 #include "adpro/predictor/noise_predictor.h"
 #include "adpro/task/place_twin.h"
 
@@ -38,6 +41,7 @@ int main(int argc, char** argv) {
   int repetitions = 30;
   int encode_repetitions = 5;
   std::string json_path;
+  std::string isa_name = "auto";
   app.add_option("--model", model_dir, "model version folder (config.json + model.safetensors)")->capture_default_str();
   app.add_option("--batches", batches, "batch sizes")->capture_default_str();
   app.add_option("--repetitions", repetitions, "timed repetitions per measurement (median)")
@@ -45,7 +49,19 @@ int main(int argc, char** argv) {
   app.add_option("--encode-repetitions", encode_repetitions, "timed encodes per batch size (median)")
       ->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--json", json_path, "also write the results as JSON to this file");
+  app.add_option("--isa", isa_name, "predictor kernel variant: auto (the best this CPU runs), baseline, avx2, avx512")
+      ->capture_default_str()->check(CLI::IsMember({"auto", "baseline", "avx2", "avx512"}));
   CLI11_PARSE(app, argc, argv);
+  if (isa_name != "auto") {
+    bool set = false;
+    for (const auto isa : {adpro::PredictorIsa::kBaseline, adpro::PredictorIsa::kAvx2, adpro::PredictorIsa::kAvx512}) {
+      if (isa_name == adpro::PredictorIsaName(isa)) set = adpro::OverridePredictorIsa(isa);
+    }
+    if (!set) {
+      std::fprintf(stderr, "adpro-bench-predictor: this CPU (or build) has no %s variant\n", isa_name.c_str());
+      return 1;
+    }
+  }
 
   auto loaded = adpro::NoisePredictor::Load(model_dir);
   if (!loaded.ok()) {
@@ -78,6 +94,10 @@ int main(int argc, char** argv) {
               "reference GEMM (B x %d) * (%d x %d)\n",
               model_dir.c_str(), static_cast<long long>(model.ParameterCount()), step_flops / 1e6, encode_flops / 1e6,
               inner, inner, cols);
+  const char* predictor_isa = adpro::PredictorIsaName(adpro::ActivePredictorIsa());
+  const char* reference_isa = adpro::PredictorIsaName(adpro::ReferenceGemmIsa());
+  std::printf("predictor kernels: %s (best on this CPU: %s); reference GEMM: Eigen, %s\n", predictor_isa,
+              adpro::PredictorIsaName(adpro::BestPredictorIsa()), reference_isa);
   std::printf("%6s %12s %14s %12s %12s %12s %10s %12s\n", "batch", "step_ms", "step_req/s", "step_GF/s",
               "gemm_GF/s", "ratio", "x_batch1", "encode_ms/rq");
   nlohmann::json rows = nlohmann::json::array();
@@ -130,7 +150,9 @@ int main(int argc, char** argv) {
     std::ofstream(json_path) << nlohmann::json{{"model", model_dir}, {"parameters", model.ParameterCount()},
                                                {"step_mflop_per_request", step_flops / 1e6},
                                                {"encode_mflop_per_request", encode_flops / 1e6},
-                                               {"gemm_shape", {"batch", inner, cols}}, {"rows", rows}}
+                                               {"gemm_shape", {"batch", inner, cols}},
+                                               {"predictor_isa", predictor_isa}, {"reference_isa", reference_isa},
+                                               {"rows", rows}}
                                      .dump(2)
                              << "\n";
   }

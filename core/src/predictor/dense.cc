@@ -1,73 +1,134 @@
+// Run-time choice of the dense kernels' instruction set (adpro/predictor/isa.h). This file
+// is compiled for the baseline target like the rest of the predictor; the variants live in
+// dense_baseline.cc, dense_avx2.cc and dense_avx512.cc.
 #include "dense.h"
 
-#include <algorithm>
+#include <atomic>
+#include <initializer_list>
 
-namespace adpro::predictor_internal {
+#include "adpro/predictor/isa.h"
+#include "dense_variants.h"
+
+namespace adpro {
 namespace {
 
-constexpr int kBlockRows = 4;
-constexpr int kBlockCols = 64;  // 4 AVX-512 registers of 16 floats per row
+namespace pi = predictor_internal;
 
-// Rows [r0, r0 + R) x columns [j0, j0 + C): accumulators stay in registers across k.
-template <int R, int C>
-inline void Block(const float* __restrict x, int in, const float* __restrict wt, const float* __restrict bias,
-                  int out, float* __restrict y, int r0, int j0) {
-  float acc[R][C];
-  for (int r = 0; r < R; ++r) {
-    for (int j = 0; j < C; ++j) acc[r][j] = bias[j0 + j];
+#define ADPRO_DENSE_KERNELS(isa, ns) \
+  DenseKernels {                                                                                             \
+    isa, pi::ns::kFusesMultiplyAdd, pi::ns::DenseForward, pi::ns::QueryKeys, pi::ns::WeightValues, pi::ns::Gelu, \
+        pi::ns::Silu, pi::ns::Softmax                                                                        \
   }
-  for (int k = 0; k < in; ++k) {
-    const float* w = wt + static_cast<long>(k) * out + j0;
-    for (int r = 0; r < R; ++r) {
-      const float xv = x[static_cast<long>(r0 + r) * in + k];
-      for (int j = 0; j < C; ++j) acc[r][j] += xv * w[j];  // contracted to FMA (-ffp-contract=fast)
-    }
-  }
-  for (int r = 0; r < R; ++r) {
-    for (int j = 0; j < C; ++j) y[static_cast<long>(r0 + r) * out + j0 + j] = acc[r][j];
+
+// Function-local statics: the tables are initialized at run time (kFusesMultiplyAdd lives in
+// another file), and a predictor may be used from another file's static initializer.
+const DenseKernels& Baseline() {
+  static const DenseKernels kernels = ADPRO_DENSE_KERNELS(PredictorIsa::kBaseline, baseline);
+  return kernels;
+}
+#if defined(__x86_64__)
+const DenseKernels& Avx2() {
+  static const DenseKernels kernels = ADPRO_DENSE_KERNELS(PredictorIsa::kAvx2, avx2);
+  return kernels;
+}
+const DenseKernels& Avx512() {
+  static const DenseKernels kernels = ADPRO_DENSE_KERNELS(PredictorIsa::kAvx512, avx512);
+  return kernels;
+}
+#endif
+
+bool CpuRuns(PredictorIsa isa) {
+  switch (isa) {
+    case PredictorIsa::kBaseline:
+      return true;
+#if defined(__x86_64__)
+    // The variants are compiled with -march=x86-64-v3 / -v4, so the compiler may use any of
+    // those levels' instructions: check the levels, not single flags. libgcc also checks
+    // that the OS saves the AVX / AVX-512 registers (XGETBV).
+    case PredictorIsa::kAvx2:
+      __builtin_cpu_init();
+      return __builtin_cpu_supports("x86-64-v3");
+    case PredictorIsa::kAvx512:
+      __builtin_cpu_init();
+      return __builtin_cpu_supports("x86-64-v4");
+#endif
+    default:
+      return false;
   }
 }
 
-// Columns that do not fill a block (the small heads): one column at a time, same order.
-inline void Column(const float* x, int rows, int in, const float* wt, const float* bias, int out, float* y, int j) {
-  for (int r = 0; r < rows; ++r) {
-    float acc = bias[j];
-    for (int k = 0; k < in; ++k) acc += x[static_cast<long>(r) * in + k] * wt[static_cast<long>(k) * out + j];
-    y[static_cast<long>(r) * out + j] = acc;
-  }
+std::atomic<const DenseKernels*>& Active() {
+  static std::atomic<const DenseKernels*> active{DenseKernelsFor(BestPredictorIsa())};
+  return active;
 }
+
+const DenseKernels& Kernels() { return *Active().load(std::memory_order_acquire); }
 
 }  // namespace
 
+const char* PredictorIsaName(PredictorIsa isa) {
+  switch (isa) {
+    case PredictorIsa::kBaseline:
+      return "baseline";
+    case PredictorIsa::kAvx2:
+      return "avx2";
+    case PredictorIsa::kAvx512:
+      return "avx512";
+  }
+  return "unknown";
+}
+
+const DenseKernels* DenseKernelsFor(PredictorIsa isa) {
+  if (!CpuRuns(isa)) return nullptr;
+  switch (isa) {
+    case PredictorIsa::kBaseline:
+      return &Baseline();
+#if defined(__x86_64__)
+    case PredictorIsa::kAvx2:
+      return &Avx2();
+    case PredictorIsa::kAvx512:
+      return &Avx512();
+#endif
+    default:
+      return nullptr;
+  }
+}
+
+bool PredictorIsaSupported(PredictorIsa isa) { return DenseKernelsFor(isa) != nullptr; }
+
+PredictorIsa BestPredictorIsa() {
+  for (const PredictorIsa isa : {PredictorIsa::kAvx512, PredictorIsa::kAvx2}) {
+    if (PredictorIsaSupported(isa)) return isa;
+  }
+  return PredictorIsa::kBaseline;
+}
+
+PredictorIsa ActivePredictorIsa() { return Kernels().isa; }
+
+bool OverridePredictorIsa(PredictorIsa isa) {
+  const DenseKernels* kernels = DenseKernelsFor(isa);
+  if (kernels == nullptr) return false;
+  Active().store(kernels, std::memory_order_release);
+  return true;
+}
+
+namespace predictor_internal {
+
 void DenseForward(const float* x, int rows, int in, const float* wt, const float* bias, int out, float* y) {
-  const int full_cols = out - out % kBlockCols;
-  for (int j0 = 0; j0 < full_cols; j0 += kBlockCols) {
-    int r0 = 0;
-    for (; r0 + kBlockRows <= rows; r0 += kBlockRows) Block<kBlockRows, kBlockCols>(x, in, wt, bias, out, y, r0, j0);
-    for (; r0 < rows; ++r0) Block<1, kBlockCols>(x, in, wt, bias, out, y, r0, j0);
-  }
-  for (int j = full_cols; j < out; ++j) Column(x, rows, in, wt, bias, out, y, j);
+  Kernels().dense_forward(x, rows, in, wt, bias, out, y);
 }
 
-void QueryKeys(const float* __restrict q, int dims, const float* __restrict kt, int tokens, int kt_stride, float scale,
-               float* __restrict logits) {
-  for (int t = 0; t < tokens; ++t) logits[t] = 0.0f;
-  for (int d = 0; d < dims; ++d) {
-    const float qd = q[d];
-    const float* row = kt + static_cast<long>(d) * kt_stride;
-    for (int t = 0; t < tokens; ++t) logits[t] += qd * row[t];
-  }
-  for (int t = 0; t < tokens; ++t) logits[t] *= scale;
+void QueryKeys(const float* q, int dims, const float* kt, int tokens, int kt_stride, float scale, float* logits) {
+  Kernels().query_keys(q, dims, kt, tokens, kt_stride, scale, logits);
 }
 
-void WeightValues(const float* __restrict w, int tokens, const float* __restrict v, int v_stride, int dims,
-                  float* __restrict out) {
-  for (int d = 0; d < dims; ++d) out[d] = 0.0f;
-  for (int t = 0; t < tokens; ++t) {
-    const float wt = w[t];
-    const float* row = v + static_cast<long>(t) * v_stride;
-    for (int d = 0; d < dims; ++d) out[d] += wt * row[d];
-  }
+void WeightValues(const float* w, int tokens, const float* v, int v_stride, int dims, float* out) {
+  Kernels().weight_values(w, tokens, v, v_stride, dims, out);
 }
 
-}  // namespace adpro::predictor_internal
+void Gelu(float* v, long n) { Kernels().gelu(v, n); }
+void Silu(float* v, long n) { Kernels().silu(v, n); }
+void Softmax(float* v, int n) { Kernels().softmax(v, n); }
+
+}  // namespace predictor_internal
+}  // namespace adpro

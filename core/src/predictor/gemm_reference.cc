@@ -1,37 +1,51 @@
 #include "adpro/predictor/gemm_reference.h"
 
-#include <algorithm>
-#include <chrono>
-#include <vector>
+#include <dlfcn.h>
 
-#include "layers.h"
+#include <initializer_list>
+#include <string>
+
+#include "adpro/predictor/isa.h"
+#include "gemm_reference_body.inc"
 
 namespace adpro {
+namespace {
+
+using GemmFunction = double (*)(int, int, int, int);
+
+struct Reference {
+  PredictorIsa isa = PredictorIsa::kBaseline;
+  GemmFunction run = EigenGemmSeconds;
+};
+
+// The best level this CPU runs whose module loads; else the baseline Eigen compiled in here.
+Reference Choose() {
+#ifdef ADPRO_GEMM_REFERENCE_DIR
+  for (const PredictorIsa isa : {PredictorIsa::kAvx512, PredictorIsa::kAvx2}) {
+    if (!PredictorIsaSupported(isa)) continue;
+    const std::string path =
+        std::string(ADPRO_GEMM_REFERENCE_DIR) + "/libadpro_gemm_reference_" + PredictorIsaName(isa) + ".so";
+    void* module = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);  // kept loaded
+    if (module == nullptr) continue;
+    if (void* entry = dlsym(module, "adpro_gemm_reference_seconds")) {
+      return {isa, reinterpret_cast<GemmFunction>(entry)};
+    }
+  }
+#endif
+  return {};
+}
+
+const Reference& Chosen() {
+  static const Reference reference = Choose();
+  return reference;
+}
+
+}  // namespace
 
 double ReferenceGemmSeconds(int rows, int inner, int cols, int repetitions) {
-  using predictor_internal::RowMatrix;
-  const RowMatrix x = RowMatrix::Random(rows, inner);
-  const RowMatrix w = RowMatrix::Random(cols, inner);
-  RowMatrix y(rows, cols);
-  // Each timed sample runs enough products to last ~1 ms, so the clock's resolution and
-  // the loop overhead do not count.
-  const auto run = [&](int count) {
-    for (int i = 0; i < count; ++i) y.noalias() = x * w.transpose();
-  };
-  run(10);
-  const double flops = 2.0 * rows * inner * cols;
-  const int per_sample = std::max(1, static_cast<int>(1e6 / std::max(flops / 50.0, 1.0)));  // ~1 ms at 50 GFLOP/s
-  std::vector<double> samples;
-  for (int r = 0; r < repetitions; ++r) {
-    const auto start = std::chrono::steady_clock::now();
-    run(per_sample);
-    samples.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / per_sample);
-  }
-  std::nth_element(samples.begin(), samples.begin() + static_cast<std::ptrdiff_t>(samples.size() / 2), samples.end());
-  // Keep the result observable so the products are not optimized away.
-  volatile float sink = y(0, 0);
-  (void)sink;
-  return samples[samples.size() / 2];
+  return Chosen().run(rows, inner, cols, repetitions);
 }
+
+PredictorIsa ReferenceGemmIsa() { return Chosen().isa; }
 
 }  // namespace adpro

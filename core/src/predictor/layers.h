@@ -4,7 +4,6 @@
 #include <cmath>
 
 #include <Eigen/Core>
-#include <unsupported/Eigen/SpecialFunctions>
 
 #include "dense.h"
 
@@ -56,27 +55,14 @@ inline void LayerNorm(const LayerNormWeights& w, const RowMatrix& x, RowMatrix* 
 }
 
 
-// Vectorized forms (Eigen's packet erf and exp): a scalar std::erf per element cost more
-// than the step's matrix products at batch 32. Eigen's float erf is accurate to a few ulp.
-template <typename M>
-void GeluInPlace(Eigen::MatrixBase<M>& m) {
-  auto a = m.derived().array();
-  a = 0.5f * a * (1.0f + (a * 0.70710678118654752f).erf());
-}
-template <typename M>
-void SiluInPlace(Eigen::MatrixBase<M>& m) {
-  auto a = m.derived().array();
-  a = a / (1.0f + (-a).exp());
-}
-template <typename M>
-void ReluInPlace(Eigen::MatrixBase<M>& m) { m.derived() = m.derived().cwiseMax(0.0f); }
+// Element-wise activations and the softmax run in the dispatched kernels (dense.h): a
+// scalar std::erf per element cost more than the step's matrix products at batch 32, and
+// Eigen's packets at the baseline target are 4 floats wide.
+inline void GeluInPlace(RowMatrix& m) { Gelu(m.data(), static_cast<long>(m.size())); }
+inline void SiluInPlace(RowMatrix& m) { Silu(m.data(), static_cast<long>(m.size())); }
+inline void ReluInPlace(RowMatrix& m) { m = m.cwiseMax(0.0f); }
 
-// Softmax of a vector, in place (max-subtracted).
-template <typename V>
-void SoftmaxInPlace(Eigen::MatrixBase<V>& v) {
-  const float max = v.maxCoeff();
-  v.derived() = (v.derived().array() - max).exp().matrix();
-  v.derived() /= v.sum();
-}
+// Softmax of v[0, n), in place (max-subtracted).
+inline void SoftmaxInPlace(float* v, Eigen::Index n) { Softmax(v, static_cast<int>(n)); }
 
 }  // namespace adpro::predictor_internal

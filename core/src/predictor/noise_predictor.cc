@@ -102,10 +102,7 @@ void SelfAttention(const RowMatrix& qkv, Eigen::Index begin, Eigen::Index count,
     const auto qh = qkv.block(begin, h * dh, count, dh);
     const auto kh = qkv.block(begin, c + h * dh, count, dh);
     logits.noalias() = (qh * kh.transpose()) * scale;
-    for (Eigen::Index r = 0; r < count; ++r) {
-      auto row = logits.row(r);
-      SoftmaxInPlace(row);
-    }
+    for (Eigen::Index r = 0; r < count; ++r) SoftmaxInPlace(logits.data() + r * count, count);
     out->block(begin, h * dh, count, dh).noalias() = logits * qkv.block(begin, 2 * c + h * dh, count, dh);
   }
 }
@@ -435,7 +432,7 @@ Status NoisePredictor::Step(const std::vector<StepInput>& batch, std::vector<Ste
             for (Eigen::Index d = 0; d < dh; ++d) dot += qh[d] * kj[d];
             logits[tc + j] = dot * scale;
           }
-          pi::SoftmaxInPlace(logits);
+          pi::SoftmaxInPlace(logits.data(), logits.size());
           float* out = attended.data() + row * c + hd * dh;
           pi::WeightValues(logits.data(), static_cast<int>(tc), vc.data() + hd * dh, static_cast<int>(c),
                            static_cast<int>(dh), out);

@@ -1,12 +1,18 @@
 // Parity of the C++ predictor with PyTorch on committed golden data (train/export_golden.py),
-// and refusal of every kind of malformed model.
+// on every dense-kernel variant this CPU runs; the run-time choice of that variant; batch
+// independence of each variant; and refusal of every kind of malformed model.
 #include "adpro/predictor/noise_predictor.h"
 
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <random>
 #include <sstream>
+
+#include "adpro/predictor/isa.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -100,6 +106,23 @@ class PredictorParityTest : public ::testing::Test {
   std::vector<std::int64_t> timesteps_;
 };
 
+std::vector<PredictorIsa> SupportedIsas() {
+  std::vector<PredictorIsa> isas;
+  for (const auto isa : {PredictorIsa::kBaseline, PredictorIsa::kAvx2, PredictorIsa::kAvx512}) {
+    if (PredictorIsaSupported(isa)) isas.push_back(isa);
+  }
+  return isas;
+}
+
+// Runs the predictor on one kernel variant for its lifetime, then restores the default.
+class ScopedIsa {
+ public:
+  explicit ScopedIsa(PredictorIsa isa) { EXPECT_TRUE(OverridePredictorIsa(isa)) << PredictorIsaName(isa); }
+  ~ScopedIsa() { OverridePredictorIsa(BestPredictorIsa()); }
+  ScopedIsa(const ScopedIsa&) = delete;
+  ScopedIsa& operator=(const ScopedIsa&) = delete;
+};
+
 TEST_F(PredictorParityTest, BatchOfEightMatchesPyTorch) {
   ASSERT_EQ(batch_, 8);
   CheckBatch(0, 8);
@@ -107,6 +130,225 @@ TEST_F(PredictorParityTest, BatchOfEightMatchesPyTorch) {
 
 TEST_F(PredictorParityTest, BatchOfOneMatchesPyTorch) {
   for (int r = 0; r < batch_; ++r) CheckBatch(r, 1);
+}
+
+// The golden tolerances hold on every variant, not only the one this CPU picks.
+TEST_F(PredictorParityTest, EveryKernelVariantMatchesPyTorch) {
+  for (const PredictorIsa isa : SupportedIsas()) {
+    SCOPED_TRACE(PredictorIsaName(isa));
+    ScopedIsa scoped(isa);
+    ASSERT_EQ(ActivePredictorIsa(), isa);
+    CheckBatch(0, 8);
+    CheckBatch(3, 1);
+  }
+}
+
+// Per variant: a request's tokens, eps and width are bit-identical alone, in a batch of 8
+// and in a batch of 5 (not a multiple of the kernels' 4-row blocks) at another position.
+TEST_F(PredictorParityTest, EveryKernelVariantIsBatchIndependent) {
+  ASSERT_EQ(batch_, 8);
+  const PredictorConfig& cfg = model_->config();
+  const std::size_t action_values = static_cast<std::size_t>(cfg.horizon * cfg.action_dim);
+  struct Result {
+    std::vector<float> tokens, eps, width;
+  };
+  // Results of requests [first, first + count), encoded and stepped as one batch.
+  const auto run = [&](int first, int count) {
+    std::vector<Observation> batch;
+    for (int r = first; r < first + count; ++r) {
+      batch.push_back({&scenes_[static_cast<std::size_t>(r)], &grippers_[static_cast<std::size_t>(r)],
+                       &instructions_[static_cast<std::size_t>(r)]});
+    }
+    auto encoded = model_->Encode(batch);
+    EXPECT_TRUE(encoded.ok());
+    std::vector<StepInput> steps;
+    for (int i = 0; i < count; ++i) {
+      const auto r = static_cast<std::size_t>(first + i);
+      steps.push_back({&(*encoded)[static_cast<std::size_t>(i)], actions_.data() + r * action_values,
+                       static_cast<int>(timesteps_[r])});
+    }
+    std::vector<StepOutput> outputs;
+    EXPECT_TRUE(model_->Step(steps, &outputs).ok());
+    std::vector<Result> results;
+    for (int i = 0; i < count; ++i) {
+      results.push_back({(*encoded)[static_cast<std::size_t>(i)].Tokens(), outputs[static_cast<std::size_t>(i)].eps,
+                         outputs[static_cast<std::size_t>(i)].width});
+    }
+    return results;
+  };
+  std::map<PredictorIsa, std::vector<Result>> all_eight;
+  for (const PredictorIsa isa : SupportedIsas()) {
+    SCOPED_TRACE(PredictorIsaName(isa));
+    ScopedIsa scoped(isa);
+    const std::vector<Result> eight = run(0, 8);
+    const std::vector<Result> five = run(2, 5);
+    for (int r = 0; r < 8; ++r) {
+      const std::vector<Result> one = run(r, 1);
+      EXPECT_EQ(one[0].tokens, eight[static_cast<std::size_t>(r)].tokens) << "request " << r;
+      EXPECT_EQ(one[0].eps, eight[static_cast<std::size_t>(r)].eps) << "request " << r;
+      EXPECT_EQ(one[0].width, eight[static_cast<std::size_t>(r)].width) << "request " << r;
+      if (r >= 2 && r < 7) {
+        EXPECT_EQ(five[static_cast<std::size_t>(r - 2)].tokens, eight[static_cast<std::size_t>(r)].tokens);
+        EXPECT_EQ(five[static_cast<std::size_t>(r - 2)].eps, eight[static_cast<std::size_t>(r)].eps);
+        EXPECT_EQ(five[static_cast<std::size_t>(r - 2)].width, eight[static_cast<std::size_t>(r)].width);
+      }
+    }
+    all_eight[isa] = eight;
+  }
+  // AVX2 and AVX-512 both fuse every multiply-add in the same order: the same bits.
+  if (all_eight.count(PredictorIsa::kAvx2) != 0 && all_eight.count(PredictorIsa::kAvx512) != 0) {
+    for (std::size_t r = 0; r < 8; ++r) {
+      EXPECT_EQ(all_eight[PredictorIsa::kAvx2][r].tokens, all_eight[PredictorIsa::kAvx512][r].tokens);
+      EXPECT_EQ(all_eight[PredictorIsa::kAvx2][r].eps, all_eight[PredictorIsa::kAvx512][r].eps);
+      EXPECT_EQ(all_eight[PredictorIsa::kAvx2][r].width, all_eight[PredictorIsa::kAvx512][r].width);
+    }
+  }
+}
+
+// ---- the dense kernels' variants ----------------------------------------------------------
+
+// The variant the predictor uses is the best this CPU runs: a build or dispatch that fell
+// back to the baseline on an AVX-512 machine fails here.
+TEST(PredictorIsaTest, UsesTheBestVariantTheCpuRuns) {
+  PredictorIsa expected = PredictorIsa::kBaseline;
+#if defined(__x86_64__)
+  __builtin_cpu_init();
+  const bool v3 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("bmi2") &&
+                  __builtin_cpu_supports("x86-64-v3");
+  const bool v4 = v3 && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+                  __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl") &&
+                  __builtin_cpu_supports("avx512cd");
+  expected = v4 ? PredictorIsa::kAvx512 : v3 ? PredictorIsa::kAvx2 : PredictorIsa::kBaseline;
+  EXPECT_EQ(PredictorIsaSupported(PredictorIsa::kAvx2), v3);
+  EXPECT_EQ(PredictorIsaSupported(PredictorIsa::kAvx512), v4);
+#else
+  EXPECT_FALSE(PredictorIsaSupported(PredictorIsa::kAvx2));
+  EXPECT_FALSE(PredictorIsaSupported(PredictorIsa::kAvx512));
+#endif
+  EXPECT_TRUE(PredictorIsaSupported(PredictorIsa::kBaseline));
+  EXPECT_EQ(BestPredictorIsa(), expected) << PredictorIsaName(BestPredictorIsa()) << " vs " << PredictorIsaName(expected);
+  EXPECT_EQ(ActivePredictorIsa(), expected) << PredictorIsaName(ActivePredictorIsa());
+  for (const PredictorIsa isa : SupportedIsas()) {
+    ASSERT_NE(DenseKernelsFor(isa), nullptr);
+    EXPECT_EQ(DenseKernelsFor(isa)->isa, isa);
+  }
+#if defined(__x86_64__)
+  // SSE2 has no fused multiply-add; the x86-64-v3 and v4 variants fuse every one.
+  EXPECT_FALSE(DenseKernelsFor(PredictorIsa::kBaseline)->fuses_multiply_add);
+  for (const PredictorIsa isa : {PredictorIsa::kAvx2, PredictorIsa::kAvx512}) {
+    if (PredictorIsaSupported(isa)) {
+      EXPECT_TRUE(DenseKernelsFor(isa)->fuses_multiply_add) << PredictorIsaName(isa);
+    }
+  }
+#endif
+}
+
+TEST(PredictorIsaTest, OverrideRefusesAVariantTheCpuLacksAndRestores) {
+  for (const auto isa : {PredictorIsa::kBaseline, PredictorIsa::kAvx2, PredictorIsa::kAvx512}) {
+    if (PredictorIsaSupported(isa)) continue;
+    EXPECT_FALSE(OverridePredictorIsa(isa)) << PredictorIsaName(isa);
+    EXPECT_EQ(ActivePredictorIsa(), BestPredictorIsa());
+  }
+  {
+    ScopedIsa scoped(PredictorIsa::kBaseline);
+    EXPECT_EQ(ActivePredictorIsa(), PredictorIsa::kBaseline);
+  }
+  EXPECT_EQ(ActivePredictorIsa(), BestPredictorIsa());
+}
+
+// acc + a * b with the product rounded on its own (the compiler may not fuse it here).
+float MultiplyThenAdd(float acc, float a, float b) {
+  volatile float product = a * b;
+  return acc + product;
+}
+float MultiplyAdd(bool fused, float acc, float a, float b) {
+  return fused ? std::fma(a, b, acc) : MultiplyThenAdd(acc, a, b);
+}
+
+bool SameBits(const std::vector<float>& a, const std::vector<float>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
+}
+
+// Every variant computes each element as the documented chain (bias, then one multiply-add
+// per k in increasing k: fused or not as the variant says), so its result is the same
+// whatever the rows around it; shapes cover full blocks, row tails and column tails of
+// every variant's block shape.
+TEST(DenseKernelsTest, EveryVariantSumsEachElementInOrderWhateverTheBatch) {
+  std::mt19937 rng(7);
+  std::normal_distribution<float> normal(0.0f, 1.0f);
+  const auto random = [&](std::size_t n) {
+    std::vector<float> v(n);
+    for (float& x : v) x = normal(rng);
+    return v;
+  };
+  const int max_rows = 13;
+  for (const auto& [in, out] : std::vector<std::pair<int, int>>{{3, 32}, {37, 153}, {128, 512}, {64, 9}}) {
+    const std::vector<float> x = random(static_cast<std::size_t>(max_rows * in));
+    const std::vector<float> wt = random(static_cast<std::size_t>(in * out));
+    const std::vector<float> bias = random(static_cast<std::size_t>(out));
+    for (const PredictorIsa isa : SupportedIsas()) {
+      SCOPED_TRACE(std::string(PredictorIsaName(isa)) + " in " + std::to_string(in) + " out " + std::to_string(out));
+      const DenseKernels& k = *DenseKernelsFor(isa);
+      std::vector<float> expected(static_cast<std::size_t>(max_rows * out));
+      for (int r = 0; r < max_rows; ++r) {
+        for (int j = 0; j < out; ++j) {
+          float acc = bias[static_cast<std::size_t>(j)];
+          for (int i = 0; i < in; ++i) {
+            acc = MultiplyAdd(k.fuses_multiply_add, acc, x[static_cast<std::size_t>(r * in + i)],
+                              wt[static_cast<std::size_t>(i * out + j)]);
+          }
+          expected[static_cast<std::size_t>(r * out + j)] = acc;
+        }
+      }
+      for (const int rows : {1, 2, 3, 4, 5, 7, 8, 9, 13}) {
+        std::vector<float> y(static_cast<std::size_t>(rows * out));
+        k.dense_forward(x.data(), rows, in, wt.data(), bias.data(), out, y.data());
+        EXPECT_TRUE(SameBits(y, std::vector<float>(expected.begin(), expected.begin() + rows * out)))
+            << rows << " rows";
+      }
+      // Row r alone, read from its place in the batch.
+      for (int r = 0; r < max_rows; ++r) {
+        std::vector<float> y(static_cast<std::size_t>(out));
+        k.dense_forward(x.data() + r * in, 1, in, wt.data(), bias.data(), out, y.data());
+        EXPECT_TRUE(SameBits(y, std::vector<float>(expected.begin() + r * out, expected.begin() + (r + 1) * out)))
+            << "row " << r;
+      }
+    }
+  }
+
+  // The attention sums: in increasing d (QueryKeys, then scaled) and increasing t.
+  const int dims = 32, tokens = 42, stride = 48;
+  const std::vector<float> q = random(dims);
+  const std::vector<float> kt = random(static_cast<std::size_t>(dims * stride));
+  const std::vector<float> w = random(tokens);
+  const std::vector<float> v = random(static_cast<std::size_t>(tokens * stride));
+  const float scale = 0.17677669f;
+  for (const PredictorIsa isa : SupportedIsas()) {
+    SCOPED_TRACE(PredictorIsaName(isa));
+    const DenseKernels& k = *DenseKernelsFor(isa);
+    std::vector<float> logits(tokens), expected_logits(tokens);
+    k.query_keys(q.data(), dims, kt.data(), tokens, stride, scale, logits.data());
+    for (int t = 0; t < tokens; ++t) {
+      float acc = 0.0f;
+      for (int d = 0; d < dims; ++d) {
+        acc = MultiplyAdd(k.fuses_multiply_add, acc, q[static_cast<std::size_t>(d)],
+                          kt[static_cast<std::size_t>(d * stride + t)]);
+      }
+      expected_logits[static_cast<std::size_t>(t)] = acc * scale;
+    }
+    EXPECT_TRUE(SameBits(logits, expected_logits));
+    std::vector<float> sum(dims), expected_sum(dims);
+    k.weight_values(w.data(), tokens, v.data(), stride, dims, sum.data());
+    for (int d = 0; d < dims; ++d) {
+      float acc = 0.0f;
+      for (int t = 0; t < tokens; ++t) {
+        acc = MultiplyAdd(k.fuses_multiply_add, acc, w[static_cast<std::size_t>(t)],
+                          v[static_cast<std::size_t>(t * stride + d)]);
+      }
+      expected_sum[static_cast<std::size_t>(d)] = acc;
+    }
+    EXPECT_TRUE(SameBits(sum, expected_sum));
+  }
 }
 
 TEST_F(PredictorParityTest, RefusesBadObservations) {
@@ -130,6 +372,56 @@ TEST_F(PredictorParityTest, RefusesBadObservations) {
   std::vector<StepOutput> out;
   EXPECT_FALSE(model_->Step({{&(*encoded)[0], actions_.data(), 100}}, &out).ok());
   EXPECT_FALSE(model_->Step({{&(*encoded)[0], actions_.data(), -1}}, &out).ok());
+}
+
+// GELU, SiLU and softmax: close to the exact functions on every variant, each element the
+// same whatever the array around it, and the same bits on AVX2 and AVX-512.
+TEST(DenseKernelsTest, ActivationsAndSoftmaxOnEveryVariant) {
+  std::vector<float> input;
+  for (int i = 0; i <= 400; ++i) input.push_back(-10.0f + 0.05f * static_cast<float>(i) + 1e-3f * static_cast<float>(i % 7));
+  input.push_back(-90.0f);
+  input.push_back(30.0f);
+  const int n = static_cast<int>(input.size());
+  std::map<PredictorIsa, std::vector<float>> gelus, silus, softmaxes;
+  for (const PredictorIsa isa : SupportedIsas()) {
+    SCOPED_TRACE(PredictorIsaName(isa));
+    const DenseKernels& k = *DenseKernelsFor(isa);
+    std::vector<float> gelu = input, silu = input;
+    k.gelu(gelu.data(), n);
+    k.silu(silu.data(), n);
+    for (int i = 0; i < n; ++i) {
+      const double x = input[static_cast<std::size_t>(i)];
+      const double exact_gelu = 0.5 * x * (1.0 + std::erf(x / std::sqrt(2.0)));
+      const double exact_silu = x / (1.0 + std::exp(-x));
+      EXPECT_NEAR(gelu[static_cast<std::size_t>(i)], exact_gelu, 2e-6 * std::max(1.0, std::abs(exact_gelu))) << x;
+      EXPECT_NEAR(silu[static_cast<std::size_t>(i)], exact_silu, 2e-6 * std::max(1.0, std::abs(exact_silu))) << x;
+      float one = input[static_cast<std::size_t>(i)];
+      k.gelu(&one, 1);
+      EXPECT_EQ(std::memcmp(&one, &gelu[static_cast<std::size_t>(i)], sizeof(float)), 0) << x;
+      one = input[static_cast<std::size_t>(i)];
+      k.silu(&one, 1);
+      EXPECT_EQ(std::memcmp(&one, &silu[static_cast<std::size_t>(i)], sizeof(float)), 0) << x;
+    }
+    for (const int size : {1, 7, 16, 42, 57}) {
+      std::vector<float> v(input.begin() + 300, input.begin() + 300 + size);
+      k.softmax(v.data(), size);
+      const double max = *std::max_element(input.begin() + 300, input.begin() + 300 + size);
+      double total = 0;
+      for (int i = 0; i < size; ++i) total += std::exp(input[static_cast<std::size_t>(300 + i)] - max);
+      for (int i = 0; i < size; ++i) {
+        EXPECT_NEAR(v[static_cast<std::size_t>(i)], std::exp(input[static_cast<std::size_t>(300 + i)] - max) / total,
+                    1e-6) << size;
+      }
+      if (size == 42) softmaxes[isa] = v;
+    }
+    gelus[isa] = gelu;
+    silus[isa] = silu;
+  }
+  if (gelus.count(PredictorIsa::kAvx2) != 0 && gelus.count(PredictorIsa::kAvx512) != 0) {
+    EXPECT_TRUE(SameBits(gelus[PredictorIsa::kAvx2], gelus[PredictorIsa::kAvx512]));
+    EXPECT_TRUE(SameBits(silus[PredictorIsa::kAvx2], silus[PredictorIsa::kAvx512]));
+    EXPECT_TRUE(SameBits(softmaxes[PredictorIsa::kAvx2], softmaxes[PredictorIsa::kAvx512]));
+  }
 }
 
 // ---- malformed models ---------------------------------------------------------------------
