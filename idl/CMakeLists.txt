@@ -27,8 +27,12 @@ target_link_libraries(adpro_idl PUBLIC fastcdr fastrtps)
 set_target_properties(adpro_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Topic names, QoS and participant creation shared by server/ and client/.
-add_library(adpro_wire src/service_entities.cc)
+add_library(adpro_wire
+  src/service_entities.cc
+  src/malformed_input.cc
+  src/rtps_message_check.cc
+  src/guard_transport.cc)
 add_library(adpro::wire ALIAS adpro_wire)
 target_include_directories(adpro_wire PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(adpro_wire PUBLIC adpro::idl)
+target_link_libraries(adpro_wire PUBLIC adpro::idl spdlog::spdlog)
 adpro_set_warnings(adpro_wire)

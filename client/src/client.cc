@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <condition_variable>
+#include <deque>
 #include <future>
 #include <map>
 #include <mutex>
@@ -21,6 +22,7 @@
 #include <fastdds/rtps/common/WriteParams.h>
 
 #include "adpro/msg/adproPubSubTypes.h"
+#include "adpro/wire/checked_type.h"
 #include "adpro/wire/service_entities.h"
 
 namespace adpro::client {
@@ -58,6 +60,13 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
     std::function<void(CallResult)> done;
     Clock::time_point sent, deadline;
   };
+  // A call made before a server matched: sent by the timer thread once one does, or failed
+  // with kNoServer at its deadline. The caller never waits for the match.
+  struct Unsent {
+    msg::DenoiseRequest request;
+    std::function<void(CallResult)> done;
+    Clock::time_point called, deadline;
+  };
 
   ~Impl() override { Close(); }
 
@@ -69,24 +78,34 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
       gethostname(host, sizeof(host) - 1);
       client_id_ = std::string(host) + "-" + std::to_string(getpid()) + "-" + std::to_string(counter++);
     }
-    participant_ = wire::CreateParticipant(
-        {options.domain_id, options.profiles_file, options.participant_profile, "adpro-client " + client_id_}, error);
+    if (std::string bad = wire::ServiceNameError(options.service); !bad.empty()) {
+      *error = "service: " + bad;
+      return false;
+    }
+    participant_ = wire::CreateParticipant({options.domain_id, options.profiles_file, options.participant_profile,
+                                            "adpro-client " + client_id_, malformed_,
+                                            wire::RtpsCheckLimits{options.max_sample_bytes}},
+                                           error);
     if (participant_ == nullptr) return false;
-    dds::TypeSupport request_type(new msg::DenoiseRequestPubSubType());
-    dds::TypeSupport reply_type(new msg::DenoiseReplyPubSubType());
-    dds::TypeSupport status_type(new msg::ServerStatusPubSubType());
-    dds::TypeSupport control_request_type(new msg::ModelControlRequestPubSubType());
-    dds::TypeSupport control_reply_type(new msg::ModelControlReplyPubSubType());
-    control_request_type.register_type(participant_);
-    control_reply_type.register_type(participant_);
-    request_type.register_type(participant_);
-    reply_type.register_type(participant_);
-    status_type.register_type(participant_);
+    // Replies and status come from the network: a malformed one is dropped and counted,
+    // never the end of the robot's controller.
+    const std::uint32_t max_bytes = options.max_sample_bytes;
+    if (!wire::RegisterCheckedType<msg::DenoiseRequestPubSubType>(participant_, malformed_, max_bytes) ||
+        !wire::RegisterCheckedType<msg::DenoiseReplyPubSubType>(participant_, malformed_, max_bytes) ||
+        !wire::RegisterCheckedType<msg::ServerStatusPubSubType>(participant_, malformed_, max_bytes) ||
+        !wire::RegisterCheckedType<msg::ModelControlRequestPubSubType>(participant_, malformed_, max_bytes) ||
+        !wire::RegisterCheckedType<msg::ModelControlReplyPubSubType>(participant_, malformed_, max_bytes)) {
+      *error = "dds: cannot register the adpro types";
+      return false;
+    }
     names_ = wire::TopicsFor(options.service);
     const wire::ServiceTopics& names = names_;
-    auto* request_topic = participant_->create_topic(names.denoise_request, request_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
-    auto* reply_topic = participant_->create_topic(names.denoise_reply, reply_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
-    auto* status_topic = participant_->create_topic(names.status, status_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+    auto* request_topic = participant_->create_topic(names.denoise_request, msg::DenoiseRequestPubSubType().getName(),
+                                                     dds::TOPIC_QOS_DEFAULT);
+    auto* reply_topic = participant_->create_topic(names.denoise_reply, msg::DenoiseReplyPubSubType().getName(),
+                                                   dds::TOPIC_QOS_DEFAULT);
+    auto* status_topic =
+        participant_->create_topic(names.status, msg::ServerStatusPubSubType().getName(), dds::TOPIC_QOS_DEFAULT);
     auto* publisher = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
     auto* subscriber = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
     if (!request_topic || !reply_topic || !status_topic || !publisher || !subscriber) {
@@ -99,10 +118,10 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
     request_writer_ = publisher->create_datawriter(request_topic, wire::RequestReplyWriterQos(publisher), this,
                                                    dds::StatusMask::publication_matched());
     status_reader_ = subscriber->create_datareader(status_topic, wire::StatusReaderQos(subscriber));
-    auto* control_request_topic =
-        participant_->create_topic(names.model_request, control_request_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
-    auto* control_reply_topic =
-        participant_->create_topic(names.model_reply, control_reply_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+    auto* control_request_topic = participant_->create_topic(
+        names.model_request, msg::ModelControlRequestPubSubType().getName(), dds::TOPIC_QOS_DEFAULT);
+    auto* control_reply_topic = participant_->create_topic(
+        names.model_reply, msg::ModelControlReplyPubSubType().getName(), dds::TOPIC_QOS_DEFAULT);
     if (!control_request_topic || !control_reply_topic) {
       *error = "dds: cannot create the model-control topics";
       return false;
@@ -132,15 +151,23 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
     wire::DeleteParticipant(participant_);
     participant_ = nullptr;
     std::map<unsigned long long, Pending> left;
+    std::deque<Unsent> unsent;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       left.swap(pending_);
+      unsent.swap(unsent_);
     }
     for (auto& [id, p] : left) {
       CallResult r;
       r.code = CallCode::kClosed;
       r.message = "the client closed before the reply";
       p.done(std::move(r));
+    }
+    for (auto& u : unsent) {
+      CallResult r;
+      r.code = CallCode::kClosed;
+      r.message = "the client closed before a server matched";
+      u.done(std::move(r));
     }
   }
 
@@ -216,50 +243,59 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
     return writer_matches_ > 0 && reader_matches_ > 0;
   }
 
+  // Never waits for a server: before one matched, the call is parked in unsent_.
   void Send(msg::DenoiseRequest request, std::chrono::milliseconds timeout, std::function<void(CallResult)> done) {
-    const auto start = Clock::now();
-    const auto deadline = start + timeout;
-    auto fail = [&](CallCode code, std::string message) {
+    const auto now = Clock::now();
+    const auto deadline = now + timeout;
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (closed_) {
+      lock.unlock();
       CallResult r;
-      r.code = code;
-      r.message = std::move(message);
+      r.code = CallCode::kClosed;
+      r.message = "the client is closed";
       done(std::move(r));
-    };
-    if (!WaitForServer(deadline)) {
-      return fail(closed_ ? CallCode::kClosed : CallCode::kNoServer,
-                  "no adpro server matched within " + std::to_string(timeout.count()) + " ms");
+      return;
     }
     const unsigned long long id = ++next_request_id_;
     request.client_id(client_id_);
     request.request_id(id);
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (closed_) return fail(CallCode::kClosed, "the client is closed");
-      pending_[id] = Pending{std::move(done), Clock::now(), deadline};
+    // Behind calls still waiting for the match, so that calls leave in the order made.
+    if (!MatchedLocked() || !unsent_.empty()) {
+      unsent_.push_back(Unsent{std::move(request), std::move(done), now, deadline});
       cv_.notify_all();
+      return;
     }
+    pending_[id] = Pending{std::move(done), now, deadline};
+    lock.unlock();
+    Write(request);
+  }
+
+  // Writes a request whose call is in pending_; a failed write ends the call.
+  void Write(msg::DenoiseRequest& request) {
     eprosima::fastrtps::rtps::WriteParams params;  // fresh per write: write() fills it
     params.related_sample_identity().writer_guid(reader_guid_);
-    if (!request_writer_->write(&request, params)) {
-      Pending p;
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        auto it = pending_.find(id);
-        if (it == pending_.end()) return;  // the reply raced ahead (cannot really happen)
-        p = std::move(it->second);
-        pending_.erase(it);
-      }
-      CallResult r;
-      r.code = CallCode::kTransport;
-      r.message = "the DDS write of the request failed";
-      p.done(std::move(r));
+    if (request_writer_->write(&request, params)) return;
+    Pending p;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      auto it = pending_.find(request.request_id());
+      if (it == pending_.end()) return;  // already timed out or closed
+      p = std::move(it->second);
+      pending_.erase(it);
     }
+    CallResult r;
+    r.code = CallCode::kTransport;
+    r.message = "the DDS write of the request failed";
+    p.done(std::move(r));
   }
+
+  bool MatchedLocked() const { return writer_matches_ > 0 && reader_matches_ > 0; }
 
   void TimerLoop() {
     std::unique_lock<std::mutex> lock(mutex_);
     while (!closed_) {
       cv_.wait_for(lock, std::chrono::milliseconds(5));
+      if (closed_) break;
       const auto now = Clock::now();
       std::vector<Pending> expired;
       for (auto it = pending_.begin(); it != pending_.end();) {
@@ -270,8 +306,38 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
           ++it;
         }
       }
-      if (expired.empty()) continue;
+      std::vector<Unsent> no_server;
+      std::vector<msg::DenoiseRequest> to_send;
+      while (!unsent_.empty() && (MatchedLocked() || now >= unsent_.front().deadline)) {
+        Unsent u = std::move(unsent_.front());
+        unsent_.pop_front();
+        if (now >= u.deadline) {
+          no_server.push_back(std::move(u));
+          continue;
+        }
+        pending_[u.request.request_id()] = Pending{std::move(u.done), now, u.deadline};
+        to_send.push_back(std::move(u.request));
+      }
+      // Not yet matched: those past their deadline fail now, wherever they are in the line.
+      for (auto it = unsent_.begin(); it != unsent_.end();) {
+        if (now >= it->deadline) {
+          no_server.push_back(std::move(*it));
+          it = unsent_.erase(it);
+        } else {
+          ++it;
+        }
+      }
+      if (expired.empty() && no_server.empty() && to_send.empty()) continue;
       lock.unlock();
+      for (auto& request : to_send) Write(request);
+      for (auto& u : no_server) {
+        CallResult r;
+        r.code = CallCode::kNoServer;
+        r.message = "no adpro server matched within " +
+                    std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(u.deadline - u.called).count()) +
+                    " ms";
+        u.done(std::move(r));
+      }
       for (auto& p : expired) {
         CallResult r;
         r.code = CallCode::kTimeout;
@@ -348,10 +414,11 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
 
   std::size_t PendingCalls() const {
     std::lock_guard<std::mutex> lock(mutex_);
-    return pending_.size();
+    return pending_.size() + unsent_.size();
   }
 
   std::string client_id_;
+  std::shared_ptr<wire::MalformedInput> malformed_ = std::make_shared<wire::MalformedInput>();
   wire::ServiceTopics names_;
   dds::DomainParticipant* participant_ = nullptr;
   dds::DataWriter* request_writer_ = nullptr;
@@ -365,6 +432,7 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
   mutable std::mutex mutex_;  // guards below
   std::condition_variable cv_;
   std::map<unsigned long long, Pending> pending_;
+  std::deque<Unsent> unsent_;
   int writer_matches_ = 0, reader_matches_ = 0;
   int control_writer_matches_ = 0, control_reader_matches_ = 0;
   std::map<unsigned long long, std::shared_ptr<std::promise<msg::ModelControlReply>>> control_pending_;
@@ -406,6 +474,9 @@ bool Client::ReadStatus(msg::ServerStatus* status, std::chrono::milliseconds tim
 }
 
 std::size_t Client::pending_calls() const { return impl_->PendingCalls(); }
+
+std::uint64_t Client::malformed_samples() const { return impl_->malformed_->samples(); }
+std::uint64_t Client::malformed_datagrams() const { return impl_->malformed_->datagrams(); }
 
 ControlResult Client::ModelControl(msg::ModelCommand command, const std::string& model_name, std::uint64_t version,
                                    std::chrono::milliseconds timeout) {

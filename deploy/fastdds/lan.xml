@@ -45,6 +45,26 @@
       <!-- A lost fragment is repaired after the next heartbeat (default 3 s). -->
       <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
     </data_writer>
+    <data_writer profile_name="adpro_reply_writer">
+      <!-- KEEP_LAST 1024: one reply writer serves every client, and a reader that is gone but
+           not yet unmatched never acknowledges; under KEEP_ALL it would block the replies to
+           live clients (service_entities.h, ReplyWriterQos). -->
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1024</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>1024</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>1024</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind><max_blocking_time><sec>1</sec></max_blocking_time></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <!-- A lost fragment is repaired after the next heartbeat (default 3 s). -->
+      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
+    </data_writer>
     <data_reader profile_name="adpro_request_reply_reader">
       <!-- KEEP_ALL within bounds: KEEP_LAST would replace unacknowledged samples in a burst. -->
       <topic>

@@ -4,6 +4,10 @@
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+
+#include "adpro/wire/guard_transport.h"
 
 namespace adpro::wire {
 
@@ -13,6 +17,28 @@ using eprosima::fastrtps::types::ReturnCode_t;
 ServiceTopics TopicsFor(const std::string& service) {
   return {"rq/" + service + "/denoiseRequest", "rr/" + service + "/denoiseReply", service + "/status",
           "rq/" + service + "/modelControlRequest", "rr/" + service + "/modelControlReply"};
+}
+
+std::string ServiceNameError(const std::string& service) {
+  if (service.empty()) return "must not be empty";
+  if (service.size() > 128) return std::to_string(service.size()) + " characters exceed the limit of 128";
+  std::size_t token_start = 0;
+  for (std::size_t i = 0; i <= service.size(); ++i) {
+    const char c = i < service.size() ? service[i] : '/';
+    if (c == '/') {
+      if (i == token_start) return "'" + service + "': empty name between '/' (or a leading or trailing '/')";
+      token_start = i + 1;
+      continue;
+    }
+    const bool letter = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_';
+    const bool digit = c >= '0' && c <= '9';
+    if (!letter && !digit) {
+      return "'" + service + "': character '" + std::string(1, c) + "' at " + std::to_string(i) +
+             " is not a letter, digit, '_' or '/'";
+    }
+    if (digit && i == token_start) return "'" + service + "': a name starts with a digit at " + std::to_string(i);
+  }
+  return "";
 }
 
 namespace {
@@ -44,6 +70,34 @@ void StatusCommon(Qos& qos) {
   qos.history().depth = 1;
 }
 
+// Puts a GuardTransport in front of every UDPv4 transport: UDP is where anyone on the network
+// can reach the participant. Shared memory stays as it is: only processes on this host with
+// access to its segments can write there, and Fast DDS recognizes its shared-memory transport
+// by its descriptor's type (a wrapped one would turn off shared-memory locators).
+void GuardUdpTransports(dds::DomainParticipantQos& qos, const std::shared_ptr<MalformedInput>& malformed,
+                        const RtpsCheckLimits& limits) {
+  namespace rtps = eprosima::fastdds::rtps;
+  auto& transport = qos.transport();
+  std::vector<std::shared_ptr<rtps::TransportDescriptorInterface>> transports;
+  if (transport.use_builtin_transports) {
+    // Fast DDS 2.9's built-in set, UDPv4 and shared memory, spelled out so that UDP can be
+    // guarded.
+    auto udp = std::make_shared<rtps::UDPv4TransportDescriptor>();
+    auto shm = std::make_shared<rtps::SharedMemTransportDescriptor>();
+    shm->max_message_size(udp->max_message_size());
+    transports.push_back(shm);
+    transports.push_back(udp);
+    transport.use_builtin_transports = false;
+  }
+  for (auto& descriptor : transport.user_transports) transports.push_back(descriptor);
+  for (auto& descriptor : transports) {
+    if (std::dynamic_pointer_cast<rtps::UDPv4TransportDescriptor>(descriptor)) {
+      descriptor = std::make_shared<GuardTransportDescriptor>(descriptor, malformed, limits);
+    }
+  }
+  transport.user_transports = std::move(transports);
+}
+
 }  // namespace
 
 dds::DataWriterQos RequestReplyWriterQos(const dds::Publisher* publisher) {
@@ -56,6 +110,20 @@ dds::DataWriterQos RequestReplyWriterQos(const dds::Publisher* publisher) {
   // A lost fragment of a ~100 KB sample is repaired after the next heartbeat: 3 s by
   // default, far beyond any request's deadline.
   qos.reliable_writer_qos().times.heartbeatPeriod = {0, 100'000'000};
+  return qos;
+}
+
+dds::DataWriterQos ReplyWriterQos(const dds::Publisher* publisher) {
+  dds::DataWriterQos qos = dds::DATAWRITER_QOS_DEFAULT;
+  if (publisher != nullptr &&
+      publisher->get_datawriter_qos_from_profile("adpro_reply_writer", qos) == ReturnCode_t::RETCODE_OK) {
+    return qos;
+  }
+  qos = RequestReplyWriterQos(nullptr);
+  qos.history().kind = dds::KEEP_LAST_HISTORY_QOS;
+  qos.history().depth = kReplyWriterDepth;
+  qos.resource_limits().max_samples = kReplyWriterDepth;
+  qos.resource_limits().max_samples_per_instance = kReplyWriterDepth;
   return qos;
 }
 
@@ -100,22 +168,20 @@ dds::DomainParticipant* CreateParticipant(const ParticipantOptions& options, std
     *error = "domain_id " + std::to_string(options.domain_id) + " is outside [0, 232]";
     return nullptr;
   }
-  dds::DomainParticipant* participant = nullptr;
+  dds::DomainParticipantQos qos;
   if (!options.participant_profile.empty()) {
-    dds::DomainParticipantQos qos;
     if (factory->get_participant_qos_from_profile(options.participant_profile, qos) != ReturnCode_t::RETCODE_OK) {
       *error = "no participant profile '" + options.participant_profile + "' in " +
                (options.profiles_file.empty() ? std::string("the loaded profiles") : options.profiles_file);
       return nullptr;
     }
-    if (!options.name.empty()) qos.name(options.name);
-    participant = factory->create_participant(options.domain_id, qos);
   } else {
-    dds::DomainParticipantQos qos;
     factory->get_default_participant_qos(qos);
-    if (!options.name.empty()) qos.name(options.name);
-    participant = factory->create_participant(options.domain_id, qos);
   }
+  if (!options.name.empty()) qos.name(options.name);
+  GuardUdpTransports(qos, options.malformed ? options.malformed : std::make_shared<MalformedInput>(),
+                     options.rtps_limits);
+  dds::DomainParticipant* participant = factory->create_participant(options.domain_id, qos);
   if (participant == nullptr) *error = "Fast DDS could not create a participant on domain " + std::to_string(options.domain_id);
   return participant;
 }

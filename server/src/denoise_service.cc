@@ -16,6 +16,7 @@
 #include <spdlog/spdlog.h>
 
 #include "adpro/msg/adproPubSubTypes.h"
+#include "adpro/wire/checked_type.h"
 #include "adpro/wire/service_entities.h"
 #include "wire_conversion.h"
 
@@ -25,6 +26,16 @@ namespace dds = eprosima::fastdds::dds;
 using eprosima::fastrtps::rtps::GUID_t;
 using eprosima::fastrtps::rtps::WriteParams;
 using Clock = std::chrono::steady_clock;
+
+namespace {
+
+// The engine's key for a request's client: its reply reader when the request names one
+// (Fast DDS's related_sample_identity), else its request writer (a client of another
+// vendor). The key is what leaving cancels: the reader unmatching, or the writer.
+std::string ReaderKey(const GUID_t& reader) { return "reader:" + wire::GuidToString(reader); }
+std::string WriterKey(const GUID_t& writer) { return "writer:" + wire::GuidToString(writer); }
+
+}  // namespace
 
 void ServiceCounters::Count(msg::StatusCode code) {
   switch (code) {
@@ -46,6 +57,11 @@ class DenoiseService::RequestListener : public dds::DataReaderListener {
     while (reader->take_next_sample(&request, &info) == ReturnCode_t::RETCODE_OK) {
       if (info.valid_data) service_->OnRequest(std::move(request), info);
       request = msg::DenoiseRequest();
+    }
+  }
+  void on_subscription_matched(dds::DataReader*, const dds::SubscriptionMatchedStatus& status) override {
+    if (status.current_count_change < 0) {
+      service_->OnRequestWriterUnmatched(eprosima::fastrtps::rtps::iHandle2GUID(status.last_publication_handle));
     }
   }
 
@@ -86,29 +102,30 @@ DenoiseService::~DenoiseService() { Stop(std::chrono::milliseconds(0)); }
 
 Status DenoiseService::CreateEntities() {
   std::string error;
-  participant_ = wire::CreateParticipant(
-      {config_.dds.domain_id, config_.dds.profiles_file, config_.dds.participant_profile, "adpro-server " + config_.server_id},
-      &error);
+  participant_ = wire::CreateParticipant({config_.dds.domain_id, config_.dds.profiles_file, config_.dds.participant_profile,
+                                          "adpro-server " + config_.server_id, malformed_,
+                                          wire::RtpsCheckLimits{config_.dds.max_sample_bytes}},
+                                         &error);
   if (participant_ == nullptr) return Internal("dds: " + error);
   const wire::ServiceTopics names = wire::TopicsFor(config_.dds.service);
-  dds::TypeSupport request_type(new msg::DenoiseRequestPubSubType());
-  dds::TypeSupport reply_type(new msg::DenoiseReplyPubSubType());
-  dds::TypeSupport status_type(new msg::ServerStatusPubSubType());
-  if (request_type.register_type(participant_) != ReturnCode_t::RETCODE_OK ||
-      reply_type.register_type(participant_) != ReturnCode_t::RETCODE_OK ||
-      status_type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
+  const std::uint32_t max_bytes = config_.dds.max_sample_bytes;
+  if (!wire::RegisterCheckedType<msg::DenoiseRequestPubSubType>(participant_, malformed_, max_bytes) ||
+      !wire::RegisterCheckedType<msg::DenoiseReplyPubSubType>(participant_, malformed_, max_bytes) ||
+      !wire::RegisterCheckedType<msg::ServerStatusPubSubType>(participant_, malformed_, max_bytes)) {
     return Internal("dds: cannot register the adpro types");
   }
-  request_topic_ = participant_->create_topic(names.denoise_request, request_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
-  reply_topic_ = participant_->create_topic(names.denoise_reply, reply_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
-  status_topic_ = participant_->create_topic(names.status, status_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+  request_topic_ = participant_->create_topic(names.denoise_request, msg::DenoiseRequestPubSubType().getName(),
+                                              dds::TOPIC_QOS_DEFAULT);
+  reply_topic_ = participant_->create_topic(names.denoise_reply, msg::DenoiseReplyPubSubType().getName(),
+                                            dds::TOPIC_QOS_DEFAULT);
+  status_topic_ = participant_->create_topic(names.status, msg::ServerStatusPubSubType().getName(), dds::TOPIC_QOS_DEFAULT);
   publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
   if (!request_topic_ || !reply_topic_ || !status_topic_ || !publisher_ || !subscriber_) {
     return Internal("dds: cannot create the topics, publisher or subscriber");
   }
   reply_listener_ = std::make_unique<ReplyWriterListener>(this);
-  reply_writer_ = publisher_->create_datawriter(reply_topic_, wire::RequestReplyWriterQos(publisher_), reply_listener_.get(),
+  reply_writer_ = publisher_->create_datawriter(reply_topic_, wire::ReplyWriterQos(publisher_), reply_listener_.get(),
                                                 dds::StatusMask::publication_matched());
   status_writer_ = publisher_->create_datawriter(status_topic_, wire::StatusWriterQos(publisher_));
   if (!reply_writer_ || !status_writer_) return Internal("dds: cannot create the reply or status writer");
@@ -119,8 +136,9 @@ Status DenoiseService::CreateEntities() {
 
 Status DenoiseService::Start() {
   request_listener_ = std::make_unique<RequestListener>(this);
-  request_reader_ = subscriber_->create_datareader(request_topic_, wire::RequestReplyReaderQos(subscriber_), request_listener_.get(),
-                                                   dds::StatusMask::data_available());
+  request_reader_ = subscriber_->create_datareader(request_topic_, wire::RequestReplyReaderQos(subscriber_),
+                                                   request_listener_.get(),
+                                                   dds::StatusMask::data_available() << dds::StatusMask::subscription_matched());
   if (request_reader_ == nullptr) return Internal("dds: cannot create the request reader");
   ready_ = true;
   PublishStatus(true);
@@ -135,7 +153,8 @@ void DenoiseService::OnRequest(msg::DenoiseRequest request, const dds::SampleInf
   envelope.addressed = reader != GUID_t::unknown();
   envelope.reader_guid = reader;
   envelope.request_identity = info.sample_identity;
-  const std::string client_key = envelope.addressed ? wire::GuidToString(reader) : "id:" + request.client_id();
+  const std::string client_key =
+      envelope.addressed ? ReaderKey(reader) : WriterKey(info.sample_identity.writer_guid());
   if (config_.dds.echo_only) {
     envelope.reply = ErrorReply(request.client_id(), request.request_id(), Status::Ok());
     envelope.reply.timing_ms().total(
@@ -180,7 +199,13 @@ void DenoiseService::OnReaderMatched(const ReaderMatchChange& change) {
   }
   // A client whose reply reader went away (closed, crashed and its lease expired) will never
   // read an answer: its queued and running work is dropped.
-  if (!change.matched) engine_->CancelClient(wire::GuidToString(change.reader));
+  if (!change.matched) engine_->CancelClient(ReaderKey(change.reader));
+}
+
+void DenoiseService::OnRequestWriterUnmatched(const GUID_t& writer) {
+  // The requests of a client that named no reply reader (another vendor) are keyed by their
+  // writer: when it goes, nobody is left to read the answers.
+  engine_->CancelClient(WriterKey(writer));
 }
 
 void DenoiseService::ReplyLoop() {
@@ -201,9 +226,9 @@ void DenoiseService::ReplyLoop() {
       if (!r.addressed || matched_readers_.Contains(r.reader_guid)) {
         to_write.push_back(std::move(r));
       } else if (now >= r.give_up) {
-        spdlog::warn("reply to {} request {} dropped: its reply reader never matched within {} ms",
+        spdlog::warn("reply to {} request {} undelivered: its reply reader never matched within {} ms",
                      r.reply.client_id(), r.reply.request_id(), config_.dds.reply_match_timeout_ms);
-        ++counters_.dropped;
+        ++counters_.undelivered;
       } else {
         parked.push_back(std::move(r));
       }
@@ -212,9 +237,11 @@ void DenoiseService::ReplyLoop() {
     for (auto& r : to_write) {
       WriteParams params;
       if (r.addressed) params.related_sample_identity(r.request_identity);
-      counters_.Count(r.reply.status());
-      if (!reply_writer_->write(&r.reply, params)) {
-        spdlog::warn("reply to {} request {}: write failed", r.reply.client_id(), r.reply.request_id());
+      if (reply_writer_->write(&r.reply, params)) {
+        counters_.Count(r.reply.status());
+      } else {
+        ++counters_.undelivered;
+        spdlog::warn("reply to {} request {} undelivered: the write failed", r.reply.client_id(), r.reply.request_id());
       }
     }
     lock.lock();
@@ -241,6 +268,10 @@ void DenoiseService::PublishStatus(bool ready) {
   c.deadline_exceeded(counters_.deadline_exceeded);
   c.model_unavailable(counters_.model_unavailable);
   c.internal(counters_.internal);
+  c.dropped(counters_.dropped);
+  c.undelivered(counters_.undelivered);
+  c.malformed_samples(malformed_->samples());
+  c.malformed_datagrams(malformed_->datagrams());
   const LatencyPercentiles p = latency_.Percentiles();
   status.latency_ms().p50(static_cast<float>(p.p50));
   status.latency_ms().p90(static_cast<float>(p.p90));

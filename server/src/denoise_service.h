@@ -25,6 +25,7 @@
 #include "adpro/serving/inference_engine.h"
 #include "matched_readers.h"
 #include "adpro/serving/latency_window.h"
+#include "adpro/wire/malformed_input.h"
 #include "server_config.h"
 
 namespace adpro::server {
@@ -32,7 +33,10 @@ namespace adpro::server {
 struct ServiceCounters {
   std::atomic<std::uint64_t> ok{0}, invalid_argument{0}, overloaded{0}, deadline_exceeded{0}, model_unavailable{0},
       internal{0};
-  std::atomic<std::uint64_t> dropped{0};  // no reply sent: the client went away, or never matched
+  // Every request taken from the network ends in exactly one of the counters above (its
+  // reply was written) or one of these two:
+  std::atomic<std::uint64_t> dropped{0};      // admitted, then cancelled: the client left
+  std::atomic<std::uint64_t> undelivered{0};  // answered, but its reader never matched or the write failed
   void Count(msg::StatusCode code);
 };
 
@@ -52,6 +56,8 @@ class DenoiseService {
   void Stop(std::chrono::milliseconds drain);
 
   const ServiceCounters& counters() const { return counters_; }
+  // Malformed samples and datagrams of the whole participant (both services count here).
+  const std::shared_ptr<wire::MalformedInput>& malformed() const { return malformed_; }
   eprosima::fastdds::dds::DomainParticipant* participant() const { return participant_; }
 
  private:
@@ -70,6 +76,7 @@ class DenoiseService {
   void OnRequest(msg::DenoiseRequest request, const eprosima::fastdds::dds::SampleInfo& info);
   void EnqueueReply(OutgoingReply reply);
   void OnReaderMatched(const ReaderMatchChange& change);
+  void OnRequestWriterUnmatched(const eprosima::fastrtps::rtps::GUID_t& writer);
   void ReplyLoop();
   void StatusLoop();
   void PublishStatus(bool ready);
@@ -79,6 +86,7 @@ class DenoiseService {
   ModelRegistry* registry_;
   ServiceCounters counters_;
   LatencyWindow latency_;
+  std::shared_ptr<wire::MalformedInput> malformed_ = std::make_shared<wire::MalformedInput>();
 
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Topic* request_topic_ = nullptr;

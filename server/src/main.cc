@@ -14,6 +14,7 @@
 #include "adpro/logging.h"
 #include "adpro/serving/model_manager.h"
 #include "adpro/task/place_twin.h"
+#include "adpro/wire/service_entities.h"
 #include "denoise_service.h"
 #include "model_control_service.h"
 
@@ -79,7 +80,13 @@ int Run(int argc, char** argv) {
     return 2;
   }
   if (domain >= 0) config->dds.domain_id = domain;
-  if (!service.empty()) config->dds.service = service;
+  if (!service.empty()) {
+    if (std::string error = wire::ServiceNameError(service); !error.empty()) {
+      spdlog::error("--service: {}", error);
+      return 2;
+    }
+    config->dds.service = service;
+  }
   if (!repository.empty()) config->model.repository = repository;
   if (!log_level.empty()) config->log_level = log_level;
   if (max_batch > 0) config->engine.max_batch_size = max_batch;
@@ -107,7 +114,8 @@ int Run(int argc, char** argv) {
     spdlog::error("{}", dds_service.status().message());
     return 1;
   }
-  auto control = server::ModelControlService::Create(*config, (*dds_service)->participant(), &models);
+  auto control = server::ModelControlService::Create(*config, (*dds_service)->participant(), &models,
+                                                     (*dds_service)->malformed());
   if (!control.ok()) {
     spdlog::error("{}", control.status().message());
     return 1;
@@ -140,9 +148,13 @@ int Run(int argc, char** argv) {
   (*dds_service)->Stop(std::chrono::milliseconds(static_cast<long>(config->drain_timeout_ms)));
   const auto& c = (*dds_service)->counters();
   spdlog::info("model swaps: {}, refused versions: {}", models.swaps(), models.refusals());
-  spdlog::info("stopped: {} ok, {} invalid, {} overloaded, {} deadline exceeded, {} internal, {} dropped", c.ok.load(),
-               c.invalid_argument.load(), c.overloaded.load(), c.deadline_exceeded.load(), c.internal.load(),
-               c.dropped.load());
+  const auto& malformed = *(*dds_service)->malformed();
+  spdlog::info(
+      "stopped: {} ok, {} invalid, {} overloaded, {} deadline exceeded, {} model unavailable, {} internal, {} dropped "
+      "(client left), {} undelivered; malformed: {} samples, {} datagrams",
+      c.ok.load(), c.invalid_argument.load(), c.overloaded.load(), c.deadline_exceeded.load(),
+      c.model_unavailable.load(), c.internal.load(), c.dropped.load(), c.undelivered.load(), malformed.samples(),
+      malformed.datagrams());
   return 0;
 }
 

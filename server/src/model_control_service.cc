@@ -13,6 +13,7 @@
 #include <spdlog/spdlog.h>
 
 #include "adpro/msg/adproPubSubTypes.h"
+#include "adpro/wire/checked_type.h"
 #include "adpro/wire/service_entities.h"
 #include "wire_conversion.h"
 
@@ -45,7 +46,7 @@ msg::ModelControlReply HandleModelControl(const msg::ModelControlRequest& reques
   Status status;
   if (!request.model_name().empty() && request.model_name() != model_name) {
     status = Status(StatusCode::kModelUnavailable,
-                    "model_name: '" + request.model_name() + "' is not served here (this server serves '" + model_name + "')");
+                    "model_name: '" + Abbreviate(request.model_name()) + "' is not served here (this server serves '" + model_name + "')");
   } else {
     switch (request.command()) {
       case msg::MODEL_LIST: break;
@@ -102,13 +103,13 @@ class ModelControlService::Listener : public dds::DataReaderListener, public dds
 };
 
 ModelControlService::ModelControlService(const ServerConfig& config, dds::DomainParticipant* participant,
-                                         ModelManager* manager)
-    : config_(config), participant_(participant), manager_(manager) {}
+                                         ModelManager* manager, std::shared_ptr<wire::MalformedInput> malformed)
+    : config_(config), participant_(participant), manager_(manager), malformed_(std::move(malformed)) {}
 
-StatusOr<std::unique_ptr<ModelControlService>> ModelControlService::Create(const ServerConfig& config,
-                                                                           dds::DomainParticipant* participant,
-                                                                           ModelManager* manager) {
-  std::unique_ptr<ModelControlService> s(new ModelControlService(config, participant, manager));
+StatusOr<std::unique_ptr<ModelControlService>> ModelControlService::Create(
+    const ServerConfig& config, dds::DomainParticipant* participant, ModelManager* manager,
+    std::shared_ptr<wire::MalformedInput> malformed) {
+  std::unique_ptr<ModelControlService> s(new ModelControlService(config, participant, manager, std::move(malformed)));
   if (Status st = s->CreateEntities(); !st.ok()) return st;
   s->thread_ = std::thread([p = s.get()] {
     pthread_setname_np(pthread_self(), "adpro-control");
@@ -120,20 +121,22 @@ StatusOr<std::unique_ptr<ModelControlService>> ModelControlService::Create(const
 ModelControlService::~ModelControlService() { Stop(); }
 
 Status ModelControlService::CreateEntities() {
-  dds::TypeSupport request_type(new msg::ModelControlRequestPubSubType());
-  dds::TypeSupport reply_type(new msg::ModelControlReplyPubSubType());
-  if (request_type.register_type(participant_) != ReturnCode_t::RETCODE_OK ||
-      reply_type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
+  if (!wire::RegisterCheckedType<msg::ModelControlRequestPubSubType>(participant_, malformed_,
+                                                                     config_.dds.max_sample_bytes) ||
+      !wire::RegisterCheckedType<msg::ModelControlReplyPubSubType>(participant_, malformed_,
+                                                                   config_.dds.max_sample_bytes)) {
     return Internal("dds: cannot register the model-control types");
   }
   const wire::ServiceTopics names = wire::TopicsFor(config_.dds.service);
-  request_topic_ = participant_->create_topic(names.model_request, request_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
-  reply_topic_ = participant_->create_topic(names.model_reply, reply_type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+  request_topic_ = participant_->create_topic(names.model_request, msg::ModelControlRequestPubSubType().getName(),
+                                              dds::TOPIC_QOS_DEFAULT);
+  reply_topic_ = participant_->create_topic(names.model_reply, msg::ModelControlReplyPubSubType().getName(),
+                                            dds::TOPIC_QOS_DEFAULT);
   publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
   if (!request_topic_ || !reply_topic_ || !publisher_ || !subscriber_) return Internal("dds: model-control topics");
   listener_ = std::make_unique<Listener>(this);
-  writer_ = publisher_->create_datawriter(reply_topic_, wire::RequestReplyWriterQos(publisher_), listener_.get(),
+  writer_ = publisher_->create_datawriter(reply_topic_, wire::ReplyWriterQos(publisher_), listener_.get(),
                                           dds::StatusMask::publication_matched());
   reader_ = subscriber_->create_datareader(request_topic_, wire::RequestReplyReaderQos(subscriber_), listener_.get(),
                                            dds::StatusMask::data_available());

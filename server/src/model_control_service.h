@@ -16,6 +16,7 @@
 #include "adpro/msg/adpro.h"
 #include "adpro/serving/model_manager.h"
 #include "matched_readers.h"
+#include "adpro/wire/malformed_input.h"
 #include "server_config.h"
 
 namespace adpro::server {
@@ -27,9 +28,11 @@ msg::ModelControlReply HandleModelControl(const msg::ModelControlRequest& reques
 class ModelControlService {
  public:
   // Creates the topics on `participant` (owned by the caller, who deletes it after Stop).
+  // Samples that do not deserialize are counted in `malformed` (the participant's counter).
   static StatusOr<std::unique_ptr<ModelControlService>> Create(const ServerConfig& config,
                                                                eprosima::fastdds::dds::DomainParticipant* participant,
-                                                               ModelManager* manager);
+                                                               ModelManager* manager,
+                                                               std::shared_ptr<wire::MalformedInput> malformed);
   ~ModelControlService();
   void Stop();
 
@@ -41,13 +44,14 @@ class ModelControlService {
     eprosima::fastrtps::rtps::SampleIdentity identity;
   };
   ModelControlService(const ServerConfig& config, eprosima::fastdds::dds::DomainParticipant* participant,
-                      ModelManager* manager);
+                      ModelManager* manager, std::shared_ptr<wire::MalformedInput> malformed);
   Status CreateEntities();
   void Loop();
 
   const ServerConfig config_;
   eprosima::fastdds::dds::DomainParticipant* participant_;
   ModelManager* manager_;
+  std::shared_ptr<wire::MalformedInput> malformed_;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   eprosima::fastdds::dds::Topic* request_topic_ = nullptr;

@@ -7,6 +7,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "adpro/wire/service_entities.h"
+
 namespace adpro::server {
 namespace {
 
@@ -58,9 +60,7 @@ std::string Resolve(const std::string& path, const std::string& base_dir) {
     if (Status s_ = (expr); !s_.ok()) return s_; \
   } while (0)
 
-}  // namespace
-
-StatusOr<ServerConfig> ParseServerConfig(const std::string& yaml_text, const std::string& base_dir) {
+StatusOr<ServerConfig> ParseServerConfigUnchecked(const std::string& yaml_text, const std::string& base_dir) {
   YAML::Node root;
   try {
     root = YAML::Load(yaml_text);
@@ -81,6 +81,7 @@ StatusOr<ServerConfig> ParseServerConfig(const std::string& yaml_text, const std
   ADPRO_TRY(dds.Get("reply_match_timeout_ms", &c.dds.reply_match_timeout_ms));
   ADPRO_TRY(dds.Get("status_period_ms", &c.dds.status_period_ms));
   ADPRO_TRY(dds.Get("echo_only", &c.dds.echo_only));
+  ADPRO_TRY(dds.Get("max_sample_bytes", &c.dds.max_sample_bytes));
   ADPRO_TRY(dds.CheckUnknown());
 
   Section model(top.Child("model"), "model.");
@@ -119,8 +120,12 @@ StatusOr<ServerConfig> ParseServerConfig(const std::string& yaml_text, const std
 
   if (c.model.repository.empty()) return InvalidArgument("model.repository: required");
   if (c.model.name.empty()) return InvalidArgument("model.name: required");
-  if (c.dds.service.empty() || c.dds.service.front() == '/') {
-    return InvalidArgument("dds.service: must be a non-empty name without a leading '/'");
+  if (std::string error = wire::ServiceNameError(c.dds.service); !error.empty()) {
+    return InvalidArgument("dds.service: " + error);
+  }
+  if (c.dds.max_sample_bytes < (64u << 10) || c.dds.max_sample_bytes > (256u << 20)) {
+    return InvalidArgument("dds.max_sample_bytes: " + std::to_string(c.dds.max_sample_bytes) +
+                           " is outside [65536, 268435456]");
   }
   if (c.dds.domain_id < 0 || c.dds.domain_id > 232) return InvalidArgument("dds.domain_id: must be in [0, 232]");
   if (!(c.dds.reply_match_timeout_ms >= 0 && c.dds.reply_match_timeout_ms <= 60000)) {
@@ -138,6 +143,20 @@ StatusOr<ServerConfig> ParseServerConfig(const std::string& yaml_text, const std
   c.dds.profiles_file = Resolve(c.dds.profiles_file, base_dir);
   c.model.repository = Resolve(c.model.repository, base_dir);
   return c;
+}
+
+}  // namespace
+
+StatusOr<ServerConfig> ParseServerConfig(const std::string& yaml_text, const std::string& base_dir) {
+  // yaml-cpp throws on more than reading values (a key that is itself a mapping, indexing a
+  // scalar as a mapping): no config text may end the process.
+  try {
+    return ParseServerConfigUnchecked(yaml_text, base_dir);
+  } catch (const YAML::Exception& e) {
+    return InvalidArgument(std::string("config: ") + e.what());
+  } catch (const std::exception& e) {
+    return InvalidArgument(std::string("config: ") + e.what());
+  }
 }
 
 StatusOr<ServerConfig> ReadServerConfig(const std::string& path) {

@@ -19,6 +19,10 @@ struct DdsConfig {
   std::string participant_profile;    // empty = the file's default profile
   double reply_match_timeout_ms = 1000;  // how long a reply waits for the client's reader to match
   double status_period_ms = 1000;
+  // The largest sample the server accepts from the network (a request with its clouds):
+  // larger DATA_FRAG announcements and samples are dropped as malformed. 32 MiB holds a
+  // 2-million-point scene (24 MB) with a 500 000-point gripper cloud (6 MB).
+  std::uint32_t max_sample_bytes = 32u << 20;
   // Benchmarks only (B4's DDS floor): answer every request at once with an empty OK reply,
   // no validation and no work.
   bool echo_only = false;

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <random>
 
+#include <fmt/format.h>
+
 #include "adpro/geometry/pose.h"
 
 namespace adpro::server {
@@ -33,9 +35,22 @@ std::uint64_t RandomSeed() {
 
 }  // namespace
 
+std::string Abbreviate(const std::string& text, std::size_t max_chars) {
+  if (text.size() <= max_chars) return text;
+  return text.substr(0, max_chars) + "... (" + std::to_string(text.size()) + " characters)";
+}
+
 StatusOr<ServeRequest> ServeRequestFromWire(const msg::DenoiseRequest& request, const PolicyOptions& defaults,
                                             const ConversionLimits& limits) {
   ServeRequest out;
+  if (request.client_id().size() > limits.max_name_chars) {
+    return InvalidArgument(fmt::format("client_id: {} characters exceed the limit of {}", request.client_id().size(),
+                                       limits.max_name_chars));
+  }
+  if (request.options().model_name().size() > limits.max_name_chars) {
+    return InvalidArgument(fmt::format("options.model_name: {} characters exceed the limit of {}",
+                                       request.options().model_name().size(), limits.max_name_chars));
+  }
   if (Status s = CheckTriples(request.gripper_cloud(), "gripper_cloud"); !s.ok()) return s;
   if (Status s = CheckTriples(request.scene_cloud(), "scene_cloud"); !s.ok()) return s;
 
@@ -49,6 +64,12 @@ StatusOr<ServeRequest> ServeRequestFromWire(const msg::DenoiseRequest& request, 
     return InvalidArgument("instruction_embedding: " + std::to_string(embedding.size()) +
                            " floats is not instruction_tokens (" + std::to_string(tokens) + ") x dim");
   }
+  for (std::size_t i = 0; i < embedding.size(); ++i) {
+    if (!(std::abs(embedding[i]) <= limits.max_abs_embedding)) {
+      return InvalidArgument(fmt::format("instruction_embedding: value {} is {:.6g}, beyond the limit of +-{:g}", i,
+                                         embedding[i], limits.max_abs_embedding));
+    }
+  }
   // The model takes one pooled vector: several tokens are mean-pooled.
   const std::size_t dim = embedding.size() / tokens;
   out.input.instruction.assign(dim, 0.0f);
@@ -58,16 +79,27 @@ StatusOr<ServeRequest> ServeRequestFromWire(const msg::DenoiseRequest& request, 
 
   auto pose = PoseFromWire(request.gripper_pose().position(), request.gripper_pose().orientation_xyzw(), "gripper_pose");
   if (!pose.ok()) return pose.status();
+  for (int axis = 0; axis < 3; ++axis) {
+    const double v = request.gripper_pose().position()[axis];
+    if (std::abs(v) > limits.max_abs_position_m) {
+      return InvalidArgument(fmt::format("gripper_pose.position: |{}| = {:.6g} m, beyond the limit of {:g} m",
+                                         "xyz"[axis], std::abs(v), limits.max_abs_position_m));
+    }
+  }
   out.input.world_T_gripper_current = *pose;
   const float width = request.gripper_width();
   if (!(std::isfinite(width) && width >= 0.0f && width <= 1.0f)) {
-    return InvalidArgument("gripper_width: " + std::to_string(width) + " is outside [0, 1] m");
+    return InvalidArgument(fmt::format("gripper_width: {:.6g} m is outside [0, 1] m", width));
   }
   out.input.gripper_width_m = width;
 
   const msg::DenoiseOptions& o = request.options();
   PolicyOptions options = defaults;
-  if (o.num_steps() != 0) options.sampler.steps = static_cast<int>(std::min<unsigned>(o.num_steps(), 1u << 20));
+  if (o.num_steps() > limits.max_num_steps) {
+    return InvalidArgument(fmt::format("options.num_steps: {} is outside [0, {}] (0 = the server's default)",
+                                       o.num_steps(), limits.max_num_steps));
+  }
+  if (o.num_steps() != 0) options.sampler.steps = static_cast<int>(o.num_steps());
   switch (o.sampler()) {
     case msg::SAMPLER_DDPM: options.sampler.sampler = SamplerKind::kDdpm; break;
     case msg::SAMPLER_DDIM: options.sampler.sampler = SamplerKind::kDdim; break;

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <string>
 
+#include <fmt/format.h>
+
 namespace adpro {
 namespace {
 
@@ -23,14 +25,11 @@ Status CheckCount(std::size_t n, const CloudLimits& limits, const std::string& f
 Status CheckValue(float v, std::size_t point, int axis, const CloudLimits& limits,
                   const std::string& field) {
   if (!std::isfinite(v)) {
-    return InvalidArgument(field + ": point " + std::to_string(point) + " has a non-finite " +
-                           kAxisName[axis] + " (" + std::to_string(v) + ")");
+    return InvalidArgument(fmt::format("{}: point {} has a non-finite {} ({})", field, point, kAxisName[axis], v));
   }
   if (std::abs(static_cast<double>(v)) > limits.max_abs_coordinate_m) {
-    return InvalidArgument(field + ": point " + std::to_string(point) + " has |" +
-                           kAxisName[axis] + "| = " + std::to_string(std::abs(v)) +
-                           " m, beyond the limit of " +
-                           std::to_string(limits.max_abs_coordinate_m) + " m");
+    return InvalidArgument(fmt::format("{}: point {} has |{}| = {:.6g} m, beyond the limit of {:g} m", field, point,
+                                       kAxisName[axis], std::abs(v), limits.max_abs_coordinate_m));
   }
   return Status::Ok();
 }

@@ -28,6 +28,9 @@ struct ClientOptions {
   std::string client_id;            // empty: <hostname>-<pid>-<n>
   std::string profiles_file;        // Fast DDS XML profiles; empty = built-in defaults
   std::string participant_profile;
+  // Replies and status larger than this are dropped as malformed (and so are datagrams
+  // announcing larger samples).
+  std::uint32_t max_sample_bytes = 32u << 20;
 };
 
 enum class CallCode {
@@ -68,10 +71,11 @@ class Client {
   bool WaitForServer(std::chrono::milliseconds timeout);
   bool ServerMatched() const;
 
-  // Sets client_id and a fresh request_id on `request`. Waits for a server (within the
-  // timeout) before the first send.
+  // Sets client_id and a fresh request_id on `request`. A call made before a server matched
+  // is sent as soon as one does, or ends with kNoServer at its timeout.
   CallResult Denoise(msg::DenoiseRequest request, std::chrono::milliseconds timeout);
-  // `done` runs exactly once, on a DDS listener thread or the client's timer thread.
+  // Never blocks on matching. `done` runs exactly once, on a DDS listener thread or the
+  // client's timer thread (inline on the caller's only when the client is closed).
   void DenoiseAsync(msg::DenoiseRequest request, std::chrono::milliseconds timeout,
                     std::function<void(CallResult)> done);
   std::future<CallResult> DenoiseFuture(msg::DenoiseRequest request, std::chrono::milliseconds timeout);
@@ -80,7 +84,11 @@ class Client {
   // gets the last one published), waiting up to `timeout` for one to arrive.
   bool ReadStatus(msg::ServerStatus* status, std::chrono::milliseconds timeout);
 
-  std::size_t pending_calls() const;
+  std::size_t pending_calls() const;  // sent and not answered, or waiting for a server to match
+  // Replies, status or model-control samples that did not deserialize, and datagrams that
+  // failed the RTPS check: dropped, counted here (wire/malformed_input.h).
+  std::uint64_t malformed_samples() const;
+  std::uint64_t malformed_datagrams() const;
 
   // Model control (hot swap): list versions, load and serve one (0 = the newest), roll back.
   // Waits for a server's model-control topics to match within the timeout.

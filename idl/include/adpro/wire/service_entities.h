@@ -12,6 +12,9 @@
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/rtps/common/Guid.h>
 
+#include "adpro/wire/malformed_input.h"
+#include "adpro/wire/rtps_message_check.h"
+
 namespace adpro::wire {
 
 struct ServiceTopics {
@@ -25,6 +28,10 @@ struct ServiceTopics {
 // `service` is a ROS 2 style name without leading slash, "adpro" by default; tests give
 // each run its own so that concurrent runs never hear each other.
 ServiceTopics TopicsFor(const std::string& service);
+// Empty when `service` is a valid service name, else why not: one or more names of letters,
+// digits and '_' (not starting with a digit) joined by '/', at most 128 characters. Other DDS
+// vendors refuse topic names with '-' and others (Cyclone DDS does).
+std::string ServiceNameError(const std::string& service);
 
 // Each QoS comes from the loaded XML profiles when they define it (data_writer / data_reader
 // profiles named below, as deploy/fastdds/*.xml do), else from these coded values:
@@ -34,6 +41,14 @@ ServiceTopics TopicsFor(const std::string& service);
 // heartbeat.
 eprosima::fastdds::dds::DataWriterQos RequestReplyWriterQos(const eprosima::fastdds::dds::Publisher* publisher);
 eprosima::fastdds::dds::DataReaderQos RequestReplyReaderQos(const eprosima::fastdds::dds::Subscriber* subscriber);
+// The servers' reply writers ("adpro_reply_writer"): as above but KEEP_LAST 1024. One reply
+// writer serves every client, and a reader that is gone but not yet unmatched (its
+// participant's lease, 10-120 s for other vendors) never acknowledges: under KEEP_ALL it
+// fills the shared history until writes to live clients block and fail. KEEP_LAST lets the
+// oldest reply go instead; a live reader only loses a reply if it falls more than 1024
+// replies behind (over 3 s at the server's full rate), while a dead one costs nothing.
+eprosima::fastdds::dds::DataWriterQos ReplyWriterQos(const eprosima::fastdds::dds::Publisher* publisher);
+constexpr int kReplyWriterDepth = 1024;
 // Status ("adpro_status_writer" / "adpro_status_reader"): RELIABLE, TRANSIENT_LOCAL,
 // KEEP_LAST 1, so that a late reader gets the latest.
 eprosima::fastdds::dds::DataWriterQos StatusWriterQos(const eprosima::fastdds::dds::Publisher* publisher);
@@ -44,6 +59,11 @@ struct ParticipantOptions {
   std::string profiles_file;        // Fast DDS XML; empty = built-in defaults
   std::string participant_profile;  // a participant profile in that file; empty = its default
   std::string name;                 // participant name, for tools like Fast DDS Monitor
+  // Where malformed datagrams are counted. Every UDPv4 transport of the participant (the
+  // profile's, or the built-in one) gets a GuardTransport in front of it that drops them;
+  // never null (a default-constructed counter is made when none is given).
+  std::shared_ptr<MalformedInput> malformed;
+  RtpsCheckLimits rtps_limits;
 };
 
 // nullptr and `*error` set when the profile cannot be loaded or the participant not created.
