@@ -105,6 +105,9 @@ adpro_set_warnings(adpro_pipeline)
 add_library(adpro_serving
   src/serving/served_model.cc
   src/serving/model_registry.cc
+  src/serving/clock.cc
+  src/serving/step_batcher.cc
+  src/serving/adp_executor.cc
   src/serving/inference_engine.cc
   src/serving/latency_window.cc
   src/serving/model_repository.cc

@@ -96,6 +96,11 @@ adpro_add_test(core_serving_test
 target_compile_definitions(core_serving_test PRIVATE
   ADPRO_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models/adp-reference/1")
 
+# The batching policy alone: a fake executor on a fake clock (no model, no wall clock).
+adpro_add_test(core_step_batcher_test
+  SOURCES core/serving/step_batcher_test.cc
+  LIBS adpro::serving)
+
 # Integration: adpro-server as a real process, clients in the test process.
 add_executable(adpro_test_crash_client server/crash_client_main.cc)
 target_link_libraries(adpro_test_crash_client PRIVATE adpro_client_tools)

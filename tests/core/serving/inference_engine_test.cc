@@ -1,7 +1,12 @@
 // The engine in-process, on the real default model: every request completes exactly once,
 // with the status its situation calls for, and batching never changes a request's answer.
+// The batching policy itself is tested in step_batcher_test.cc; here a FakeClock (which
+// moves only when a test moves it) makes the engine's batching deterministic: with a long
+// batching delay, an idle engine starts only when max_batch_size requests are ready, or
+// when Shutdown begins. No sleeps, no wall-clock thresholds.
 #include "adpro/serving/inference_engine.h"
 
+#include <atomic>
 #include <future>
 
 #include <gtest/gtest.h>
@@ -33,6 +38,16 @@ class InferenceEngineTest : public ::testing::Test {
     return r;
   }
 
+  // An engine on the fake clock that starts a batch only when `batch` requests are ready
+  // (or Shutdown begins): the clock never reaches the end of the batching delay by itself.
+  std::unique_ptr<InferenceEngine> HeldEngine(std::size_t batch) {
+    EngineOptions options;
+    options.clock = clock_;
+    options.max_batch_size = batch;
+    options.max_queue_delay_ms = 1000;
+    return Engine(options);
+  }
+
   std::unique_ptr<InferenceEngine> Engine(EngineOptions options) {
     auto engine = InferenceEngine::Create(options, &registry_);
     EXPECT_TRUE(engine.ok()) << engine.status().ToString();
@@ -50,6 +65,7 @@ class InferenceEngineTest : public ::testing::Test {
     return promise->get_future();
   }
 
+  std::shared_ptr<FakeClock> clock_ = std::make_shared<FakeClock>();
   ModelRegistry registry_{{"adp-reference"}};
   task::Episode episode_;
 };
@@ -68,25 +84,47 @@ TEST_F(InferenceEngineTest, ServesARequestWithTheModelVersionAndTiming) {
 }
 
 TEST_F(InferenceEngineTest, BatchedRequestsEqualTheSameRequestsAlone) {
-  auto engine = Engine({});
   std::vector<ServeResult> alone;
-  for (std::uint64_t seed : {11, 12, 13}) alone.push_back(Submit(*engine, Request(seed, 10 + static_cast<int>(seed))).get());
-  // Different step counts in one burst: they join together and leave at different steps.
-  std::vector<std::future<ServeResult>> together;
-  for (int copy = 0; copy < 4; ++copy) {
-    for (std::uint64_t seed : {11, 12, 13}) together.push_back(Submit(*engine, Request(seed, 10 + static_cast<int>(seed))));
+  {
+    auto engine = Engine({});
+    for (std::uint64_t seed : {11, 12, 13}) {
+      alone.push_back(Submit(*engine, Request(seed, 10 + static_cast<int>(seed))).get());
+      ASSERT_TRUE(alone.back().status.ok()) << alone.back().status.ToString();
+      EXPECT_EQ(alone.back().batch_size, 1);
+    }
   }
-  int max_batch = 0;
-  for (std::size_t i = 0; i < together.size(); ++i) {
-    ServeResult r = together[i].get();
+  auto expect_as_alone = [&](const ServeResult& r, std::size_t i) {
     ASSERT_TRUE(r.status.ok()) << r.status.ToString();
     const ServeResult& a = alone[i % 3];
     EXPECT_EQ(r.steps_run, a.steps_run);
     EXPECT_EQ(r.actions[0].world_T_gripper.position, a.actions[0].world_T_gripper.position);
+    EXPECT_EQ(r.actions[0].world_T_gripper.orientation.coeffs(), a.actions[0].world_T_gripper.orientation.coeffs());
     EXPECT_EQ(r.actions[0].gripper_width_m, a.actions[0].gripper_width_m);
-    max_batch = std::max(max_batch, r.batch_size);
+  };
+  // Twelve requests with different step counts in one batch (split over the two step
+  // threads): they start together and leave at different steps.
+  {
+    auto engine = HeldEngine(12);
+    std::vector<std::future<ServeResult>> together;
+    for (int copy = 0; copy < 4; ++copy) {
+      for (std::uint64_t seed : {11, 12, 13}) together.push_back(Submit(*engine, Request(seed, 10 + static_cast<int>(seed))));
+    }
+    for (std::size_t i = 0; i < together.size(); ++i) {
+      const ServeResult r = together[i].get();
+      expect_as_alone(r, i);
+      EXPECT_EQ(r.batch_size, 12);
+    }
   }
-  EXPECT_GT(max_batch, 1) << "the burst never shared a predictor step";
+  // On the steady clock, with a 1 ms batching delay, the same burst batches however the
+  // threads interleave (late ones join at step boundaries): the answers stay the same.
+  {
+    auto engine = Engine({});
+    std::vector<std::future<ServeResult>> burst;
+    for (int copy = 0; copy < 4; ++copy) {
+      for (std::uint64_t seed : {11, 12, 13}) burst.push_back(Submit(*engine, Request(seed, 10 + static_cast<int>(seed))));
+    }
+    for (std::size_t i = 0; i < burst.size(); ++i) expect_as_alone(burst[i].get(), i);
+  }
 }
 
 TEST_F(InferenceEngineTest, BadInputIsRefusedAtAdmissionNamingTheField) {
@@ -111,39 +149,66 @@ TEST_F(InferenceEngineTest, BadInputIsRefusedAtAdmissionNamingTheField) {
 
 TEST_F(InferenceEngineTest, AFullQueueAnswersOverloaded) {
   EngineOptions options;
+  options.clock = clock_;
+  options.max_batch_size = 16;  // never reached: the admitted requests stay queued
+  options.max_queue_delay_ms = 1000;
   options.max_queue_size = 2;
   auto engine = Engine(options);
   std::vector<std::future<ServeResult>> results;
-  for (int i = 0; i < 12; ++i) results.push_back(Submit(*engine, Request(static_cast<std::uint64_t>(i + 1), 40)));
-  int ok = 0, overloaded = 0;
+  for (int i = 0; i < 12; ++i) results.push_back(Submit(*engine, Request(static_cast<std::uint64_t>(i + 1))));
+  // The bound counts requests waiting for the worker or for a slot; the one the worker is
+  // preparing at a submission does not count then.
+  const std::size_t admitted = engine->Load().in_flight;
+  EXPECT_GE(admitted, 2u);
+  EXPECT_LE(admitted, 2u + static_cast<std::size_t>(options.registration_workers));
+  engine->Shutdown(std::chrono::hours(1));  // drains the admitted ones
+  std::size_t ok = 0;
   for (auto& f : results) {
     const ServeResult r = f.get();
-    if (r.status.ok()) ++ok;
-    else if (r.status.code() == StatusCode::kOverloaded) ++overloaded;
-    else ADD_FAILURE() << r.status.ToString();
+    if (r.status.ok()) {
+      ++ok;
+    } else {
+      EXPECT_EQ(r.status.code(), StatusCode::kOverloaded) << r.status.ToString();
+      EXPECT_NE(r.status.message().find("queue full"), std::string::npos) << r.status.message();
+    }
   }
-  EXPECT_GT(overloaded, 0);
-  EXPECT_GT(ok, 0);
+  EXPECT_EQ(ok, admitted);
 }
 
 TEST_F(InferenceEngineTest, DeadlinesEndQueuedAndRunningWork) {
-  auto engine = Engine({});
-  ServeRequest slow = Request(3, 10);
-  slow.options.use_inc = true;  // registration alone takes longer than the deadline
-  slow.deadline_ms = 1;
-  ServeResult r = Submit(*engine, slow).get();
-  EXPECT_EQ(r.status.code(), StatusCode::kDeadlineExceeded) << r.status.ToString();
-  ServeRequest long_chain = Request(3, 100);  // 100 steps take longer than 4 ms
-  long_chain.deadline_ms = 4;
-  r = Submit(*engine, long_chain).get();
-  EXPECT_EQ(r.status.code(), StatusCode::kDeadlineExceeded) << r.status.ToString();
-  EXPECT_LT(r.steps_run, 100);
-  EXPECT_TRUE(Submit(*engine, Request(3)).get().status.ok());
+  // Queued: the request waits for a batch that never fills; its deadline passes.
+  {
+    auto engine = HeldEngine(8);
+    ServeRequest queued = Request(3);
+    queued.deadline_ms = 5;
+    auto result = Submit(*engine, queued);
+    clock_->AwaitWaiter(clock_->Now() + std::chrono::milliseconds(5));
+    clock_->Advance(std::chrono::milliseconds(5));
+    const ServeResult r = result.get();
+    EXPECT_EQ(r.status.code(), StatusCode::kDeadlineExceeded) << r.status.ToString();
+    EXPECT_EQ(r.steps_run, 0);
+  }
+  // Running: a 10-step and a 100-step request start together; when the short one ends (after
+  // step 10), its callback moves the clock past the long one's deadline, which then ends
+  // after the next step.
+  {
+    auto engine = HeldEngine(2);
+    auto short_result = std::make_shared<std::promise<ServeResult>>();
+    engine->Submit(Request(4, 10), [this, short_result](ServeResult r) {
+      clock_->Advance(std::chrono::seconds(1));
+      short_result->set_value(std::move(r));
+    });
+    ServeRequest long_chain = Request(3, 100);
+    long_chain.deadline_ms = 500;
+    const ServeResult r = Submit(*engine, long_chain).get();
+    EXPECT_EQ(r.status.code(), StatusCode::kDeadlineExceeded) << r.status.ToString();
+    EXPECT_EQ(r.steps_run, 11);
+    EXPECT_TRUE(short_result->get_future().get().status.ok());
+  }
 }
 
 TEST_F(InferenceEngineTest, CancelledClientsWorkIsDropped) {
-  EngineOptions options;
-  auto engine = Engine(options);
+  auto engine = HeldEngine(8);
   std::vector<std::future<ServeResult>> results;
   for (int i = 0; i < 6; ++i) {
     ServeRequest r = Request(static_cast<std::uint64_t>(i + 1), 100);
@@ -154,30 +219,34 @@ TEST_F(InferenceEngineTest, CancelledClientsWorkIsDropped) {
   for (auto& f : results) EXPECT_EQ(f.get().status.code(), StatusCode::kCancelled);
   ServeRequest other = Request(2);
   other.client_key = "still-here";
-  EXPECT_TRUE(Submit(*engine, other).get().status.ok());
+  auto still_here = Submit(*engine, other);
+  engine->Shutdown(std::chrono::hours(1));  // the drain starts it without the batching delay
+  EXPECT_TRUE(still_here.get().status.ok());
 }
 
 TEST_F(InferenceEngineTest, ShutdownDrainsThenRefuses) {
-  auto engine = Engine({});
+  EngineOptions options;
+  options.clock = clock_;  // the drain bound is never reached: everything drains
+  auto engine = Engine(options);
   std::vector<std::future<ServeResult>> results;
   for (int i = 0; i < 4; ++i) results.push_back(Submit(*engine, Request(static_cast<std::uint64_t>(i + 1), 20)));
   engine->Shutdown(std::chrono::seconds(30));
   for (auto& f : results) EXPECT_TRUE(f.get().status.ok());
-  EXPECT_EQ(Submit(*engine, Request(1)).get().status.code(), StatusCode::kOverloaded);
+  const ServeResult refused = Submit(*engine, Request(1)).get();
+  EXPECT_EQ(refused.status.code(), StatusCode::kOverloaded);
+  EXPECT_EQ(engine->Load().in_flight, 0u);
 }
 
 TEST_F(InferenceEngineTest, ShutdownPastTheDrainBoundEndsWorkWithAnError) {
-  auto engine = Engine({});
+  auto engine = HeldEngine(9);  // the eight never start
   std::vector<std::future<ServeResult>> results;
   for (int i = 0; i < 8; ++i) results.push_back(Submit(*engine, Request(static_cast<std::uint64_t>(i + 1), 100)));
   engine->Shutdown(std::chrono::milliseconds(0));
-  int internal = 0;
   for (auto& f : results) {
     const ServeResult r = f.get();
-    if (r.status.code() == StatusCode::kInternal) ++internal;
-    else EXPECT_TRUE(r.status.ok()) << r.status.ToString();
+    EXPECT_EQ(r.status.code(), StatusCode::kInternal) << r.status.ToString();
   }
-  EXPECT_GT(internal, 0);
+  EXPECT_EQ(engine->Load().in_flight, 0u);
 }
 
 }  // namespace

@@ -5,12 +5,19 @@
 // for a 100-step one. No DDS in here: the server turns wire messages into ServeRequests and
 // ServeResults into replies; tests drive the engine in-process.
 //
+// The engine is a composition: a model-agnostic StepBatcher (step_batcher.h: admission,
+// queues, deadlines, cancellation, drain, the batching delay, exactly-once completion, on
+// an injected Clock) driving the ADP executor (core/src/serving/adp_executor.h: validation,
+// registration, encode, step, decode).
+//
 // Every submitted request completes exactly once, through its callback:
 //   kInvalidArgument / kModelUnavailable  at admission (inline, on the caller's thread);
 //   kOverloaded                           when the queue is full (inline);
 //   kDeadlineExceeded                     when its deadline passes, queued or running;
 //   kCancelled                            when CancelClient dropped it (nobody to answer);
-//   kInternal                             when shutdown's drain bound ran out, or a failure;
+//   kInternal                             when shutdown's drain bound ran out, or a failure
+//                                         (an exception in its own work included: its
+//                                         batch-mates and the engine go on);
 //   kOk                                   with the actions.
 #pragma once
 #include <chrono>
@@ -27,13 +34,15 @@
 
 #include "adpro/pipeline/policy.h"
 #include "adpro/registration/feature_cache.h"
+#include "adpro/serving/clock.h"
 #include "adpro/serving/model_registry.h"
 #include "adpro/status.h"
 
 namespace adpro {
 
+class StepBatcher;
 namespace internal {
-class HelperThread;
+class AdpExecutor;
 }  // namespace internal
 
 struct EngineOptions {
@@ -49,6 +58,10 @@ struct EngineOptions {
   std::size_t min_split_batch = 4;  // smaller batches run on one thread
   double default_deadline_ms = 10'000;
   double max_deadline_ms = 120'000;
+  // The time of deadlines, the batching delay, the drain bound and the timings; null: the
+  // steady clock. Tests inject a FakeClock (clock.h). With another clock than the steady
+  // one, leave ServeRequest::received at its default.
+  std::shared_ptr<Clock> clock;
   Status Validate() const;
 };
 
@@ -111,43 +124,19 @@ class InferenceEngine {
 
   EngineLoad Load() const;
   const EngineOptions& options() const { return options_; }
-  FeatureCacheStats feature_cache_stats() const { return feature_cache_.Stats(); }
+  FeatureCacheStats feature_cache_stats() const;
 
   // Stops admitting (kOverloaded "shutting down"), lets admitted work finish for up to
   // `drain`, then ends what is left with kInternal and joins the threads. Idempotent.
   void Shutdown(std::chrono::milliseconds drain);
 
  private:
-  using Clock = std::chrono::steady_clock;
-  struct Work;
-
-  InferenceEngine(const EngineOptions& options, ModelRegistry* registry);
-  void WorkerLoop();
-  void BatcherLoop();
-  void Complete(std::unique_ptr<Work> work, Status status);
-  bool CancelledLocked(const std::string& client_key) const;
-  void AdmitJoining(std::vector<std::unique_ptr<Work>>& joining, std::vector<std::unique_ptr<Work>>& active);
-  void StepActive(std::vector<std::unique_ptr<Work>>& active);
-  void StepGroup(const NoisePredictor& predictor, Work* const* works, std::size_t count, int batch);
-  void RetireActive(std::vector<std::unique_ptr<Work>>& active);
+  InferenceEngine(const EngineOptions& options, std::unique_ptr<internal::AdpExecutor> executor);
 
   const EngineOptions options_;
-  ModelRegistry* registry_;
-  FeatureCache feature_cache_;  // the gripper cloud repeats in every request of a robot
-
-  mutable std::mutex mutex_;  // guards everything below
-  std::condition_variable worker_cv_, batcher_cv_, drained_cv_;
-  std::deque<std::unique_ptr<Work>> pending_;  // waiting for a registration worker
-  std::deque<std::unique_ptr<Work>> ready_;    // prepared, waiting for a batch slot
-  std::size_t in_flight_ = 0;
-  std::size_t running_ = 0;
-  bool admitting_ = true;
-  bool aborting_ = false;   // the drain bound ran out: end everything now
-  bool stopped_ = false;
-  std::map<std::string, Clock::time_point> cancelled_clients_;
-  std::vector<std::thread> workers_;
-  std::thread batcher_;
-  std::unique_ptr<internal::HelperThread> step_helper_;  // the second step thread
+  // Members are destroyed last to first: the batcher, whose threads call the executor, first.
+  std::unique_ptr<internal::AdpExecutor> executor_;
+  std::unique_ptr<StepBatcher> batcher_;
 };
 
 }  // namespace adpro
