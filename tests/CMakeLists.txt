@@ -38,6 +38,10 @@ adpro_add_test(idl_serialization_test
   SOURCES idl/serialization_test.cc
   LIBS adpro::idl)
 
+adpro_add_test(idl_wire_guard_test
+  SOURCES idl/rtps_message_check_test.cc idl/checked_type_test.cc
+  LIBS adpro::wire)
+
 adpro_add_test(deploy_fastdds_profile_test
   SOURCES deploy/fastdds_profile_test.cc
   LIBS adpro::wire)
@@ -115,6 +119,18 @@ target_compile_definitions(server_denoise_service_test PRIVATE
   ADPRO_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
 target_include_directories(server_denoise_service_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/server)
 add_dependencies(server_denoise_service_test adpro-server adpro_test_crash_client)
+
+adpro_add_test(server_wire_hardening_test
+  SOURCES server/wire_hardening_test.cc
+  LIBS adpro_client_tools)
+target_compile_definitions(server_wire_hardening_test PRIVATE
+  ADPRO_SERVER_EXE="$<TARGET_FILE:adpro-server>"
+  ADPRO_CRASH_CLIENT_EXE="$<TARGET_FILE:adpro_test_crash_client>"
+  ADPRO_TEST_SERVER_DIR="${CMAKE_CURRENT_SOURCE_DIR}/server"
+  ADPRO_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
+  ADPRO_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
+target_include_directories(server_wire_hardening_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/server)
+add_dependencies(server_wire_hardening_test adpro-server adpro_test_crash_client)
 
 adpro_add_test(server_model_swap_test
   SOURCES server/model_swap_test.cc

@@ -147,6 +147,7 @@ Status DenoiseService::Start() {
 
 void DenoiseService::OnRequest(msg::DenoiseRequest request, const dds::SampleInfo& info) {
   const auto received = Clock::now();
+  ++counters_.received;
   OutgoingReply envelope;
   // rmw_fastrtps: the client names its reply reader in related_sample_identity.
   const GUID_t reader = info.related_sample_identity.writer_guid();
@@ -262,6 +263,7 @@ void DenoiseService::PublishStatus(bool ready) {
   status.queue_depth(static_cast<unsigned>(load.queue_depth));
   status.in_flight(static_cast<unsigned>(load.in_flight));
   msg::StatusCounters& c = status.counters();
+  c.received(counters_.received);
   c.ok(counters_.ok);
   c.invalid_argument(counters_.invalid_argument);
   c.overloaded(counters_.overloaded);

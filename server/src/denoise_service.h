@@ -31,6 +31,7 @@
 namespace adpro::server {
 
 struct ServiceCounters {
+  std::atomic<std::uint64_t> received{0};  // requests taken from the network (well-formed samples)
   std::atomic<std::uint64_t> ok{0}, invalid_argument{0}, overloaded{0}, deadline_exceeded{0}, model_unavailable{0},
       internal{0};
   // Every request taken from the network ends in exactly one of the counters above (its

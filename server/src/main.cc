@@ -150,9 +150,9 @@ int Run(int argc, char** argv) {
   spdlog::info("model swaps: {}, refused versions: {}", models.swaps(), models.refusals());
   const auto& malformed = *(*dds_service)->malformed();
   spdlog::info(
-      "stopped: {} ok, {} invalid, {} overloaded, {} deadline exceeded, {} model unavailable, {} internal, {} dropped "
+      "stopped: {} received: {} ok, {} invalid, {} overloaded, {} deadline exceeded, {} model unavailable, {} internal, {} dropped "
       "(client left), {} undelivered; malformed: {} samples, {} datagrams",
-      c.ok.load(), c.invalid_argument.load(), c.overloaded.load(), c.deadline_exceeded.load(),
+      c.received.load(), c.ok.load(), c.invalid_argument.load(), c.overloaded.load(), c.deadline_exceeded.load(),
       c.model_unavailable.load(), c.internal.load(), c.dropped.load(), c.undelivered.load(), malformed.samples(),
       malformed.datagrams());
   return 0;

@@ -3,6 +3,7 @@
 // whose replies never cross, a client that crashes mid-request, a server restarted while a
 // client waits, and a clean SIGTERM.
 #include <atomic>
+#include <cfloat>
 #include <cmath>
 #include <future>
 #include <set>
@@ -146,6 +147,22 @@ TEST_F(DenoiseServiceTest, EveryMalformedFieldGetsOneClearErrorAndTheServerStays
       {"huge deadline", [](auto& r) { r.options().deadline_ms(4'000'000'000u); }, msg::STATUS_INVALID_ARGUMENT,
        "deadline_ms"},
       {"unknown model", [](auto& r) { r.options().model_name("nope"); }, msg::STATUS_MODEL_UNAVAILABLE, "model_name"},
+      // Values a hostile or broken client sends (issue #14): the request is at fault, so
+      // INVALID_ARGUMENT with the field and its limit, never an INTERNAL after inference.
+      {"FLT_MAX embedding", [](auto& r) { r.instruction_embedding()[5] = FLT_MAX; }, msg::STATUS_INVALID_ARGUMENT,
+       "instruction_embedding: value 5"},
+      {"1e20 embedding", [](auto& r) { for (auto& v : r.instruction_embedding()) v = -1e20f; },
+       msg::STATUS_INVALID_ARGUMENT, "beyond the limit of +-1000"},
+      {"1e30 position", [](auto& r) { r.gripper_pose().position()[2] = 1e30; }, msg::STATUS_INVALID_ARGUMENT,
+       "gripper_pose.position: |z| = 1e+30 m, beyond the limit of 100 m"},
+      {"DBL_MAX position", [](auto& r) { r.gripper_pose().position()[0] = DBL_MAX; }, msg::STATUS_INVALID_ARGUMENT,
+       "gripper_pose.position"},
+      {"num_steps 2^32-1", [](auto& r) { r.options().num_steps(4294967295u); }, msg::STATUS_INVALID_ARGUMENT,
+       "options.num_steps: 4294967295 is outside [0, 1000]"},
+      {"64 KiB model name", [](auto& r) { r.options().model_name(std::string(65536, 'm')); },
+       msg::STATUS_INVALID_ARGUMENT, "options.model_name: 65536 characters exceed the limit of 256"},
+      {"scene coordinate 1e30", [](auto& r) { r.scene_cloud()[2] = 1e30f; }, msg::STATUS_INVALID_ARGUMENT,
+       "|z| = 1e+30 m, beyond the limit of 100 m"},
       {"unknown version", [](auto& r) { r.options().model_version(99); }, msg::STATUS_MODEL_UNAVAILABLE,
        "model_version"},
   };
@@ -158,6 +175,9 @@ TEST_F(DenoiseServiceTest, EveryMalformedFieldGetsOneClearErrorAndTheServerStays
     EXPECT_NE(result.reply.message().find(c.field), std::string::npos)
         << c.name << ": the message does not name " << c.field << ": " << result.reply.message();
     EXPECT_TRUE(result.reply.actions().empty()) << c.name;
+    // Readable: nothing echoed whole, no 30-digit renderings of floats.
+    EXPECT_LT(result.reply.message().size(), 300u) << c.name;
+    EXPECT_EQ(result.reply.message().find("0000000000"), std::string::npos) << c.name << ": " << result.reply.message();
   }
   const CallResult fine = client->Denoise(Request(1, 3), 10s);
   ASSERT_EQ(fine.code, CallCode::kOk);

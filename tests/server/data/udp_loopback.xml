@@ -31,5 +31,15 @@
         <useBuiltinTransports>false</useBuiltinTransports>
       </rtps>
     </participant>
+    <!-- Fast DDS's default 20 s lease: a client killed with SIGKILL stays matched (and never
+         acknowledges) for that long, as real robots' controllers do. -->
+    <participant profile_name="adpro_test_long_lease">
+      <rtps>
+        <userTransports>
+          <transport_id>adpro_test_udp</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
   </profiles>
 </dds>
