@@ -1,5 +1,6 @@
 #include "adpro/serving/inference_engine.h"
 
+#include <algorithm>
 #include <utility>
 
 #include "adp_executor.h"
@@ -66,7 +67,9 @@ EngineLoad InferenceEngine::Load() const {
 FeatureCacheStats InferenceEngine::feature_cache_stats() const { return executor_->feature_cache_stats(); }
 
 void InferenceEngine::Shutdown(std::chrono::milliseconds drain) {
-  if (batcher_) batcher_->Shutdown(drain);
+  // The batcher counts in the clock's nanoseconds: a "forever" bound must not overflow there.
+  const auto longest = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::Duration::max() / 2);
+  if (batcher_) batcher_->Shutdown(std::min(drain, longest));
 }
 
 }  // namespace adpro

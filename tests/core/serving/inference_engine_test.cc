@@ -230,7 +230,7 @@ TEST_F(InferenceEngineTest, ShutdownDrainsThenRefuses) {
   auto engine = Engine(options);
   std::vector<std::future<ServeResult>> results;
   for (int i = 0; i < 4; ++i) results.push_back(Submit(*engine, Request(static_cast<std::uint64_t>(i + 1), 20)));
-  engine->Shutdown(std::chrono::seconds(30));
+  engine->Shutdown(std::chrono::milliseconds::max());  // "forever" must not overflow the clock
   for (auto& f : results) EXPECT_TRUE(f.get().status.ok());
   const ServeResult refused = Submit(*engine, Request(1)).get();
   EXPECT_EQ(refused.status.code(), StatusCode::kOverloaded);
