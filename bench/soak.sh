@@ -1,0 +1,131 @@
+#!/usr/bin/env bash
+# Soak (issue #14): adpro-server with its shipped configuration (deploy/server.yaml, the
+# default ADP-10 policy, same-host profile) for SOAK_MINUTES (20) at half its capacity,
+# with a mix of
+#   valid requests     `adpro load`, open loop (Poisson) at half the capacity measured first,
+#                      one 60 s window per minute, so p99 comes per minute;
+#   invalid requests   a second `adpro load` at 2 requests/s whose requests ask for 5000
+#                      steps (INVALID_ARGUMENT, options.num_steps);
+#   clients that go    every 20 s a third `adpro load` with 2 calls in flight that is killed
+#                      after 3 s (SIGKILL and SIGINT alternately): its work is cancelled or
+#                      answered to a reader that is gone.
+# Every 10 s the server's RSS, thread count and open file descriptors are sampled.
+# Writes docs/benchmarks/soak/{samples.csv, valid.json, invalid.json, summary.md}.
+#   bash bench/soak.sh            (after building the release preset)
+#   SOAK_MINUTES=2 bash bench/soak.sh   (a short check of the script itself)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+build="${ADPRO_BUILD:-build/release}"
+out="${SOAK_OUT:-docs/benchmarks/soak}"
+minutes="${SOAK_MINUTES:-20}"
+domain="${ADPRO_DOMAIN:-63}"
+service=adpro_soak
+profiles=(--profiles deploy/fastdds/same_host.xml --profile adpro_same_host)
+adpro=("$build/client/adpro")
+mkdir -p "$out"
+
+"$build/server/adpro-server" --config deploy/server.yaml --domain "$domain" --service "$service" \
+  >"$out/server.log" 2>&1 &
+server=$!
+children=()
+cleanup() {
+  for pid in "${children[@]}"; do kill -KILL "$pid" 2>/dev/null || true; done
+  if kill -0 "$server" 2>/dev/null; then kill -TERM "$server"; wait "$server" || true; fi
+}
+trap cleanup EXIT
+
+common=(--domain "$domain" --service "$service" "${profiles[@]}" --wait-ms 60000 --timeout-ms 10000 --no-progress)
+
+echo "== capacity: closed loop, concurrency 4, 20 s"
+"${adpro[@]}" load "${common[@]}" --concurrency 4 --warmup 3 --duration 20 --json "$out/capacity.json" >/dev/null
+capacity=$(/usr/bin/python3 -c "import json;print(json.load(open('$out/capacity.json'))['levels'][0]['throughput_rps'])")
+rate=$(/usr/bin/python3 -c "print(round($capacity / 2, 2))")
+echo "capacity $capacity req/s -> soak at $rate req/s for $minutes min"
+
+sample() {  # elapsed_s
+  local rss threads fds
+  rss=$(awk '/VmRSS/ {print $2}' "/proc/$server/status")
+  threads=$(awk '/Threads/ {print $2}' "/proc/$server/status")
+  fds=$(ls "/proc/$server/fd" | wc -l)
+  echo "$1,$rss,$threads,$fds" >>"$out/samples.csv"
+}
+echo "elapsed_s,rss_kib,threads,fds" >"$out/samples.csv"
+
+rates=$(/usr/bin/python3 -c "print(','.join(['$rate'] * $minutes))")
+"${adpro[@]}" load "${common[@]}" --rate "$rates" --warmup 0 --duration 60 --json "$out/valid.json" \
+  >"$out/valid.md" 2>&1 &
+valid=$!
+children+=("$valid")
+"${adpro[@]}" load "${common[@]}" --rate 2 --warmup 0 --duration $((minutes * 60 - 10)) --steps 5000 --seed 7 \
+  --json "$out/invalid.json" >"$out/invalid.md" 2>&1 &
+invalid=$!
+children+=("$invalid")
+
+start=$(date +%s)
+kills=0
+next_leaver=20
+while kill -0 "$valid" 2>/dev/null; do
+  now=$(($(date +%s) - start))
+  sample "$now"
+  if ((now >= next_leaver)); then
+    "${adpro[@]}" load "${common[@]}" --concurrency 2 --warmup 0 --duration 30 >/dev/null 2>&1 &
+    leaver=$!
+    sleep 3
+    if ((kills % 2 == 0)); then kill -KILL "$leaver" 2>/dev/null || true; else kill -INT "$leaver" 2>/dev/null || true; fi
+    wait "$leaver" 2>/dev/null || true
+    kills=$((kills + 1))
+    next_leaver=$((next_leaver + 20))
+    sleep 7
+  else
+    sleep 10
+  fi
+done
+wait "$valid" || true
+wait "$invalid" || true
+sample $(($(date +%s) - start))
+"${adpro[@]}" status --domain "$domain" --service "$service" "${profiles[@]}" >"$out/status.json" || true
+kill -TERM "$server"
+wait "$server" || true
+fastdds shm clean >/dev/null 2>&1 || true  # what the killed clients left in /dev/shm
+
+/usr/bin/python3 - "$out" "$capacity" "$rate" "$minutes" "$kills" "$build" <<'PY'
+import csv, json, sys
+out, capacity, rate, minutes, kills, build = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4]), int(sys.argv[5]), sys.argv[6]
+samples = list(csv.DictReader(open(f"{out}/samples.csv")))
+def col(k): return [int(r[k]) for r in samples]
+t, rss, threads, fds = [int(r["elapsed_s"]) for r in samples], col("rss_kib"), col("threads"), col("fds")
+after_first = [r for tt, r in zip(t, rss) if tt >= 60]
+rss_1min = after_first[0] if after_first else rss[0]
+growth = (max(after_first) / rss_1min - 1) * 100 if after_first else 0.0
+valid = json.load(open(f"{out}/valid.json"))
+levels = valid["levels"]
+p99 = [lv["latency_ms"]["p99"] for lv in levels]
+sent = sum(lv["sent"] for lv in levels)
+timed_out = sum(lv["timed_out"] for lv in levels)
+try:
+    status = json.load(open(f"{out}/status.json"))["counters"]
+except Exception:
+    status = {}
+ok = lambda b: "met" if b else "NOT met"
+lines = [
+    f"# Soak: {minutes} min at {rate:g} req/s (half of the measured {capacity:.1f} req/s)",
+    "",
+    f"Command: `ADPRO_BUILD={build} SOAK_MINUTES={minutes} bash bench/soak.sh` (deploy/server.yaml: ADP-10 with INC, OG, SGC; same-host profile).",
+    f"Mix: valid requests (open loop), 2 req/s invalid (num_steps 5000), {kills} clients killed mid-run (SIGKILL / SIGINT alternately, 2 calls in flight each).",
+    "",
+    "| check | target | measured | |",
+    "|---|---|---|---|",
+    f"| RSS growth after the first minute | <= 5% | {growth:+.1f}% ({rss_1min/1024:.1f} -> max {max(after_first or rss)/1024:.1f} MiB) | {ok(growth <= 5)} |",
+    f"| threads | flat | {min(threads)}..{max(threads)} | {ok(max(threads) - min(threads) <= 2)} |",
+    f"| open file descriptors | flat | {min(fds)}..{max(fds)} | {ok(max(fds) - min(fds) <= 4)} |",
+    f"| p99 of the last minute / first minute | <= 1.2x | {p99[-1]:.1f} / {p99[0]:.1f} ms = {p99[-1]/p99[0]:.2f}x | {ok(p99[-1] <= 1.2 * p99[0])} |",
+    f"| valid calls timed out | 0 | {timed_out} of {sent} | {ok(timed_out == 0)} |",
+    "",
+    "p99 per minute (ms): " + ", ".join(f"{v:.1f}" for v in p99),
+    "",
+    "Server counters at the end: " + ", ".join(f"{k} {v}" for k, v in status.items()),
+]
+open(f"{out}/summary.md", "w").write("\n".join(lines) + "\n")
+print("\n".join(lines))
+PY
