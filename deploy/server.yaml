@@ -11,6 +11,7 @@ dds:
   participant_profile: adpro_same_host
   reply_match_timeout_ms: 1000   # a reply waits this long for the client's reply reader to match
   status_period_ms: 1000
+  max_sample_bytes: 33554432     # 32 MiB: larger samples (and DATA_FRAGs announcing them) are dropped as malformed
 
 model:
   repository: ../models       # <repository>/<name>/<version>/{config.json, model.safetensors}
