@@ -2,11 +2,14 @@
 
 #include <algorithm>
 #include <exception>
+#include <functional>
 #include <map>
 #include <string>
 #include <utility>
 
 #include <spdlog/spdlog.h>
+
+#include "exception_text.h"
 
 #include "helper_thread.h"
 
@@ -15,16 +18,6 @@ namespace {
 
 AdpItem& Adp(StepItem& item) { return static_cast<AdpItem&>(item); }  // only the engine creates items
 const AdpItem& Adp(const StepItem& item) { return static_cast<const AdpItem&>(item); }
-
-std::string Describe(const std::exception_ptr& thrown) {
-  try {
-    std::rethrow_exception(thrown);
-  } catch (const std::exception& e) {
-    return e.what();
-  } catch (...) {
-    return "an exception that is not a std::exception";
-  }
-}
 
 // Runs `mine` here and `helper` on the helper thread (or both here without one); an
 // exception of either is rethrown here, after both ended, so that none leaves the helper.
@@ -136,7 +129,7 @@ void AdpExecutor::Start(const std::vector<StepItem*>& items, std::vector<Status>
         w.job.emplace(MakeJob(*w.prepared, w.model->schedule, std::move((*contexts)[k]), w.request.options.seed));
       } catch (...) {
         w.job.reset();
-        (*statuses)[i] = Internal("making the denoising job threw: " + Describe(std::current_exception()));
+        (*statuses)[i] = Internal("making the denoising job threw: " + ExceptionText(std::current_exception()));
       }
     }
   }
@@ -153,13 +146,13 @@ void AdpExecutor::StepGroup(const NoisePredictor& predictor, AdpItem* const* ite
     stepped = predictor.Step(inputs, &outputs);
   } catch (...) {
     if (count == 1) {
-      statuses[0] = Internal("the predictor step threw: " + Describe(std::current_exception()));
+      statuses[0] = Internal("the predictor step threw: " + ExceptionText(std::current_exception()));
       return;
     }
     // No job has changed yet, and a request's step does not depend on its batch: step each
     // alone to find the one that throws.
     spdlog::warn("a predictor step of {} requests threw ({}); stepping them one at a time", count,
-                 Describe(std::current_exception()));
+                 ExceptionText(std::current_exception()));
     for (std::size_t i = 0; i < count; ++i) StepGroup(predictor, items + i, 1, batch, statuses + i);
     return;
   }
@@ -174,7 +167,7 @@ void AdpExecutor::StepGroup(const NoisePredictor& predictor, AdpItem* const* ite
     try {
       w->job->Advance(outputs[i]);  // the sampler update and this request's guidance
     } catch (...) {
-      statuses[i] = Internal("the sampler update or guidance threw: " + Describe(std::current_exception()));
+      statuses[i] = Internal("the sampler update or guidance threw: " + ExceptionText(std::current_exception()));
     }
   }
 }

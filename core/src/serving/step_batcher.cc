@@ -8,24 +8,15 @@
 
 #include <spdlog/spdlog.h>
 
+#include "exception_text.h"
+
 namespace adpro {
 namespace {
 
 double Ms(Clock::Duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
 
-// What was thrown, for the kInternal message.
-std::string Describe(const std::exception_ptr& thrown) {
-  try {
-    std::rethrow_exception(thrown);
-  } catch (const std::exception& e) {
-    return e.what();
-  } catch (...) {
-    return "an exception that is not a std::exception";
-  }
-}
-
 Status Thrown(const char* phase, const std::exception_ptr& thrown) {
-  return Internal(std::string(phase) + " threw: " + Describe(thrown));
+  return Internal(std::string(phase) + " threw: " + internal::ExceptionText(thrown));
 }
 
 template <typename F>
@@ -161,7 +152,7 @@ void StepBatcher::End(std::unique_ptr<StepItem> item, Status status) {
     try {
       executor_->Finish(*item, std::move(thrown));
     } catch (...) {
-      spdlog::error("finishing the request threw again: {}", Describe(std::current_exception()));
+      spdlog::error("finishing the request threw again: {}", internal::ExceptionText(std::current_exception()));
     }
   }
   if (item->admitted_) {
@@ -174,7 +165,7 @@ void StepBatcher::End(std::unique_ptr<StepItem> item, Status status) {
   try {
     executor_->Deliver(std::move(item));
   } catch (...) {
-    spdlog::error("delivering a result threw: {}", Describe(std::current_exception()));
+    spdlog::error("delivering a result threw: {}", internal::ExceptionText(std::current_exception()));
   }
 }
 
