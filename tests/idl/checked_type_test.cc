@@ -14,7 +14,6 @@ namespace {
 
 using eprosima::fastrtps::rtps::SerializedPayload_t;
 using testing::CdrBytes;
-using testing::SingleDifference;
 using Bytes = std::vector<std::uint8_t>;
 
 msg::DenoiseRequest SmallRequest() {
@@ -38,13 +37,6 @@ bool Deserialize(CheckedType<Generated>& type, const Bytes& bytes, typename Gene
   return type.deserialize(&payload, out);
 }
 
-// The byte offset of a boolean option, found by flipping it.
-long OptionOffset(void (msg::DenoiseOptions::*set)(bool)) {  // NOLINT
-  msg::DenoiseRequest a = SmallRequest(), b = SmallRequest();
-  (a.options().*set)(false);
-  (b.options().*set)(true);
-  return SingleDifference(CdrBytes<msg::DenoiseRequestPubSubType>(a), CdrBytes<msg::DenoiseRequestPubSubType>(b));
-}
 
 TEST(CheckedTypeTest, AWellFormedRequestDeserializesAsGenerated) {
   auto malformed = std::make_shared<MalformedInput>();
@@ -66,7 +58,7 @@ TEST(CheckedTypeTest, BadBooleansLengthsTruncationAndOversizeAreRefusedAndCounte
                                                                {"use_og", &msg::DenoiseOptions::use_og},
                                                                {"use_sgc", &msg::DenoiseOptions::use_sgc}};
   for (const auto& [name, set] : options) {
-    const long at = OptionOffset(set);
+    const long at = testing::BoolOptionOffset(SmallRequest(), set);
     ASSERT_GT(at, 0) << name;
     for (std::uint8_t value : {std::uint8_t{209}, std::uint8_t{2}}) {
       Bytes b = good;

@@ -12,6 +12,7 @@
 
 #include "episode_request.h"
 #include "server_process.h"
+#include "test_requests.h"
 
 namespace adpro::testing {
 namespace {
@@ -23,22 +24,9 @@ using namespace std::chrono_literals;
 
 class DenoiseServiceTest : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-    auto episodes = client::MakeEpisodes(task::Split::kValidation, 1, 4);
-    ASSERT_TRUE(episodes.ok());
-    episodes_ = new std::vector<task::Episode>(std::move(*episodes));
-  }
-  static void TearDownTestSuite() { delete episodes_; }
-
   // A request for episode i: fast settings (no registration) unless asked otherwise.
   static msg::DenoiseRequest Request(std::size_t i, std::uint64_t seed, bool inc = false, unsigned steps = 10) {
-    msg::DenoiseRequest r = client::RequestFromEpisode((*episodes_)[i % episodes_->size()]);
-    client::RequestSettings s;
-    s.use_inc = inc;
-    s.steps = steps;
-    s.seed = seed;
-    EXPECT_TRUE(client::ApplySettings(s, &r).ok());
-    return r;
+    return TestRequest(i, seed, inc, steps);
   }
 
   std::unique_ptr<ServerProcess> StartServer(const std::string& name, const std::string& engine_yaml = "") {
@@ -55,10 +43,7 @@ class DenoiseServiceTest : public ::testing::Test {
     EXPECT_TRUE(c && c->WaitForServer(60s)) << server.Log();
     return c;
   }
-
-  static std::vector<task::Episode>* episodes_;
 };
-std::vector<task::Episode>* DenoiseServiceTest::episodes_ = nullptr;
 
 TEST_F(DenoiseServiceTest, HappyPathRepliesWithActionsModelAndTiming) {
   auto server = StartServer("happy");

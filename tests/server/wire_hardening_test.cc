@@ -22,6 +22,7 @@
 #include "adpro/wire/service_entities.h"
 #include "episode_request.h"
 #include "server_process.h"
+#include "test_requests.h"
 #include "testing/wire_bytes.h"
 
 namespace adpro::testing {
@@ -76,6 +77,11 @@ class RawWriter {
            });
   }
   bool Write(Bytes bytes) { return writer_ != nullptr && writer_->write(&bytes); }
+  // Until every matched reader has acknowledged what was written.
+  bool WaitForAcknowledgments() {
+    return writer_ != nullptr &&
+           writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(10, 0)) == ReturnCode_t::RETCODE_OK;
+  }
 
  private:
   dds::DomainParticipant* participant_ = nullptr;
@@ -84,21 +90,8 @@ class RawWriter {
 
 class WireHardeningTest : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-    auto episodes = client::MakeEpisodes(task::Split::kValidation, 1, 2);
-    ASSERT_TRUE(episodes.ok());
-    episodes_ = new std::vector<task::Episode>(std::move(*episodes));
-  }
-  static void TearDownTestSuite() { delete episodes_; }
-
   static msg::DenoiseRequest Request(std::uint64_t seed, bool inc = false, unsigned steps = 10) {
-    msg::DenoiseRequest r = client::RequestFromEpisode((*episodes_)[seed % episodes_->size()]);
-    client::RequestSettings s;
-    s.use_inc = inc;
-    s.steps = steps;
-    s.seed = seed;
-    EXPECT_TRUE(client::ApplySettings(s, &r).ok());
-    return r;
+    return TestRequest(seed, seed, inc, steps);
   }
 
   static std::unique_ptr<Client> Connect(const ServerProcess& server, const std::string& id,
@@ -126,18 +119,7 @@ class WireHardeningTest : public ::testing::Test {
     return c.ok() + c.invalid_argument() + c.overloaded() + c.deadline_exceeded() + c.model_unavailable() +
            c.internal() + c.dropped() + c.undelivered();
   }
-
-  static std::vector<task::Episode>* episodes_;
 };
-std::vector<task::Episode>* WireHardeningTest::episodes_ = nullptr;
-
-// The byte offset of a boolean option in a serialized request, found by flipping it.
-long OptionOffset(const msg::DenoiseRequest& base, void (msg::DenoiseOptions::*set)(bool)) {
-  msg::DenoiseRequest a = base, b = base;
-  (a.options().*set)(false);
-  (b.options().*set)(true);
-  return SingleDifference(CdrBytes<msg::DenoiseRequestPubSubType>(a), CdrBytes<msg::DenoiseRequestPubSubType>(b));
-}
 
 TEST_F(WireHardeningTest, MalformedRequestBytesAreDroppedCountedAndNeverAnswered) {
   ServerProcess server(TestService("raw"));
@@ -158,7 +140,7 @@ TEST_F(WireHardeningTest, MalformedRequestBytesAreDroppedCountedAndNeverAnswered
                                                              {"use_og", &msg::DenoiseOptions::use_og},
                                                              {"use_sgc", &msg::DenoiseOptions::use_sgc}};
   for (const auto& [name, set] : flags) {
-    const long at = OptionOffset(base, set);
+    const long at = BoolOptionOffset(base, set);
     ASSERT_GT(at, 0) << name;
     Bytes b = good;
     b[static_cast<std::size_t>(at)] = 209;
@@ -166,7 +148,7 @@ TEST_F(WireHardeningTest, MalformedRequestBytesAreDroppedCountedAndNeverAnswered
   }
   {
     Bytes b = good;
-    b[static_cast<std::size_t>(OptionOffset(base, &msg::DenoiseOptions::use_inc))] = 2;
+    b[static_cast<std::size_t>(BoolOptionOffset(base, &msg::DenoiseOptions::use_inc))] = 2;
     bad.emplace_back("use_inc = 2", b);
   }
   // gripper_cloud's length: after the encapsulation (4), client_id "raw" (8), request_id (8).
@@ -184,8 +166,10 @@ TEST_F(WireHardeningTest, MalformedRequestBytesAreDroppedCountedAndNeverAnswered
   // The first one until it is counted (the server's volatile reader ignores what the writer
   // sent before the reader matched it), then each of the others once.
   msg::ServerStatus s;
+  std::uint64_t probes = 0;
   ASSERT_TRUE(WaitUntil([&] {
-    return raw.Write(bad[0].second) && client->ReadStatus(&s, 200ms) && s.counters().malformed_samples() >= 1;
+    probes += raw.Write(bad[0].second) ? 1 : 0;
+    return client->ReadStatus(&s, 200ms) && s.counters().malformed_samples() >= 1;
   })) << server.Log();
   const std::uint64_t first = s.counters().malformed_samples();
   for (std::size_t i = 1; i < bad.size(); ++i) ASSERT_TRUE(raw.Write(bad[i].second)) << bad[i].first;
@@ -201,7 +185,9 @@ TEST_F(WireHardeningTest, MalformedRequestBytesAreDroppedCountedAndNeverAnswered
   ASSERT_EQ(after.code, CallCode::kOk) << after.message;
   EXPECT_EQ(after.reply.status(), msg::STATUS_OK) << after.reply.message();
   s = IdleStatus(*client);
-  EXPECT_EQ(s.counters().malformed_samples(), expected);
+  // Probes still on their way when the first was counted may be counted too.
+  EXPECT_GE(s.counters().malformed_samples(), expected);
+  EXPECT_LE(s.counters().malformed_samples(), probes + bad.size() - 1);
   EXPECT_EQ(s.counters().received(), 1u);
   EXPECT_EQ(s.counters().malformed_datagrams(), 0u) << "well-formed traffic was dropped by the RTPS guard";
   EXPECT_EQ(client->malformed_samples(), 0u);
@@ -374,6 +360,7 @@ TEST_F(WireHardeningTest, AClientOfAnotherVendorThatLeavesHasItsQueuedWorkDroppe
     return other_vendor.Write(CdrBytes<msg::DenoiseRequestPubSubType>(probe)) && observer->ReadStatus(&s, 200ms) &&
            s.counters().received() >= 1;
   }));
+  ASSERT_TRUE(other_vendor.WaitForAcknowledgments());
   s = IdleStatus(*observer);
   const std::uint64_t probes = s.counters().received();
   for (int i = 0; i < 30; ++i) {

@@ -11,6 +11,9 @@
 #include <fastdds/dds/topic/TopicDataType.hpp>
 #include <fastdds/rtps/common/SerializedPayload.h>
 
+#include "adpro/msg/adpro.h"
+#include "adpro/msg/adproPubSubTypes.h"
+
 namespace adpro::testing {
 
 template <typename PubSubType, typename Message>
@@ -32,6 +35,15 @@ inline long SingleDifference(const std::vector<std::uint8_t>& a, const std::vect
     at = static_cast<long>(i);
   }
   return at;
+}
+
+// The byte offset of one of a request's boolean options (use_inc, use_og, use_sgc) in its
+// serialized form, found by flipping it; -1 if not found.
+inline long BoolOptionOffset(const msg::DenoiseRequest& base, void (msg::DenoiseOptions::*set)(bool)) {
+  msg::DenoiseRequest a = base, b = base;
+  (a.options().*set)(false);
+  (b.options().*set)(true);
+  return SingleDifference(CdrBytes<msg::DenoiseRequestPubSubType>(a), CdrBytes<msg::DenoiseRequestPubSubType>(b));
 }
 
 // Publishes std::vector<std::uint8_t> samples as they are, under `type_name`.
