@@ -139,11 +139,15 @@ void DenseForward(const float* x, int rows, int in, const float* wt, const float
   for (int j0 = 0; j0 < full_cols; j0 += kBlockCols) {
     int r0 = 0;
     for (; r0 + kBlockRows <= rows; r0 += kBlockRows) Block<kBlockRows, kBlockCols>(x, in, wt, bias, out, y, r0, j0);
+    // Two rows share each pass over the weights (a batch of 2, or the rest of a batch of 4n+2
+    // and 4n+3): the weights, not the arithmetic, bound a small batch.
+    for (; r0 + 2 <= rows; r0 += 2) Block<2, kBlockCols>(x, in, wt, bias, out, y, r0, j0);
     for (; r0 < rows; ++r0) Block<1, kBlockCols>(x, in, wt, bias, out, y, r0, j0);
   }
   if (full_cols < out) {
     int r0 = 0;
     for (; r0 + kBlockRows <= rows; r0 += kBlockRows) TailBlock<kBlockRows>(x, in, wt, bias, out, y, r0, full_cols);
+    for (; r0 + 2 <= rows; r0 += 2) TailBlock<2>(x, in, wt, bias, out, y, r0, full_cols);
     for (; r0 < rows; ++r0) TailBlock<1>(x, in, wt, bias, out, y, r0, full_cols);
   }
 }
