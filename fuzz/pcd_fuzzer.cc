@@ -9,6 +9,8 @@
 #include <cstdlib>
 #include <string>
 
+#include <pcl/console/print.h>
+
 #include "adpro/cloud/pcd_io.h"
 
 namespace {
@@ -21,6 +23,7 @@ void RemoveFile() { std::remove(Path().c_str()); }
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   std::atexit(RemoveFile);
+  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);  // PCL prints every refusal
   return 0;
 }
 

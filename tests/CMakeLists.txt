@@ -159,3 +159,8 @@ adpro_add_test(server_config_test
   SOURCES server/server_config_test.cc
   LIBS adpro_server_lib)
 target_compile_definitions(server_config_test PRIVATE ADPRO_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
+
+# Inputs the fuzzers found (fuzz/, docs/reliability.md "Fuzzing"), in tests/data/fuzz/.
+adpro_add_test(fuzz_regression_test
+  SOURCES fuzz_regressions/pcd_io_fuzz_test.cc
+  LIBS adpro::core)

@@ -1,9 +1,14 @@
 #include "adpro/cloud/pcd_io.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <exception>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/conversions.h>
@@ -20,12 +25,59 @@ bool HasField(const pcl::PCLPointCloud2& cloud, const std::string& name) {
   return false;
 }
 
+// A PCD body decodes to at most this many times its size in the file: binary 1, ascii less
+// than 4 (a value takes at least 2 characters, at most 8 bytes), binary_compressed (LZF) less
+// than 89 (a back-reference copies at most 264 bytes and takes 3).
+constexpr long double kMaxBodyExpansion = 100;
+
+// The bytes PCL's readHeader reserves for the body, from the header's own words: POINTS (or
+// WIDTH x HEIGHT) times the sum of SIZE x COUNT. PCL sizes its buffer so before it reads a byte
+// of the body, so a header may ask for any amount of memory. 0 when the header does not say
+// (PCL then refuses it itself).
+long double DeclaredBodyBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<long double> sizes, counts;
+  long double width = 0, height = 1, points = 0;
+  std::string line;
+  auto numbers = [](std::istringstream& words) {
+    std::vector<long double> out;
+    std::string word;
+    while (words >> word) out.push_back(std::strtold(word.c_str(), nullptr));
+    return out;
+  };
+  for (int lines = 0; lines < 1000 && std::getline(in, line); ++lines) {
+    std::istringstream words(line);
+    std::string key;
+    if (!(words >> key) || key[0] == '#') continue;
+    if (key == "DATA") break;
+    const std::vector<long double> values = numbers(words);
+    if (key == "SIZE") sizes = values;
+    else if (key == "COUNT") counts = values;
+    else if (key == "WIDTH" && !values.empty()) width = values[0];
+    else if (key == "HEIGHT" && !values.empty()) height = values[0];
+    else if (key == "POINTS" && !values.empty()) points = values[0];
+  }
+  long double point_step = 0;
+  for (std::size_t i = 0; i < sizes.size(); ++i) {
+    point_step += std::abs(sizes[i]) * (i < counts.size() ? std::abs(counts[i]) : 1.0L);
+  }
+  const long double declared = std::max(std::abs(width) * std::abs(height), std::abs(points));
+  return declared * point_step;
+}
+
 }  // namespace
 
 StatusOr<PcdReadResult> ReadPcd(const std::string& path, const PcdReadOptions& options) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) {
     return NotFound(path + ": no such file");
+  }
+  const long double file_bytes = static_cast<long double>(std::filesystem::file_size(path, ec));
+  const long double body_bytes = DeclaredBodyBytes(path);
+  if (!(body_bytes <= kMaxBodyExpansion * file_bytes + 4096)) {
+    return InvalidArgument(path + ": header declares a body of " + std::to_string(static_cast<double>(body_bytes)) +
+                           " bytes, more than a file of " + std::to_string(static_cast<std::uintmax_t>(file_bytes)) +
+                           " bytes can hold");
   }
   try {
     pcl::PCDReader reader;
@@ -62,10 +114,13 @@ StatusOr<PcdReadResult> ReadPcd(const std::string& path, const PcdReadOptions& o
       return InvalidArgument(path + ": PCD body holds fewer points than the header's " +
                              std::to_string(declared));
     }
+    PcdReadResult result;
+    // A file with no points is an empty cloud (WritePcd writes such files); PCL's conversion
+    // would take the address of point 0 of an empty vector.
+    if (declared == 0) return result;
     pcl::PointCloud<pcl::PointXYZ> xyz;
     pcl::fromPCLPointCloud2(blob, xyz);
 
-    PcdReadResult result;
     result.cloud.points.reserve(xyz.size());
     for (std::size_t i = 0; i < xyz.size(); ++i) {
       const auto& p = xyz[i];
