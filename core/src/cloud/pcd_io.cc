@@ -25,6 +25,23 @@ bool HasField(const pcl::PCLPointCloud2& cloud, const std::string& name) {
   return false;
 }
 
+// PCL's conversion to PointXYZ copies 4 bytes of each of x, y, z from the field's offset,
+// whatever SIZE the header gave it: a field of SIZE 1 or 3 at the end of the point reads past
+// the body. Each must be one 4-byte float (TYPE F, SIZE 4, COUNT 1) inside the point; the
+// first axis that is not, else nullptr.
+const char* BadXyzField(const pcl::PCLPointCloud2& cloud) {
+  for (const char* axis : {"x", "y", "z"}) {
+    for (const auto& f : cloud.fields) {
+      if (f.name != axis) continue;
+      if (f.datatype != pcl::PCLPointField::FLOAT32 || f.count > 1 ||
+          static_cast<std::uint64_t>(f.offset) + 4 > cloud.point_step) {
+        return axis;
+      }
+    }
+  }
+  return nullptr;
+}
+
 // A PCD body decodes to at most this many times its size in the file: binary 1, ascii less
 // than 4 (a value takes at least 2 characters, at most 8 bytes), binary_compressed (LZF) less
 // than 89 (a back-reference copies at most 264 bytes and takes 3).
@@ -113,6 +130,10 @@ StatusOr<PcdReadResult> ReadPcd(const std::string& path, const PcdReadOptions& o
         blob.data.size() < expected_bytes) {
       return InvalidArgument(path + ": PCD body holds fewer points than the header's " +
                              std::to_string(declared));
+    }
+    if (const char* axis = BadXyzField(blob)) {
+      return InvalidArgument(path + ": PCD field '" + axis +
+                             "' is not one 4-byte float (TYPE F, SIZE 4, COUNT 1) inside the point");
     }
     PcdReadResult result;
     // A file with no points is an empty cloud (WritePcd writes such files); PCL's conversion
