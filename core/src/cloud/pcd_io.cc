@@ -6,6 +6,8 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -47,39 +49,91 @@ const char* BadXyzField(const pcl::PCLPointCloud2& cloud) {
 // than 89 (a back-reference copies at most 264 bytes and takes 3).
 constexpr long double kMaxBodyExpansion = 100;
 
-// The bytes PCL's readHeader reserves for the body, from the header's own words: POINTS (or
-// WIDTH x HEIGHT) times the sum of SIZE x COUNT. PCL sizes its buffer so before it reads a byte
-// of the body, so a header may ask for any amount of memory. 0 when the header does not say
-// (PCL then refuses it itself).
-long double DeclaredBodyBytes(const std::string& path) {
+// The header as PCD v0.7 lays it out, checked before PCL's readHeader sees it: PCL trusts it
+// and misbehaves on some (it corrupts its heap on repeated or out-of-order FIELDS / SIZE /
+// TYPE / COUNT lines, and reserves POINTS x point size bytes before it reads the body). Each
+// keyword at most once, FIELDS first, SIZE / TYPE / COUNT after it with one entry per field,
+// POINTS after them; sizes 1, 2, 4 or 8, types F, U or I, counts and point counts plain
+// integers; and the body it declares no larger than the file can hold. Empty when it is so.
+std::string PcdHeaderError(const std::string& path, std::uintmax_t file_bytes) {
   std::ifstream in(path, std::ios::binary);
-  std::vector<long double> sizes, counts;
-  long double width = 0, height = 1, points = 0;
+  std::map<std::string, std::vector<std::string>> seen;
   std::string line;
-  auto numbers = [](std::istringstream& words) {
-    std::vector<long double> out;
-    std::string word;
-    while (words >> word) out.push_back(std::strtold(word.c_str(), nullptr));
-    return out;
+  auto integer = [](const std::string& word, unsigned long long max, unsigned long long* value) {
+    if (word.empty() || word.size() > 19 || word.find_first_not_of("0123456789") != std::string::npos) return false;
+    *value = std::stoull(word);
+    return *value <= max;
   };
+  bool data = false;
   for (int lines = 0; lines < 1000 && std::getline(in, line); ++lines) {
     std::istringstream words(line);
     std::string key;
     if (!(words >> key) || key[0] == '#') continue;
-    if (key == "DATA") break;
-    const std::vector<long double> values = numbers(words);
-    if (key == "SIZE") sizes = values;
-    else if (key == "COUNT") counts = values;
-    else if (key == "WIDTH" && !values.empty()) width = values[0];
-    else if (key == "HEIGHT" && !values.empty()) height = values[0];
-    else if (key == "POINTS" && !values.empty()) points = values[0];
+    std::vector<std::string> values;
+    for (std::string word; words >> word;) values.push_back(word);
+    // PCL matches keywords by prefix ("SIZEx" is SIZE).
+    static const char* const kKeys[] = {"VERSION", "FIELDS", "COLUMNS", "SIZE", "TYPE", "COUNT",
+                                        "WIDTH", "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
+    const auto known = std::find_if(std::begin(kKeys), std::end(kKeys),
+                                    [&](const char* k) { return key.rfind(k, 0) == 0; });
+    if (known == std::end(kKeys)) break;  // PCL stops there and refuses the header itself
+    key = *known;
+    if (key == "DATA") {
+      data = true;
+      break;
+    }
+    if (key == "COLUMNS") key = "FIELDS";
+    if (seen.count(key)) return "header line " + key + " given twice";
+    const bool fields_known = seen.count("FIELDS") != 0;
+    if ((key == "SIZE" || key == "TYPE" || key == "COUNT") &&
+        (!fields_known || values.size() != seen["FIELDS"].size())) {
+      return "header line " + key + " does not follow FIELDS with one entry per field";
+    }
+    if (key == "FIELDS" && (seen.count("SIZE") || seen.count("TYPE") || seen.count("COUNT") || seen.count("POINTS"))) {
+      return "header line FIELDS comes after SIZE, TYPE, COUNT or POINTS";
+    }
+    if ((key == "SIZE" || key == "TYPE" || key == "COUNT") && seen.count("POINTS")) {
+      return "header line " + key + " comes after POINTS";
+    }
+    seen[key] = values;
   }
-  long double point_step = 0;
-  for (std::size_t i = 0; i < sizes.size(); ++i) {
-    point_step += std::abs(sizes[i]) * (i < counts.size() ? std::abs(counts[i]) : 1.0L);
+  if (!data) return "";  // PCL refuses a header without DATA itself
+  long double point_bytes = 0;
+  const auto& fields = seen["FIELDS"];
+  const auto& sizes = seen["SIZE"];
+  const auto& types = seen["TYPE"];
+  const auto& counts = seen["COUNT"];
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    unsigned long long size = 4, count = 1;
+    if (i < sizes.size() && (!integer(sizes[i], 8, &size) || (size != 1 && size != 2 && size != 4 && size != 8))) {
+      return "field " + fields[i] + ": SIZE " + sizes[i] + " is not 1, 2, 4 or 8";
+    }
+    if (i < types.size() && types[i] != "F" && types[i] != "U" && types[i] != "I") {
+      return "field " + fields[i] + ": TYPE " + types[i] + " is not F, U or I";
+    }
+    if (i < counts.size() && !integer(counts[i], 0xffffffffull, &count)) {
+      return "field " + fields[i] + ": COUNT " + counts[i] + " is not a 32-bit count";
+    }
+    point_bytes += static_cast<long double>(size) * count;
   }
-  const long double declared = std::max(std::abs(width) * std::abs(height), std::abs(points));
-  return declared * point_step;
+  long double points = 0;
+  for (const char* key : {"WIDTH", "HEIGHT", "POINTS"}) {
+    if (!seen.count(key)) continue;
+    unsigned long long n = 0;
+    if (seen[key].size() != 1 || !integer(seen[key][0], 0xffffffffull, &n)) {
+      return std::string("header line ") + key + " is not one 32-bit count";
+    }
+    points = std::max(points, static_cast<long double>(n));
+  }
+  if (seen.count("WIDTH") && seen.count("HEIGHT")) {
+    points = std::max(points, std::stold(seen["WIDTH"][0]) * std::stold(seen["HEIGHT"][0]));
+  }
+  const long double body_bytes = points * point_bytes;
+  if (body_bytes > kMaxBodyExpansion * static_cast<long double>(file_bytes) + 4096) {
+    return "header declares a body of " + std::to_string(static_cast<double>(body_bytes)) + " bytes, more than a file of " +
+           std::to_string(file_bytes) + " bytes can hold";
+  }
+  return "";
 }
 
 }  // namespace
@@ -89,12 +143,8 @@ StatusOr<PcdReadResult> ReadPcd(const std::string& path, const PcdReadOptions& o
   if (!std::filesystem::is_regular_file(path, ec)) {
     return NotFound(path + ": no such file");
   }
-  const long double file_bytes = static_cast<long double>(std::filesystem::file_size(path, ec));
-  const long double body_bytes = DeclaredBodyBytes(path);
-  if (!(body_bytes <= kMaxBodyExpansion * file_bytes + 4096)) {
-    return InvalidArgument(path + ": header declares a body of " + std::to_string(static_cast<double>(body_bytes)) +
-                           " bytes, more than a file of " + std::to_string(static_cast<std::uintmax_t>(file_bytes)) +
-                           " bytes can hold");
+  if (std::string error = PcdHeaderError(path, std::filesystem::file_size(path, ec)); !error.empty()) {
+    return InvalidArgument(path + ": " + error);
   }
   try {
     pcl::PCDReader reader;
