@@ -6,7 +6,8 @@
 // end of the body: a heap overflow under ASan; now refused); and a header with FIELDS three
 // times, the input on which ASan found its heap corrupted inside PCL's readHeader (PCL is not
 // instrumented; the write happened on an earlier input): headers out of PCD v0.7's layout are
-// now refused before PCL reads them.
+// now refused before PCL reads them; and a header with a line PCL does not know before DATA
+// and a COUNT of 127 digits, on which PCL went on to reserve 64 GB for the ASCII body.
 #include <unistd.h>
 
 #include <cstdio>
@@ -69,6 +70,10 @@ TEST(PcdFuzzRegression, HeadersOutOfLayoutAreRefusedBeforePcl) {
   ASSERT_FALSE(repeated.ok());
   EXPECT_EQ(repeated.status().code(), StatusCode::kInvalidArgument);
 
+  auto unknown = ReadPcd(Data("pcd_unknown_line.pcd"));
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_EQ(unknown.status().code(), StatusCode::kInvalidArgument);
+
   const std::string body = "WIDTH 1\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1\nDATA ascii\n1 2 3\n";
   const char* const headers[] = {
       "VERSION 0.7\nSIZE 4 4 4\nFIELDS x y z\nTYPE F F F\nCOUNT 1 1 1\n",             // SIZE before FIELDS
@@ -78,6 +83,7 @@ TEST(PcdFuzzRegression, HeadersOutOfLayoutAreRefusedBeforePcl) {
       "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F Q\nCOUNT 1 1 1\n",             // type Q
       "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 -1\n",            // negative count
       "VERSION 0.7\nFIELDS x y z\nFIELDS x y z w\nSIZE 4 4 4 4\nTYPE F F F F\n",      // FIELDS twice
+      "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOLOR 1 1 1\n",             // not a keyword
   };
   for (const char* header : headers) {
     const std::string path = TempPath("layout.pcd");

@@ -76,7 +76,7 @@ std::string PcdHeaderError(const std::string& path, std::uintmax_t file_bytes) {
                                         "WIDTH", "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
     const auto known = std::find_if(std::begin(kKeys), std::end(kKeys),
                                     [&](const char* k) { return key.rfind(k, 0) == 0; });
-    if (known == std::end(kKeys)) break;  // PCL stops there and refuses the header itself
+    if (known == std::end(kKeys)) return "header line " + key.substr(0, 32) + " is not a PCD keyword before DATA";
     key = *known;
     if (key == "DATA") {
       data = true;
@@ -97,7 +97,7 @@ std::string PcdHeaderError(const std::string& path, std::uintmax_t file_bytes) {
     }
     seen[key] = values;
   }
-  if (!data) return "";  // PCL refuses a header without DATA itself
+  if (!data) return "header has no DATA line";
   long double point_bytes = 0;
   const auto& fields = seen["FIELDS"];
   const auto& sizes = seen["SIZE"];
