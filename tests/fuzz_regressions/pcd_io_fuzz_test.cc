@@ -7,7 +7,9 @@
 // times, the input on which ASan found its heap corrupted inside PCL's readHeader (PCL is not
 // instrumented; the write happened on an earlier input): headers out of PCD v0.7's layout are
 // now refused before PCL reads them; and a header with a line PCL does not know before DATA
-// and a COUNT of 127 digits, on which PCL went on to reserve 64 GB for the ASCII body.
+// and a COUNT of 127 digits, on which PCL went on to reserve 64 GB for the ASCII body; and
+// header lines after DATA, which PCL's parser reads on into (a second FIELDS there left the
+// cloud's buffer pointing at memory that was never allocated: a bad free).
 #include <unistd.h>
 
 #include <cstdio>
@@ -70,6 +72,10 @@ TEST(PcdFuzzRegression, HeadersOutOfLayoutAreRefusedBeforePcl) {
   ASSERT_FALSE(repeated.ok());
   EXPECT_EQ(repeated.status().code(), StatusCode::kInvalidArgument);
 
+  auto after_data = ReadPcd(Data("pcd_header_after_data.pcd"));
+  ASSERT_FALSE(after_data.ok());
+  EXPECT_EQ(after_data.status().code(), StatusCode::kInvalidArgument);
+
   auto unknown = ReadPcd(Data("pcd_unknown_line.pcd"));
   ASSERT_FALSE(unknown.ok());
   EXPECT_EQ(unknown.status().code(), StatusCode::kInvalidArgument);
@@ -84,6 +90,7 @@ TEST(PcdFuzzRegression, HeadersOutOfLayoutAreRefusedBeforePcl) {
       "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 -1\n",            // negative count
       "VERSION 0.7\nFIELDS x y z\nFIELDS x y z w\nSIZE 4 4 4 4\nTYPE F F F F\n",      // FIELDS twice
       "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOLOR 1 1 1\n",             // not a keyword
+      "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nDATA ascii\nCOUNT 1 1 1\n",  // after DATA
   };
   for (const char* header : headers) {
     const std::string path = TempPath("layout.pcd");

@@ -65,7 +65,9 @@ std::string PcdHeaderError(const std::string& path, std::uintmax_t file_bytes) {
     return *value <= max;
   };
   bool data = false;
-  for (int lines = 0; lines < 1000 && std::getline(in, line); ++lines) {
+  // PCL's parser reads on after DATA (skipping comments and empty lines) and takes every line
+  // that starts with a keyword as part of the header, until one does not: so does this.
+  while (std::getline(in, line)) {
     std::istringstream words(line);
     std::string key;
     if (!(words >> key) || key[0] == '#') continue;
@@ -76,14 +78,18 @@ std::string PcdHeaderError(const std::string& path, std::uintmax_t file_bytes) {
                                         "WIDTH", "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
     const auto known = std::find_if(std::begin(kKeys), std::end(kKeys),
                                     [&](const char* k) { return key.rfind(k, 0) == 0; });
-    if (known == std::end(kKeys)) return "header line " + key.substr(0, 32) + " is not a PCD keyword before DATA";
-    key = *known;
-    if (key == "DATA") {
-      data = true;
-      break;
+    if (known == std::end(kKeys)) {
+      if (data) break;  // the body: PCL's header parser stops here too
+      return "header line " + key.substr(0, 32) + " is not a PCD keyword before DATA";
     }
+    key = *known;
+    if (key == "DATA") data = true;
     if (key == "COLUMNS") key = "FIELDS";
     if (seen.count(key)) return "header line " + key + " given twice";
+    if (key == "DATA") {
+      seen[key] = values;
+      continue;
+    }
     const bool fields_known = seen.count("FIELDS") != 0;
     if ((key == "SIZE" || key == "TYPE" || key == "COUNT") &&
         (!fields_known || values.size() != seen["FIELDS"].size())) {
