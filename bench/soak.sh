@@ -69,22 +69,25 @@ while kill -0 "$valid" 2>/dev/null; do
   now=$(($(date +%s) - start))
   sample "$now"
   if ((now >= next_leaver)); then
-    "${adpro[@]}" load "${common[@]}" --concurrency 2 --warmup 0 --duration 30 >/dev/null 2>&1 &
-    leaver=$!
-    sleep 3
-    if ((kills % 2 == 0)); then kill -KILL "$leaver" 2>/dev/null || true; else kill -INT "$leaver" 2>/dev/null || true; fi
-    wait "$leaver" 2>/dev/null || true
+    # In the background, so that a slow exit never delays the samples.
+    signal=KILL
+    if ((kills % 2 == 1)); then signal=INT; fi
+    (
+      "${adpro[@]}" load "${common[@]}" --concurrency 2 --warmup 0 --duration 30 >/dev/null 2>&1 &
+      leaver=$!
+      sleep 3
+      kill -"$signal" "$leaver" 2>/dev/null || true
+      wait "$leaver" 2>/dev/null || true
+    ) &
     kills=$((kills + 1))
     next_leaver=$((next_leaver + 20))
-    sleep 7
-  else
-    sleep 10
   fi
+  sleep 10
 done
 wait "$valid" || true
 wait "$invalid" || true
 sample $(($(date +%s) - start))
-"${adpro[@]}" status --domain "$domain" --service "$service" "${profiles[@]}" >"$out/status.json" || true
+"${adpro[@]}" status --domain "$domain" --service "$service" "${profiles[@]}" --wait-ms 30000 >"$out/status.json" || true
 kill -TERM "$server"
 wait "$server" || true
 fastdds shm clean >/dev/null 2>&1 || true  # what the killed clients left in /dev/shm

@@ -1,5 +1,6 @@
 // adpro-server: loads the model, warms up, serves DenoiseRequests over DDS until SIGINT or
 // SIGTERM, then drains and leaves no DDS resources behind.
+#include <malloc.h>
 #include <pthread.h>
 #include <signal.h>
 #include <unistd.h>
@@ -49,6 +50,18 @@ Status WarmUp(InferenceEngine& engine, const server::ServerConfig& config) {
   return Status::Ok();
 }
 
+// A steady footprint for a server that runs for months. Every request allocates and frees
+// buffers of 0.1-10 MB (clouds, features, kd-trees) on several threads; glibc's dynamic
+// mmap threshold moves those into the threads' heap arenas after the first frees, where
+// fragmentation kept RSS creeping up for minutes (+5% between minutes 1 and 3 of a load,
+// still rising). A fixed threshold keeps them mapped and returns them on free: flat within
+// +-3% and 15 MB smaller in the same run (docs/reliability.md, "Soak").
+void KeepLargeAllocationsMapped() {
+#ifdef __GLIBC__
+  mallopt(M_MMAP_THRESHOLD, 128 * 1024);
+#endif
+}
+
 int Run(int argc, char** argv) {
   CLI::App app{"adpro-server: test-time adaptive diffusion policy over DDS"};
   std::string config_path;
@@ -65,6 +78,7 @@ int Run(int argc, char** argv) {
       ->check(CLI::Range(1, 1024));
   app.add_flag("--echo-only", echo_only, "benchmark B4's DDS floor: answer at once, do no work");
   CLI11_PARSE(app, argc, argv);
+  KeepLargeAllocationsMapped();
 
   // Signals go to sigwait below, never to a random thread.
   sigset_t signals;
