@@ -51,14 +51,15 @@ Status WarmUp(InferenceEngine& engine, const server::ServerConfig& config) {
 }
 
 // A steady footprint for a server that runs for months. Every request allocates and frees
-// buffers of 0.1-10 MB (clouds, features, kd-trees) on several threads; glibc's dynamic
-// mmap threshold moves those into the threads' heap arenas after the first frees, where
-// fragmentation kept RSS creeping up for minutes (+5% between minutes 1 and 3 of a load,
-// still rising). A fixed threshold keeps them mapped and returns them on free: flat within
-// +-3% and 15 MB smaller in the same run (docs/reliability.md, "Soak").
-void KeepLargeAllocationsMapped() {
+// buffers of 0.1-10 MB (clouds, features, kd-trees) on several threads; glibc keeps what is
+// freed inside the threads' heap arenas, where fragmentation kept RSS creeping up for
+// minutes under load (+5% between minutes 1 and 3, 94.6 -> 99.1 MB). Giving the free pages
+// back once a second keeps it flat (87-94 MB over the same run) at no measurable cost; a
+// fixed mmap threshold did the same but cost registration 40% in page faults
+// (docs/reliability.md, "Soak").
+void ReturnFreeMemory() {
 #ifdef __GLIBC__
-  mallopt(M_MMAP_THRESHOLD, 128 * 1024);
+  malloc_trim(0);
 #endif
 }
 
@@ -78,9 +79,8 @@ int Run(int argc, char** argv) {
       ->check(CLI::Range(1, 1024));
   app.add_flag("--echo-only", echo_only, "benchmark B4's DDS floor: answer at once, do no work");
   CLI11_PARSE(app, argc, argv);
-  KeepLargeAllocationsMapped();
 
-  // Signals go to sigwait below, never to a random thread.
+  // Signals go to sigtimedwait below, never to a random thread.
   sigset_t signals;
   sigemptyset(&signals);
   sigaddset(&signals, SIGINT);
@@ -148,8 +148,12 @@ int Run(int argc, char** argv) {
                config->dds.service, config->dds.domain_id, config->engine.max_batch_size, config->engine.max_queue_size);
 
   for (;;) {
-    int signal_number = 0;
-    if (sigwait(&signals, &signal_number) != 0) continue;
+    const timespec period{1, 0};
+    const int signal_number = sigtimedwait(&signals, nullptr, &period);
+    if (signal_number < 0) {
+      ReturnFreeMemory();
+      continue;
+    }
     if (signal_number == SIGHUP) {
       spdlog::info("SIGHUP: rescanning the model repository {}", config->model.repository);
       models.RescanAsync();
