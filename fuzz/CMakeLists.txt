@@ -13,37 +13,6 @@ set_source_files_properties(${PROJECT_SOURCE_DIR}/core/src/predictor/dense.cc
   DIRECTORY ${PROJECT_SOURCE_DIR}/core
   PROPERTIES COMPILE_OPTIONS "-D__builtin_cpu_supports(level)=0")
 
-# adp_executor.cc captures a structured binding (`predictor`) in lambdas, which C++17 does not
-# allow (GCC accepts it; clang before 16 refuses it even as C++20). The fuzz build compiles a
-# copy in which those lambdas init-capture it (`[&, predictor = predictor]`), the same code
-# for GCC's semantics; nothing else differs. The copy follows the original at every
-# configure (and the original's edits re-run configure).
-set(adpro_executor_source ${PROJECT_SOURCE_DIR}/core/src/serving/adp_executor.cc)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${adpro_executor_source})
-file(READ ${adpro_executor_source} adpro_executor_text)
-string(REGEX REPLACE "\\[&\\]([ \n]*{[ \n]*StepGroup\\(\\*predictor)" "[&, predictor = predictor]\\1"
-       adpro_executor_patched "${adpro_executor_text}")
-get_target_property(adpro_serving_sources adpro_serving SOURCES)
-if(adpro_executor_patched STREQUAL adpro_executor_text)
-  # Nothing to patch (the original no longer captures the binding): compile it as it is.
-  message(STATUS "fuzz: adp_executor.cc compiles as it is")
-else()
-  set(adpro_executor_copy ${CMAKE_CURRENT_BINARY_DIR}/clang14/adp_executor.cc)
-  set(adpro_executor_old "")
-  if(EXISTS ${adpro_executor_copy})
-    file(READ ${adpro_executor_copy} adpro_executor_old)
-  endif()
-  if(NOT adpro_executor_old STREQUAL adpro_executor_patched)
-    file(WRITE ${adpro_executor_copy} "${adpro_executor_patched}")
-  endif()
-  list(TRANSFORM adpro_serving_sources REPLACE "^src/serving/adp_executor.cc$" "${adpro_executor_copy}")
-  if(NOT adpro_serving_sources MATCHES "clang14/adp_executor.cc")
-    message(FATAL_ERROR "fuzz: adpro_serving has no src/serving/adp_executor.cc to replace")
-  endif()
-  set_property(TARGET adpro_serving PROPERTY SOURCES ${adpro_serving_sources})
-  target_include_directories(adpro_serving PRIVATE ${PROJECT_SOURCE_DIR}/core/src/serving)
-endif()
-
 add_custom_target(adpro_fuzzers)
 
 function(adpro_add_fuzzer name source)

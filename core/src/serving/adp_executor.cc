@@ -186,8 +186,9 @@ void AdpExecutor::Step(const std::vector<StepItem*>& items, std::vector<Status>*
     // so no exception reaches the helper thread.
     if (step_helper_ && works.size() >= min_split_batch_) {
       const std::size_t half = works.size() / 2;
-      step_helper_->RunBoth([&] { StepGroup(*predictor, works.data(), half, batch, group.data()); },
-                            [&] {
+      // Init-captures: a structured binding cannot be captured in C++17 (clang refuses it).
+      step_helper_->RunBoth([&, predictor = predictor] { StepGroup(*predictor, works.data(), half, batch, group.data()); },
+                            [&, predictor = predictor] {
                               StepGroup(*predictor, works.data() + half, works.size() - half, batch,
                                         group.data() + half);
                             });
