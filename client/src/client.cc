@@ -90,22 +90,25 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
     // Replies and status come from the network: a malformed one is dropped and counted,
     // never the end of the robot's controller.
     const std::uint32_t max_bytes = options.max_sample_bytes;
-    if (!wire::RegisterCheckedType<msg::DenoiseRequestPubSubType>(participant_, malformed_, max_bytes) ||
-        !wire::RegisterCheckedType<msg::DenoiseReplyPubSubType>(participant_, malformed_, max_bytes) ||
-        !wire::RegisterCheckedType<msg::ServerStatusPubSubType>(participant_, malformed_, max_bytes) ||
-        !wire::RegisterCheckedType<msg::ModelControlRequestPubSubType>(participant_, malformed_, max_bytes) ||
-        !wire::RegisterCheckedType<msg::ModelControlReplyPubSubType>(participant_, malformed_, max_bytes)) {
+    const std::string request_type =
+        wire::RegisterCheckedType<msg::DenoiseRequestPubSubType>(participant_, malformed_, max_bytes);
+    const std::string reply_type = wire::RegisterCheckedType<msg::DenoiseReplyPubSubType>(participant_, malformed_, max_bytes);
+    const std::string status_type =
+        wire::RegisterCheckedType<msg::ServerStatusPubSubType>(participant_, malformed_, max_bytes);
+    const std::string control_request_type =
+        wire::RegisterCheckedType<msg::ModelControlRequestPubSubType>(participant_, malformed_, max_bytes);
+    const std::string control_reply_type =
+        wire::RegisterCheckedType<msg::ModelControlReplyPubSubType>(participant_, malformed_, max_bytes);
+    if (request_type.empty() || reply_type.empty() || status_type.empty() || control_request_type.empty() ||
+        control_reply_type.empty()) {
       *error = "dds: cannot register the adpro types";
       return false;
     }
     names_ = wire::TopicsFor(options.service);
     const wire::ServiceTopics& names = names_;
-    auto* request_topic = participant_->create_topic(names.denoise_request, msg::DenoiseRequestPubSubType().getName(),
-                                                     dds::TOPIC_QOS_DEFAULT);
-    auto* reply_topic = participant_->create_topic(names.denoise_reply, msg::DenoiseReplyPubSubType().getName(),
-                                                   dds::TOPIC_QOS_DEFAULT);
-    auto* status_topic =
-        participant_->create_topic(names.status, msg::ServerStatusPubSubType().getName(), dds::TOPIC_QOS_DEFAULT);
+    auto* request_topic = participant_->create_topic(names.denoise_request, request_type, dds::TOPIC_QOS_DEFAULT);
+    auto* reply_topic = participant_->create_topic(names.denoise_reply, reply_type, dds::TOPIC_QOS_DEFAULT);
+    auto* status_topic = participant_->create_topic(names.status, status_type, dds::TOPIC_QOS_DEFAULT);
     auto* publisher = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
     auto* subscriber = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
     if (!request_topic || !reply_topic || !status_topic || !publisher || !subscriber) {
@@ -118,10 +121,9 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
     request_writer_ = publisher->create_datawriter(request_topic, wire::RequestReplyWriterQos(publisher), this,
                                                    dds::StatusMask::publication_matched());
     status_reader_ = subscriber->create_datareader(status_topic, wire::StatusReaderQos(subscriber));
-    auto* control_request_topic = participant_->create_topic(
-        names.model_request, msg::ModelControlRequestPubSubType().getName(), dds::TOPIC_QOS_DEFAULT);
-    auto* control_reply_topic = participant_->create_topic(
-        names.model_reply, msg::ModelControlReplyPubSubType().getName(), dds::TOPIC_QOS_DEFAULT);
+    auto* control_request_topic =
+        participant_->create_topic(names.model_request, control_request_type, dds::TOPIC_QOS_DEFAULT);
+    auto* control_reply_topic = participant_->create_topic(names.model_reply, control_reply_type, dds::TOPIC_QOS_DEFAULT);
     if (!control_request_topic || !control_reply_topic) {
       *error = "dds: cannot create the model-control topics";
       return false;
@@ -306,26 +308,21 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
           ++it;
         }
       }
+      // In call order: past its deadline fails, otherwise sent once a server matched.
       std::vector<Unsent> no_server;
       std::vector<msg::DenoiseRequest> to_send;
-      while (!unsent_.empty() && (MatchedLocked() || now >= unsent_.front().deadline)) {
-        Unsent u = std::move(unsent_.front());
-        unsent_.pop_front();
-        if (now >= u.deadline) {
-          no_server.push_back(std::move(u));
-          continue;
-        }
-        pending_[u.request.request_id()] = Pending{std::move(u.done), now, u.deadline};
-        to_send.push_back(std::move(u.request));
-      }
-      // Not yet matched: those past their deadline fail now, wherever they are in the line.
+      const bool matched = MatchedLocked();
       for (auto it = unsent_.begin(); it != unsent_.end();) {
         if (now >= it->deadline) {
           no_server.push_back(std::move(*it));
-          it = unsent_.erase(it);
+        } else if (matched) {
+          pending_[it->request.request_id()] = Pending{std::move(it->done), now, it->deadline};
+          to_send.push_back(std::move(it->request));
         } else {
           ++it;
+          continue;
         }
+        it = unsent_.erase(it);
       }
       if (expired.empty() && no_server.empty() && to_send.empty()) continue;
       lock.unlock();

@@ -109,16 +109,16 @@ Status DenoiseService::CreateEntities() {
   if (participant_ == nullptr) return Internal("dds: " + error);
   const wire::ServiceTopics names = wire::TopicsFor(config_.dds.service);
   const std::uint32_t max_bytes = config_.dds.max_sample_bytes;
-  if (!wire::RegisterCheckedType<msg::DenoiseRequestPubSubType>(participant_, malformed_, max_bytes) ||
-      !wire::RegisterCheckedType<msg::DenoiseReplyPubSubType>(participant_, malformed_, max_bytes) ||
-      !wire::RegisterCheckedType<msg::ServerStatusPubSubType>(participant_, malformed_, max_bytes)) {
+  const std::string request_type =
+      wire::RegisterCheckedType<msg::DenoiseRequestPubSubType>(participant_, malformed_, max_bytes);
+  const std::string reply_type = wire::RegisterCheckedType<msg::DenoiseReplyPubSubType>(participant_, malformed_, max_bytes);
+  const std::string status_type = wire::RegisterCheckedType<msg::ServerStatusPubSubType>(participant_, malformed_, max_bytes);
+  if (request_type.empty() || reply_type.empty() || status_type.empty()) {
     return Internal("dds: cannot register the adpro types");
   }
-  request_topic_ = participant_->create_topic(names.denoise_request, msg::DenoiseRequestPubSubType().getName(),
-                                              dds::TOPIC_QOS_DEFAULT);
-  reply_topic_ = participant_->create_topic(names.denoise_reply, msg::DenoiseReplyPubSubType().getName(),
-                                            dds::TOPIC_QOS_DEFAULT);
-  status_topic_ = participant_->create_topic(names.status, msg::ServerStatusPubSubType().getName(), dds::TOPIC_QOS_DEFAULT);
+  request_topic_ = participant_->create_topic(names.denoise_request, request_type, dds::TOPIC_QOS_DEFAULT);
+  reply_topic_ = participant_->create_topic(names.denoise_reply, reply_type, dds::TOPIC_QOS_DEFAULT);
+  status_topic_ = participant_->create_topic(names.status, status_type, dds::TOPIC_QOS_DEFAULT);
   publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
   if (!request_topic_ || !reply_topic_ || !status_topic_ || !publisher_ || !subscriber_) {

@@ -121,17 +121,14 @@ StatusOr<std::unique_ptr<ModelControlService>> ModelControlService::Create(
 ModelControlService::~ModelControlService() { Stop(); }
 
 Status ModelControlService::CreateEntities() {
-  if (!wire::RegisterCheckedType<msg::ModelControlRequestPubSubType>(participant_, malformed_,
-                                                                     config_.dds.max_sample_bytes) ||
-      !wire::RegisterCheckedType<msg::ModelControlReplyPubSubType>(participant_, malformed_,
-                                                                   config_.dds.max_sample_bytes)) {
-    return Internal("dds: cannot register the model-control types");
-  }
+  const std::string request_type = wire::RegisterCheckedType<msg::ModelControlRequestPubSubType>(
+      participant_, malformed_, config_.dds.max_sample_bytes);
+  const std::string reply_type = wire::RegisterCheckedType<msg::ModelControlReplyPubSubType>(
+      participant_, malformed_, config_.dds.max_sample_bytes);
+  if (request_type.empty() || reply_type.empty()) return Internal("dds: cannot register the model-control types");
   const wire::ServiceTopics names = wire::TopicsFor(config_.dds.service);
-  request_topic_ = participant_->create_topic(names.model_request, msg::ModelControlRequestPubSubType().getName(),
-                                              dds::TOPIC_QOS_DEFAULT);
-  reply_topic_ = participant_->create_topic(names.model_reply, msg::ModelControlReplyPubSubType().getName(),
-                                            dds::TOPIC_QOS_DEFAULT);
+  request_topic_ = participant_->create_topic(names.model_request, request_type, dds::TOPIC_QOS_DEFAULT);
+  reply_topic_ = participant_->create_topic(names.model_reply, reply_type, dds::TOPIC_QOS_DEFAULT);
   publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
   if (!request_topic_ || !reply_topic_ || !publisher_ || !subscriber_) return Internal("dds: model-control topics");

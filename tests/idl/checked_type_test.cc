@@ -53,11 +53,7 @@ TEST(CheckedTypeTest, BadBooleansLengthsTruncationAndOversizeAreRefusedAndCounte
   CheckedType<msg::DenoiseRequestPubSubType> type(malformed, 1u << 20);
   const Bytes good = CdrBytes<msg::DenoiseRequestPubSubType>(SmallRequest());
   std::vector<std::pair<std::string, Bytes>> bad;
-  using Setter = void (msg::DenoiseOptions::*)(bool);
-  const std::vector<std::pair<const char*, Setter>> options = {{"use_inc", &msg::DenoiseOptions::use_inc},
-                                                               {"use_og", &msg::DenoiseOptions::use_og},
-                                                               {"use_sgc", &msg::DenoiseOptions::use_sgc}};
-  for (const auto& [name, set] : options) {
+  for (const auto& [name, set] : testing::BoolOptions()) {
     const long at = testing::BoolOptionOffset(SmallRequest(), set);
     ASSERT_GT(at, 0) << name;
     for (std::uint8_t value : {std::uint8_t{209}, std::uint8_t{2}}) {

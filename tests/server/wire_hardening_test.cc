@@ -135,11 +135,7 @@ TEST_F(WireHardeningTest, MalformedRequestBytesAreDroppedCountedAndNeverAnswered
   base.request_id(1);
   const Bytes good = CdrBytes<msg::DenoiseRequestPubSubType>(base);
   std::vector<std::pair<std::string, Bytes>> bad;
-  using Setter = void (msg::DenoiseOptions::*)(bool);
-  const std::vector<std::pair<const char*, Setter>> flags = {{"use_inc", &msg::DenoiseOptions::use_inc},
-                                                             {"use_og", &msg::DenoiseOptions::use_og},
-                                                             {"use_sgc", &msg::DenoiseOptions::use_sgc}};
-  for (const auto& [name, set] : flags) {
+  for (const auto& [name, set] : BoolOptions()) {
     const long at = BoolOptionOffset(base, set);
     ASSERT_GT(at, 0) << name;
     Bytes b = good;

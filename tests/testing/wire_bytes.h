@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstring>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <fastdds/dds/topic/TopicDataType.hpp>
@@ -44,6 +45,16 @@ inline long BoolOptionOffset(const msg::DenoiseRequest& base, void (msg::Denoise
   (a.options().*set)(false);
   (b.options().*set)(true);
   return SingleDifference(CdrBytes<msg::DenoiseRequestPubSubType>(a), CdrBytes<msg::DenoiseRequestPubSubType>(b));
+}
+
+// The request's boolean options, by name: the bytes issue #14's crashing samples set to 209.
+using BoolOptionSetter = void (msg::DenoiseOptions::*)(bool);
+inline const std::vector<std::pair<const char*, BoolOptionSetter>>& BoolOptions() {
+  static const std::vector<std::pair<const char*, BoolOptionSetter>> options = {
+      {"use_inc", &msg::DenoiseOptions::use_inc},
+      {"use_og", &msg::DenoiseOptions::use_og},
+      {"use_sgc", &msg::DenoiseOptions::use_sgc}};
+  return options;
 }
 
 // Publishes std::vector<std::uint8_t> samples as they are, under `type_name`.

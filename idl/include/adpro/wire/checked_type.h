@@ -53,12 +53,14 @@ class CheckedType final : public Generated {
   std::uint32_t max_sample_bytes_;
 };
 
-// Registers CheckedType<Generated> with `participant` under the generated type name.
+// Registers CheckedType<Generated> with `participant` under the generated type name, and
+// returns that name (for create_topic); empty when the registration failed.
 template <typename Generated>
-bool RegisterCheckedType(eprosima::fastdds::dds::DomainParticipant* participant,
-                         std::shared_ptr<MalformedInput> malformed, std::uint32_t max_sample_bytes) {
+std::string RegisterCheckedType(eprosima::fastdds::dds::DomainParticipant* participant,
+                                std::shared_ptr<MalformedInput> malformed, std::uint32_t max_sample_bytes) {
   eprosima::fastdds::dds::TypeSupport type(new CheckedType<Generated>(std::move(malformed), max_sample_bytes));
-  return type.register_type(participant) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+  if (type.register_type(participant) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) return "";
+  return type.get_type_name();
 }
 
 }  // namespace adpro::wire
