@@ -105,55 +105,30 @@ adpro_add_test(core_step_batcher_test
   SOURCES core/serving/step_batcher_test.cc
   LIBS adpro::serving)
 
-# Integration: adpro-server as a real process, clients in the test process.
+# Integration: adpro-server as a real process, clients in the test process. Every such test
+# knows where the server, its helpers, the models and the profiles are, and builds after them.
 add_executable(adpro_test_crash_client server/crash_client_main.cc)
 target_link_libraries(adpro_test_crash_client PRIVATE adpro_client_tools)
-adpro_add_test(server_denoise_service_test
-  SOURCES server/denoise_service_test.cc
-  LIBS adpro_client_tools)
-target_compile_definitions(server_denoise_service_test PRIVATE
-  ADPRO_SERVER_EXE="$<TARGET_FILE:adpro-server>"
-  ADPRO_CRASH_CLIENT_EXE="$<TARGET_FILE:adpro_test_crash_client>"
-  ADPRO_TEST_SERVER_DIR="${CMAKE_CURRENT_SOURCE_DIR}/server"
-  ADPRO_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
-  ADPRO_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
-target_include_directories(server_denoise_service_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/server)
-add_dependencies(server_denoise_service_test adpro-server adpro_test_crash_client)
+function(adpro_add_server_test name source)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  adpro_add_test(${name} SOURCES ${source} LIBS ${ARG_LIBS})
+  target_compile_definitions(${name} PRIVATE
+    ADPRO_SERVER_EXE="$<TARGET_FILE:adpro-server>"
+    ADPRO_CRASH_CLIENT_EXE="$<TARGET_FILE:adpro_test_crash_client>"
+    ADPRO_CLI_EXE="$<TARGET_FILE:adpro>"
+    ADPRO_TASK_EXE="$<TARGET_FILE:adpro-task>"
+    ADPRO_TEST_SERVER_DIR="${CMAKE_CURRENT_SOURCE_DIR}/server"
+    ADPRO_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
+    ADPRO_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/server)
+  add_dependencies(${name} adpro-server adpro_test_crash_client adpro adpro-task)
+endfunction()
 
-adpro_add_test(server_wire_hardening_test
-  SOURCES server/wire_hardening_test.cc
-  LIBS adpro_client_tools)
-target_compile_definitions(server_wire_hardening_test PRIVATE
-  ADPRO_SERVER_EXE="$<TARGET_FILE:adpro-server>"
-  ADPRO_CRASH_CLIENT_EXE="$<TARGET_FILE:adpro_test_crash_client>"
-  ADPRO_TEST_SERVER_DIR="${CMAKE_CURRENT_SOURCE_DIR}/server"
-  ADPRO_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
-  ADPRO_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
-target_include_directories(server_wire_hardening_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/server)
-add_dependencies(server_wire_hardening_test adpro-server adpro_test_crash_client)
-
-adpro_add_test(server_model_swap_test
-  SOURCES server/model_swap_test.cc
+adpro_add_server_test(server_denoise_service_test server/denoise_service_test.cc LIBS adpro_client_tools)
+adpro_add_server_test(server_wire_hardening_test server/wire_hardening_test.cc LIBS adpro_client_tools)
+adpro_add_server_test(server_model_swap_test server/model_swap_test.cc
   LIBS adpro_client_tools nlohmann_json::nlohmann_json)
-target_compile_definitions(server_model_swap_test PRIVATE
-  ADPRO_SERVER_EXE="$<TARGET_FILE:adpro-server>"
-  ADPRO_CLI_EXE="$<TARGET_FILE:adpro>"
-  ADPRO_TEST_SERVER_DIR="${CMAKE_CURRENT_SOURCE_DIR}/server"
-  ADPRO_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
-target_include_directories(server_model_swap_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/server)
-add_dependencies(server_model_swap_test adpro-server adpro)
-
-adpro_add_test(client_adpro_cli_test
-  SOURCES client/adpro_cli_test.cc
-  LIBS adpro::client nlohmann_json::nlohmann_json)
-target_compile_definitions(client_adpro_cli_test PRIVATE
-  ADPRO_SERVER_EXE="$<TARGET_FILE:adpro-server>"
-  ADPRO_CLI_EXE="$<TARGET_FILE:adpro>"
-  ADPRO_TASK_EXE="$<TARGET_FILE:adpro-task>"
-  ADPRO_TEST_SERVER_DIR="${CMAKE_CURRENT_SOURCE_DIR}/server"
-  ADPRO_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
-target_include_directories(client_adpro_cli_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/server)
-add_dependencies(client_adpro_cli_test adpro-server adpro adpro-task)
+adpro_add_server_test(client_adpro_cli_test client/adpro_cli_test.cc LIBS adpro::client nlohmann_json::nlohmann_json)
 
 adpro_add_test(server_config_test
   SOURCES server/server_config_test.cc
