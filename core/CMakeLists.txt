@@ -4,6 +4,7 @@
 add_library(adpro_core
   src/status.cc
   src/percentile.cc
+  src/usable_cpus.cc
   src/logging.cc
   src/geometry/rotation.cc
   src/geometry/pose.cc
@@ -95,10 +96,11 @@ endif()
 add_subdirectory(src/registration)
 
 # The pipeline: sampler state machines and batching over requests (no DDS).
-add_library(adpro_pipeline src/pipeline/denoise_job.cc src/pipeline/inc_registration.cc src/pipeline/policy.cc)
+add_library(adpro_pipeline src/pipeline/denoise_job.cc src/pipeline/inc_registration.cc src/pipeline/policy.cc
+  src/pipeline/policy_config.cc)
 add_library(adpro::pipeline ALIAS adpro_pipeline)
 target_include_directories(adpro_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(adpro_pipeline PUBLIC adpro::predictor adpro::registration adpro::core)
+target_link_libraries(adpro_pipeline PUBLIC adpro::predictor adpro::registration adpro::core PRIVATE yaml-cpp)
 adpro_set_warnings(adpro_pipeline)
 
 # Serving: model versions, admission and continuous batching over the pipeline (no DDS).

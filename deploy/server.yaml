@@ -25,8 +25,9 @@ engine:
   max_batch_size: 32
   max_queue_delay_ms: 1.0
   max_queue_size: 64
-  registration_workers: 1
-  step_threads: 2             # a batch's predictor step split over this many cores (1 or 2)
+  threads: 0                  # cores the engine spends (0 = the CPUs this process may run on: taskset counts)
+  registration_workers: 0     # requests registering at once (0 = threads); they share the cores
+  step_threads: 0             # a batch's predictor step split over this many cores (1 or 2; 0 = 2 if threads >= 2)
   default_deadline_ms: 10000
   max_deadline_ms: 120000
 

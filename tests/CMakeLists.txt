@@ -16,7 +16,7 @@ function(adpro_add_test name)
 endfunction()
 
 adpro_add_test(core_status_test
-  SOURCES core/logging_test.cc core/percentile_test.cc
+  SOURCES core/logging_test.cc core/percentile_test.cc core/usable_cpus_test.cc
   LIBS adpro::core)
 
 adpro_add_test(core_geometry_test
@@ -56,7 +56,11 @@ adpro_add_test(core_registration_test
     core/registration/compatible_hypotheses_test.cc
     core/registration/refine_test.cc
     core/registration/registration_test.cc
+    core/registration/pair_features_test.cc
+    core/registration/radius_grid_test.cc
   LIBS adpro::registration)
+# The vectorized kernels' internal headers (pair_features.h, radius_grid.h).
+target_include_directories(core_registration_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src/registration)
 
 adpro_add_test(tools_synthetic_pairs_test
   SOURCES tools/synthetic_pairs_test.cc
@@ -90,9 +94,11 @@ adpro_add_test(core_diffusion_test
 
 adpro_add_test(core_pipeline_test
   SOURCES core/pipeline/denoise_job_test.cc core/pipeline/inc_registration_test.cc core/pipeline/policy_test.cc
+    core/pipeline/policy_config_test.cc
   LIBS adpro::pipeline)
 target_compile_definitions(core_pipeline_test PRIVATE
-  ADPRO_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models/adp-reference/1")
+  ADPRO_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models/adp-reference/1"
+  ADPRO_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
 
 adpro_add_test(core_serving_test
   SOURCES core/serving/inference_engine_test.cc core/serving/model_registry_test.cc core/serving/model_manager_test.cc

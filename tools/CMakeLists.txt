@@ -35,5 +35,12 @@ adpro_set_warnings(adpro-bench-predictor)
 # Benchmark B3: the policy on place-twin.
 add_executable(adpro-eval eval_main.cc)
 target_link_libraries(adpro-eval PRIVATE adpro::pipeline CLI11::CLI11 nlohmann_json::nlohmann_json)
-target_compile_definitions(adpro-eval PRIVATE ADPRO_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models/adp-reference/1")
+target_compile_definitions(adpro-eval PRIVATE ADPRO_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models/adp-reference/1"
+  ADPRO_DEFAULT_POLICY_CONFIG="${PROJECT_SOURCE_DIR}/deploy/server.yaml")
 adpro_set_warnings(adpro-eval)
+
+# INC's registration per stage on place-twin episodes, with the server's policy (issue 15).
+add_executable(adpro-bench-inc bench_inc_main.cc)
+target_link_libraries(adpro-bench-inc PRIVATE adpro::pipeline CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(adpro-bench-inc PRIVATE ADPRO_DEFAULT_POLICY_CONFIG="${PROJECT_SOURCE_DIR}/deploy/server.yaml")
+adpro_set_warnings(adpro-bench-inc)

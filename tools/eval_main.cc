@@ -5,6 +5,10 @@
 //   adpro-eval --split test --episodes 500 --copies 1,2
 //       --configs ddpm100,ddim10,ddim25,adp10,adp10-noinc --out docs/benchmarks/policy
 //
+// The policy is the one adpro-server serves: the `policy:` section of --policy-config
+// (deploy/server.yaml by default); the --inc-*, --guidance-* and --step-size flags override
+// single knobs of it.
+//
 // Configuration names: ddpm<N>, ddim<N> (vanilla, from pure noise), adp<N> (INC + OG +
 // SGC on DDPM) with optional suffixes -noinc, -noog, -nosgc, -paper, -dsg (the guided step),
 // and "registration" (the registered pose itself, no diffusion).
@@ -16,6 +20,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -24,6 +29,7 @@
 #include <nlohmann/json.hpp>
 
 #include "adpro/pipeline/policy.h"
+#include "adpro/pipeline/policy_config.h"
 #include "adpro/predictor/noise_predictor.h"
 #include "adpro/task/place_twin.h"
 
@@ -114,9 +120,21 @@ int main(int argc, char** argv) {
   std::vector<int> copies_list = {1};
   std::vector<std::string> config_names = {"ddpm100", "ddim10", "ddim25", "adp10"};
   std::string out_dir;
-  adpro::PolicyOptions base;
+  // The policy is the server's (the `policy:` section of its config); each flag below
+  // overrides one knob of it, for studies on the validation split.
+  std::string policy_config = ADPRO_DEFAULT_POLICY_CONFIG;
+  struct Overrides {
+    std::optional<int> inc_start, max_attempts, max_feature_neighbors;
+    std::optional<std::size_t> guidance_points_n;
+    std::optional<double> inc_min_fitness, guidance_rate, step_size, palm_z, normal_radius, feature_radius, voxel,
+        retry_below;
+    std::optional<bool> self_filter;
+    std::optional<std::size_t> registration_points;
+  } over;
   std::string chamfer = "gripper-to-scene";
   app.add_option("--model", model_dir, "model version folder")->capture_default_str();
+  app.add_option("--policy-config", policy_config, "server config whose policy: section is evaluated")
+      ->capture_default_str();
   app.add_option("--split", split_name, "train, validation or test")->capture_default_str();
   app.add_option("--episodes", episodes, "episodes per configuration and copies")->capture_default_str()
       ->check(CLI::PositiveNumber);
@@ -124,29 +142,48 @@ int main(int argc, char** argv) {
   app.add_option("--copies", copies_list, "twins in the scene: 1, 2 or both")->capture_default_str()->delimiter(',');
   app.add_option("--configs", config_names, "configurations (see the header of eval_main.cc)")
       ->capture_default_str()->delimiter(',');
-  app.add_option("--inc-start", base.inc_start_step, "INC: start step M (of T)")->capture_default_str();
-  app.add_option("--inc-min-fitness", base.inc_min_fitness, "INC: registration fitness below which to start from noise")
-      ->capture_default_str();
-  app.add_option("--guidance-rate", base.guidance.guidance_rate, "DSG guidance rate")->capture_default_str();
-  app.add_option("--step-size", base.guidance.step_size, "guided step without SGC")->capture_default_str();
+  app.add_option("--inc-start", over.inc_start, "override: INC start step M (of T)");
+  app.add_option("--inc-min-fitness", over.inc_min_fitness, "override: registration fitness below which to start from noise");
+  app.add_option("--guidance-rate", over.guidance_rate, "override: DSG guidance rate");
+  app.add_option("--guidance-points", over.guidance_points_n, "override: gripper points the Chamfer guidance moves");
+  app.add_option("--step-size", over.step_size, "override: guided step without SGC");
   app.add_option("--chamfer", chamfer, "gripper-to-scene, symmetric or robust")->capture_default_str()
       ->check(CLI::IsMember({"gripper-to-scene", "symmetric", "robust"}));
-  app.add_flag("--inc-self-filter", base.inc_self_filter.enabled,
-               "INC: drop the gripper's fingers and palm from its cloud before registering");
-  app.add_option("--inc-palm-z", base.inc_self_filter.palm_underside_z_m, "INC self-filter: palm underside, gripper frame")
-      ->capture_default_str();
-  app.add_option("--inc-normal-radius", base.registration.features.normal_radius_m, "INC: normal radius (0 = derived)")
-      ->capture_default_str();
-  app.add_option("--inc-feature-radius", base.registration.features.feature_radius_m, "INC: FPFH radius (0 = derived)")
-      ->capture_default_str();
-  app.add_option("--inc-registration-points", base.registration.num_points, "INC: points kept per cloud (0 = all)")
-      ->capture_default_str();
-  app.add_option("--inc-max-attempts", base.registration.max_attempts,
-                 "INC: refined registration answers at most (1 = FGR's only)")->capture_default_str();
-  app.add_option("--inc-retry-below-fitness", base.registration.retry_below_fitness,
-                 "INC: try other registration answers below this fitness")->capture_default_str();
+  app.add_option("--inc-self-filter", over.self_filter, "override: drop the gripper's fingers and palm before registering");
+  app.add_option("--inc-palm-z", over.palm_z, "override: self-filter palm underside, gripper frame");
+  app.add_option("--inc-normal-radius", over.normal_radius, "override: normal radius (0 = derived)");
+  app.add_option("--inc-feature-radius", over.feature_radius, "override: FPFH radius (0 = derived)");
+  app.add_option("--inc-max-feature-neighbors", over.max_feature_neighbors,
+                 "override: nearest neighbours kept inside the FPFH radius");
+  app.add_option("--inc-voxel", over.voxel, "override: registration voxel grid (0 = off)");
+  app.add_option("--inc-registration-points", over.registration_points, "override: points kept per cloud (0 = all)");
+  app.add_option("--inc-max-attempts", over.max_attempts, "override: refined registration answers at most (1 = FGR's only)");
+  app.add_option("--inc-retry-below-fitness", over.retry_below, "override: try other registration answers below this fitness");
   app.add_option("--out", out_dir, "folder for results.csv, results.md and results.json");
   CLI11_PARSE(app, argc, argv);
+  auto read_policy = adpro::ReadPolicyFromServerConfig(policy_config);
+  if (!read_policy.ok()) {
+    std::fprintf(stderr, "adpro-eval: --policy-config: %s\n", read_policy.status().message().c_str());
+    return 2;
+  }
+  adpro::PolicyOptions base = *read_policy;
+  const auto apply = [](const auto& value, auto* field) {
+    if (value) *field = *value;
+  };
+  apply(over.inc_start, &base.inc_start_step);
+  apply(over.inc_min_fitness, &base.inc_min_fitness);
+  apply(over.guidance_rate, &base.guidance.guidance_rate);
+  apply(over.guidance_points_n, &base.guidance_points);
+  apply(over.step_size, &base.guidance.step_size);
+  apply(over.self_filter, &base.inc_self_filter.enabled);
+  apply(over.palm_z, &base.inc_self_filter.palm_underside_z_m);
+  apply(over.normal_radius, &base.registration.features.normal_radius_m);
+  apply(over.feature_radius, &base.registration.features.feature_radius_m);
+  apply(over.voxel, &base.registration.voxel_size_m);
+  apply(over.max_feature_neighbors, &base.registration.features.max_feature_neighbors);
+  apply(over.registration_points, &base.registration.num_points);
+  apply(over.max_attempts, &base.registration.max_attempts);
+  apply(over.retry_below, &base.registration.retry_below_fitness);
   base.chamfer.variant = chamfer == "symmetric" ? adpro::ChamferVariant::kSymmetric
                          : chamfer == "robust"  ? adpro::ChamferVariant::kRobust
                                                 : adpro::ChamferVariant::kGripperToScene;
@@ -299,6 +336,14 @@ int main(int argc, char** argv) {
     nlohmann::json settings = {{"model", model_dir}, {"split", split_name}, {"first", first}, {"episodes", episodes},
                                {"inc_start", base.inc_start_step}, {"inc_min_fitness", base.inc_min_fitness},
                                {"guidance_rate", base.guidance.guidance_rate}, {"step_size", base.guidance.step_size},
+                               {"guidance_points", base.guidance_points}, {"policy_config", policy_config},
+                               {"inc_self_filter", base.inc_self_filter.enabled},
+                               {"registration_voxel_m", base.registration.voxel_size_m},
+                               {"registration_points", base.registration.num_points},
+                               {"registration_normal_radius_m", base.registration.features.normal_radius_m},
+                               {"registration_feature_radius_m", base.registration.features.feature_radius_m},
+                               {"registration_max_attempts", base.registration.max_attempts},
+                               {"registration_retry_below_fitness", base.registration.retry_below_fitness},
                                {"chamfer", chamfer}};
     std::ofstream(std::filesystem::path(out_dir) / "results.json") << nlohmann::json{{"settings", settings}, {"rows", rows}}.dump(2) << "\n";
   }

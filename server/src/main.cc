@@ -78,6 +78,9 @@ int Run(int argc, char** argv) {
   app.add_option("--max-batch-size", max_batch, "requests per predictor step (overrides engine.max_batch_size)")
       ->check(CLI::Range(1, 1024));
   app.add_flag("--echo-only", echo_only, "benchmark B4's DDS floor: answer at once, do no work");
+  int threads = -1;
+  app.add_option("--threads", threads, "cores the engine spends (overrides engine.threads; 0 = the usable CPUs)")
+      ->check(CLI::Range(0, 256));
   CLI11_PARSE(app, argc, argv);
 
   // Signals go to sigtimedwait below, never to a random thread.
@@ -104,6 +107,7 @@ int Run(int argc, char** argv) {
   if (!repository.empty()) config->model.repository = repository;
   if (!log_level.empty()) config->log_level = log_level;
   if (max_batch > 0) config->engine.max_batch_size = max_batch;
+  if (threads >= 0) config->engine.threads = threads;
   if (echo_only) config->dds.echo_only = true;
   if (Status s = SetLogLevel(config->log_level); !s.ok()) {
     spdlog::error("log_level: {}", s.message());
@@ -144,8 +148,12 @@ int Run(int argc, char** argv) {
     spdlog::error("{}", s.message());
     return 1;
   }
-  spdlog::info("adpro-server {} ready: service '{}' on domain {}, max batch {}, queue {}", config->server_id,
-               config->dds.service, config->dds.domain_id, config->engine.max_batch_size, config->engine.max_queue_size);
+  const EngineOptions engine_threads = config->engine.Resolved();
+  spdlog::info("adpro-server {} ready: service '{}' on domain {}, max batch {}, queue {}, {} cores ({} registration "
+               "workers, {} step threads)",
+               config->server_id, config->dds.service, config->dds.domain_id, config->engine.max_batch_size,
+               config->engine.max_queue_size, engine_threads.threads, engine_threads.registration_workers,
+               engine_threads.step_threads);
 
   for (;;) {
     const timespec period{1, 0};

@@ -2,53 +2,18 @@
 
 #include <filesystem>
 #include <fstream>
-#include <set>
 #include <sstream>
 
 #include <yaml-cpp/yaml.h>
 
+#include "adpro/config/yaml_section.h"
+#include "adpro/pipeline/policy_config.h"
 #include "adpro/wire/service_entities.h"
 
 namespace adpro::server {
 namespace {
 
-// Reads the keys of one mapping, refusing those it does not know.
-class Section {
- public:
-  Section(const YAML::Node& node, std::string path) : node_(node), path_(std::move(path)) {}
-
-  template <typename T>
-  Status Get(const char* key, T* out) {
-    known_.insert(key);
-    if (!node_ || !node_[key]) return Status::Ok();
-    try {
-      *out = node_[key].as<T>();
-    } catch (const YAML::Exception&) {
-      return InvalidArgument(path_ + key + ": cannot read '" + YAML::Dump(node_[key]) + "' as the expected type");
-    }
-    return Status::Ok();
-  }
-
-  YAML::Node Child(const char* key) {
-    known_.insert(key);
-    return node_ ? node_[key] : YAML::Node();
-  }
-
-  Status CheckUnknown() const {
-    if (!node_) return Status::Ok();
-    if (!node_.IsMap()) return InvalidArgument(path_ + ": expected a mapping");
-    for (const auto& kv : node_) {
-      const std::string key = kv.first.as<std::string>();
-      if (known_.count(key) == 0) return InvalidArgument(path_ + key + ": unknown key");
-    }
-    return Status::Ok();
-  }
-
- private:
-  YAML::Node node_;
-  std::string path_;
-  std::set<std::string> known_;
-};
+using config::YamlSection;
 
 std::string Resolve(const std::string& path, const std::string& base_dir) {
   if (path.empty() || std::filesystem::path(path).is_absolute()) return path;
@@ -68,12 +33,12 @@ StatusOr<ServerConfig> ParseServerConfigUnchecked(const std::string& yaml_text, 
     return InvalidArgument(std::string("config: not valid YAML: ") + e.what());
   }
   ServerConfig c;
-  Section top(root, "");
+  YamlSection top(root, "");
   ADPRO_TRY(top.Get("server_id", &c.server_id));
   ADPRO_TRY(top.Get("log_level", &c.log_level));
   ADPRO_TRY(top.Get("drain_timeout_ms", &c.drain_timeout_ms));
 
-  Section dds(top.Child("dds"), "dds.");
+  YamlSection dds(top.Child("dds"), "dds.");
   ADPRO_TRY(dds.Get("domain_id", &c.dds.domain_id));
   ADPRO_TRY(dds.Get("service", &c.dds.service));
   ADPRO_TRY(dds.Get("profiles_file", &c.dds.profiles_file));
@@ -84,38 +49,25 @@ StatusOr<ServerConfig> ParseServerConfigUnchecked(const std::string& yaml_text, 
   ADPRO_TRY(dds.Get("max_sample_bytes", &c.dds.max_sample_bytes));
   ADPRO_TRY(dds.CheckUnknown());
 
-  Section model(top.Child("model"), "model.");
+  YamlSection model(top.Child("model"), "model.");
   ADPRO_TRY(model.Get("repository", &c.model.repository));
   ADPRO_TRY(model.Get("name", &c.model.name));
   ADPRO_TRY(model.Get("version", &c.model.version));
   ADPRO_TRY(model.Get("poll_interval_s", &c.model.poll_interval_s));
   ADPRO_TRY(model.CheckUnknown());
 
-  Section engine(top.Child("engine"), "engine.");
+  YamlSection engine(top.Child("engine"), "engine.");
   ADPRO_TRY(engine.Get("max_batch_size", &c.engine.max_batch_size));
   ADPRO_TRY(engine.Get("max_queue_delay_ms", &c.engine.max_queue_delay_ms));
   ADPRO_TRY(engine.Get("max_queue_size", &c.engine.max_queue_size));
+  ADPRO_TRY(engine.Get("threads", &c.engine.threads));
   ADPRO_TRY(engine.Get("registration_workers", &c.engine.registration_workers));
   ADPRO_TRY(engine.Get("step_threads", &c.engine.step_threads));
   ADPRO_TRY(engine.Get("default_deadline_ms", &c.engine.default_deadline_ms));
   ADPRO_TRY(engine.Get("max_deadline_ms", &c.engine.max_deadline_ms));
   ADPRO_TRY(engine.CheckUnknown());
 
-  Section policy(top.Child("policy"), "policy.");
-  ADPRO_TRY(policy.Get("steps", &c.policy.sampler.steps));
-  ADPRO_TRY(policy.Get("inc_start_step", &c.policy.inc_start_step));
-  ADPRO_TRY(policy.Get("inc_min_fitness", &c.policy.inc_min_fitness));
-  ADPRO_TRY(policy.Get("guidance_rate", &c.policy.guidance.guidance_rate));
-  ADPRO_TRY(policy.Get("guidance_points", &c.policy.guidance_points));
-  ADPRO_TRY(policy.Get("registration_points", &c.policy.registration.num_points));
-  ADPRO_TRY(policy.Get("registration_normal_radius_m", &c.policy.registration.features.normal_radius_m));
-  ADPRO_TRY(policy.Get("registration_feature_radius_m", &c.policy.registration.features.feature_radius_m));
-  ADPRO_TRY(policy.Get("registration_max_attempts", &c.policy.registration.max_attempts));
-  ADPRO_TRY(policy.Get("registration_retry_below_fitness", &c.policy.registration.retry_below_fitness));
-  ADPRO_TRY(policy.Get("gripper_self_filter", &c.policy.inc_self_filter.enabled));
-  ADPRO_TRY(policy.Get("palm_underside_z_m", &c.policy.inc_self_filter.palm_underside_z_m));
-  ADPRO_TRY(policy.Get("gripper_margin_m", &c.policy.inc_self_filter.margin_m));
-  ADPRO_TRY(policy.CheckUnknown());
+  ADPRO_TRY(ReadPolicySection(top.Child("policy"), &c.policy));
   ADPRO_TRY(top.CheckUnknown());
 
   if (c.model.repository.empty()) return InvalidArgument("model.repository: required");

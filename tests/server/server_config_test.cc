@@ -1,5 +1,8 @@
 #include "server_config.h"
 
+#include "adpro/pipeline/policy_config.h"
+#include "adpro/usable_cpus.h"
+
 #include <fstream>
 #include <iterator>
 #include <string>
@@ -22,6 +25,43 @@ TEST(ServerConfigTest, TheShippedConfigParsesWithTheSelfFilterOn) {
   EXPECT_EQ(c->policy.registration.max_attempts, 5);
   EXPECT_DOUBLE_EQ(c->policy.registration.retry_below_fitness, 0.7);
   EXPECT_TRUE(c->policy.Validate(100).ok());
+}
+
+// adpro-eval evaluates the policy the server serves: both read the same section with the
+// same code, and get the same options.
+TEST(ServerConfigTest, TheEvaluatorReadsTheSamePolicy) {
+  const std::string path = std::string(ADPRO_DEPLOY_DIR) + "/server.yaml";
+  const auto served = ReadServerConfig(path);
+  const auto evaluated = ReadPolicyFromServerConfig(path);
+  ASSERT_TRUE(served.ok() && evaluated.ok());
+  const PolicyOptions& a = served->policy;
+  const PolicyOptions& b = *evaluated;
+  EXPECT_EQ(a.sampler.steps, b.sampler.steps);
+  EXPECT_EQ(a.inc_start_step, b.inc_start_step);
+  EXPECT_EQ(a.inc_min_fitness, b.inc_min_fitness);
+  EXPECT_EQ(a.guidance.guidance_rate, b.guidance.guidance_rate);
+  EXPECT_EQ(a.guidance_points, b.guidance_points);
+  EXPECT_EQ(a.registration.num_points, b.registration.num_points);
+  EXPECT_EQ(a.registration.voxel_size_m, b.registration.voxel_size_m);
+  EXPECT_EQ(a.registration.features.normal_radius_m, b.registration.features.normal_radius_m);
+  EXPECT_EQ(a.registration.features.feature_radius_m, b.registration.features.feature_radius_m);
+  EXPECT_EQ(a.registration.max_attempts, b.registration.max_attempts);
+  EXPECT_EQ(a.registration.retry_below_fitness, b.registration.retry_below_fitness);
+  EXPECT_EQ(a.inc_self_filter.enabled, b.inc_self_filter.enabled);
+  EXPECT_EQ(a.inc_self_filter.palm_underside_z_m, b.inc_self_filter.palm_underside_z_m);
+  EXPECT_EQ(a.inc_self_filter.margin_m, b.inc_self_filter.margin_m);
+}
+
+TEST(ServerConfigTest, EngineThreadsDefaultToTheUsableCpus) {
+  const auto c = ReadServerConfig(std::string(ADPRO_DEPLOY_DIR) + "/server.yaml");
+  ASSERT_TRUE(c.ok());
+  const EngineOptions e = c->engine.Resolved();
+  EXPECT_EQ(e.threads, UsableCpuCount());
+  EXPECT_EQ(e.registration_workers, e.threads);
+  EXPECT_EQ(e.step_threads, e.threads >= 2 ? 2 : 1);
+  const auto bad = ParseServerConfig("model:\n  repository: /tmp\nengine:\n  threads: -1\n", "/tmp");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("engine.threads"), std::string::npos) << bad.status().message();
 }
 
 TEST(ServerConfigTest, RegistrationAttemptsBeyondTheLimitNameTheFieldAndTheLimit) {

@@ -3,6 +3,7 @@
 add_library(adpro_registration
   point_spacing.cc
   radius_grid.cc
+  pair_features.cc
   features.cc
   feature_matching.cc
   fgr.cc
@@ -17,3 +18,5 @@ target_link_libraries(adpro_registration
   PUBLIC adpro::core
   PRIVATE Ceres::ceres Threads::Threads)
 adpro_set_warnings(adpro_registration)
+# The pair-feature loop vectorizes only with these (they change no value; pair_features.cc).
+set_source_files_properties(pair_features.cc PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-fno-trapping-math")

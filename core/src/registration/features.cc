@@ -10,13 +10,14 @@
 #include <Eigen/Eigenvalues>
 #include <spdlog/spdlog.h>
 
+#include "pair_features.h"
 #include "radius_grid.h"
 #include "parallel_for.h"
 
 namespace adpro {
 namespace {
 
-constexpr int kBins = 11;
+constexpr int kBins = internal::kSpfhBins;
 constexpr std::size_t kMstNeighbors = 10;
 // A quadric has 6 coefficients; fewer neighbours than this fit noise.
 constexpr std::size_t kQuadricMinNeighbors = 12;
@@ -45,62 +46,6 @@ class NeighborLists {
   std::vector<Neighbor> flat_;
   std::vector<std::uint32_t> count_;
 };
-constexpr float kPi = 3.14159265358979f;
-
-// atan2 to within ~1e-5 rad (a minimax polynomial for atan on [0, 1] plus octant
-// folding): ample for 11 histogram bins and several times cheaper than std::atan2, which
-// dominated the SPFH pass.
-float FastAtan2(float y, float x) {
-  const float ax = std::abs(x), ay = std::abs(y);
-  const float hi = std::max(ax, ay);
-  if (hi == 0.f) return 0.f;
-  const float z = std::min(ax, ay) / hi;
-  const float z2 = z * z;
-  float a = z * (0.99997726f + z2 * (-0.33262347f + z2 * (0.19354346f + z2 * (-0.11643287f +
-                                     z2 * (0.05265332f + z2 * -0.01172120f)))));
-  if (ay > ax) a = 1.57079633f - a;
-  if (x < 0.f) a = 3.14159265f - a;
-  return y < 0.f ? -a : a;
-}
-
-// Darboux-frame pair features of (p1, n1) against (p2, n2), as PCL's computePairFeatures
-// and Open3D's ComputePairFeatures define them. The source of the frame is whichever of
-// the two points has its normal more aligned with the connecting line, which makes the
-// triple independent of the order of the pair. Returns false for coincident points or a
-// line parallel to the normal (no frame).
-bool PairFeatures(const Eigen::Vector3f& p1, const Eigen::Vector3f& n1, const Eigen::Vector3f& p2,
-                  const Eigen::Vector3f& n2, float* f1, float* f2, float* f3) {
-  Eigen::Vector3f dp = p2 - p1;
-  const float distance = dp.norm();
-  if (distance == 0.f) return false;
-  const float angle1 = n1.dot(dp) / distance;
-  const float angle2 = n2.dot(dp) / distance;
-  const Eigen::Vector3f* u = &n1;
-  const Eigen::Vector3f* other = &n2;
-  // acos(|a1|) > acos(|a2|)  <=>  |a1| < |a2|
-  if (std::abs(angle1) < std::abs(angle2)) {
-    u = &n2;
-    other = &n1;
-    dp = -dp;
-    *f3 = -angle2;
-  } else {
-    *f3 = angle1;
-  }
-  Eigen::Vector3f v = dp.cross(*u);
-  const float v_norm = v.norm();
-  if (v_norm == 0.f) return false;
-  v /= v_norm;
-  const Eigen::Vector3f w = u->cross(v);
-  *f2 = v.dot(*other);
-  *f1 = FastAtan2(w.dot(*other), u->dot(*other));
-  return true;
-}
-
-int Bin(float normalized) {  // normalized in [0, 1]
-  const int b = static_cast<int>(std::floor(static_cast<float>(kBins) * normalized));
-  return std::clamp(b, 0, kBins - 1);
-}
-
 // Orients normals consistently along the surface, then per connected piece outward from
 // the cloud's centroid (Hoppe et al. 1992). A per-point rule such as "away from the
 // centroid" flips arbitrarily wherever the normal is nearly perpendicular to p - c, and
@@ -320,34 +265,58 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
   const double orient_ms = ms_since(phase_start);
   phase_start = Clock::now();
 
-  // Pass 2: SPFH of every valid point against its valid neighbours.
+  // Pass 2: SPFH of every valid point against its valid neighbours, whose positions and
+  // normals are gathered into arrays first so that the pair features vectorize.
   Eigen::MatrixXf spfh = Eigen::MatrixXf::Zero(kFpfhDimension, static_cast<Eigen::Index>(n));
+  std::vector<std::uint8_t> isolated(n, 0);
   internal::ParallelFor(n, threads, [&](std::size_t begin, std::size_t end) {
+    std::vector<float> gathered(static_cast<std::size_t>(6 * options.max_feature_neighbors));
+    std::vector<std::int32_t> bins(static_cast<std::size_t>(4 * options.max_feature_neighbors));
+    const std::size_t cap = static_cast<std::size_t>(options.max_feature_neighbors);
+    const internal::NeighborArrays arrays{gathered.data(), gathered.data() + cap, gathered.data() + 2 * cap,
+                                          gathered.data() + 3 * cap, gathered.data() + 4 * cap, gathered.data() + 5 * cap};
+    std::int32_t* const b1 = bins.data();
+    std::int32_t* const b2 = b1 + cap;
+    std::int32_t* const b3 = b2 + cap;
+    std::int32_t* const usable = b3 + cap;
     for (std::size_t i = begin; i < end; ++i) {
       if (!out.valid[i]) continue;
-      int pairs = 0;
-      float* h = spfh.col(static_cast<Eigen::Index>(i)).data();
+      std::size_t k = 0;
       for (const auto& nb : neighbors.Of(i)) {
         if (nb.index == i || !out.valid[nb.index]) continue;
-        float f1, f2, f3;
-        if (!PairFeatures(cloud.points[i], out.normals[i], cloud.points[nb.index],
-                          out.normals[nb.index], &f1, &f2, &f3)) {
-          continue;
-        }
-        h[Bin((f1 + kPi) / (2.f * kPi))] += 1.f;
-        h[kBins + Bin((f2 + 1.f) * 0.5f)] += 1.f;
-        h[2 * kBins + Bin((f3 + 1.f) * 0.5f)] += 1.f;
+        const Eigen::Vector3f& q = cloud.points[nb.index];
+        const Eigen::Vector3f& m = out.normals[nb.index];
+        gathered[k] = q.x();
+        gathered[cap + k] = q.y();
+        gathered[2 * cap + k] = q.z();
+        gathered[3 * cap + k] = m.x();
+        gathered[4 * cap + k] = m.y();
+        gathered[5 * cap + k] = m.z();
+        ++k;
+      }
+      internal::BinPairFeatures(cloud.points[i].data(), out.normals[i].data(), arrays, static_cast<int>(k), b1, b2, b3,
+                                usable);
+      int pairs = 0;
+      float* h = spfh.col(static_cast<Eigen::Index>(i)).data();
+      for (std::size_t j = 0; j < k; ++j) {
+        if (!usable[j]) continue;
+        h[b1[j]] += 1.f;
+        h[kBins + b2[j]] += 1.f;
+        h[2 * kBins + b3[j]] += 1.f;
         ++pairs;
       }
       if (pairs == 0) {
-        out.valid[i] = 0;  // isolated point: no feature
+        isolated[i] = 1;  // no feature; other threads still read valid[i] in this pass
         continue;
       }
       const float increment = 100.f / static_cast<float>(pairs);
-      for (int k = 0; k < kFpfhDimension; ++k) h[k] *= increment;
+      for (int c = 0; c < kFpfhDimension; ++c) h[c] *= increment;
     }
   });
 
+  for (std::size_t i = 0; i < n; ++i) {
+    if (isolated[i]) out.valid[i] = 0;
+  }
   const double spfh_ms = ms_since(phase_start);
   phase_start = Clock::now();
   // Pass 3: FPFH = own SPFH + distance-weighted, block-normalized neighbour SPFHs.

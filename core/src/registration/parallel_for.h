@@ -7,13 +7,12 @@
 #include <thread>
 #include <vector>
 
+#include "adpro/usable_cpus.h"
+
 namespace adpro::internal {
 
-inline int ResolveThreadCount(int requested) {
-  if (requested > 0) return requested;
-  const unsigned hw = std::thread::hardware_concurrency();
-  return hw == 0 ? 1 : static_cast<int>(hw);
-}
+// requested, or for 0 the CPUs this process may run on.
+inline int ResolveThreadCount(int requested) { return requested > 0 ? requested : UsableCpuCount(); }
 
 // Calls body(begin, end) on `threads` threads (the calling thread takes the first chunk),
 // each given at least min_per_thread items (per-point passes: 64; a few expensive items,

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numeric>
 
+#include "simd_clones.h"
+
 namespace adpro::internal {
 
 // 21 bits per axis: grids up to two million cells wide, far beyond any cloud and radius
@@ -17,6 +19,20 @@ std::int64_t RadiusGrid::Key(int x, int y, int z) const {
 Eigen::Vector3i RadiusGrid::Cell(const Eigen::Vector3f& p) const {
   return ((p - origin_) * inverse_cell_).array().floor().cast<int>();
 }
+
+namespace {
+
+// d2[k] = |p_k - query|^2 over one contiguous run of sorted points; vectorized.
+ADPRO_SIMD_CLONES
+void RunDistances(const float* __restrict x, const float* __restrict y, const float* __restrict z, std::size_t count,
+                  float qx, float qy, float qz, float* __restrict d2) {
+  for (std::size_t k = 0; k < count; ++k) {
+    const float dx = x[k] - qx, dy = y[k] - qy, dz = z[k] - qz;
+    d2[k] = dx * dx + dy * dy + dz * dz;
+  }
+}
+
+}  // namespace
 
 RadiusGrid::RadiusGrid(const PointCloud& cloud, double radius)
     : cloud_(cloud),
@@ -34,31 +50,51 @@ RadiusGrid::RadiusGrid(const PointCloud& cloud, double radius)
   order_.resize(cloud.size());
   std::iota(order_.begin(), order_.end(), 0u);
   std::sort(order_.begin(), order_.end(), [&](std::uint32_t a, std::uint32_t b) { return keys[a] < keys[b]; });
-  sorted_points_.resize(cloud.size());
-  for (std::size_t k = 0; k < order_.size(); ++k) sorted_points_[k] = cloud.points[order_[k]];
-  cells_.reserve(cloud.size());
-  for (std::uint32_t begin = 0; begin < order_.size();) {
-    std::uint32_t end = begin + 1;
-    while (end < order_.size() && keys[order_[end]] == keys[order_[begin]]) ++end;
-    cells_.emplace(keys[order_[begin]], std::make_pair(begin, end));
-    begin = end;
+  xs_.resize(cloud.size());
+  ys_.resize(cloud.size());
+  zs_.resize(cloud.size());
+  for (std::size_t k = 0; k < order_.size(); ++k) {
+    const Eigen::Vector3f& p = cloud.points[order_[k]];
+    xs_[k] = p.x();
+    ys_[k] = p.y();
+    zs_[k] = p.z();
+    if (k == 0 || keys[order_[k]] != keys[order_[k - 1]]) {
+      cell_keys_.push_back(keys[order_[k]]);
+      cell_start_.push_back(static_cast<std::uint32_t>(k));
+    }
   }
+  cell_start_.push_back(static_cast<std::uint32_t>(order_.size()));
 }
 
 void RadiusGrid::Neighbors(const Eigen::Vector3f& query, int max_neighbors, std::vector<Neighbor>* out) const {
   out->clear();
   if (cloud_.empty()) return;
   const Eigen::Vector3i c = Cell(query);
+  thread_local std::vector<float> d2;
   for (int dx = -1; dx <= 1; ++dx) {
     for (int dy = -1; dy <= 1; ++dy) {
-      for (int dz = -1; dz <= 1; ++dz) {
-        const auto it = cells_.find(Key(c.x() + dx, c.y() + dy, c.z() + dz));
-        if (it == cells_.end()) continue;
-        for (std::uint32_t k = it->second.first; k < it->second.second; ++k) {
-          const float d2 = (sorted_points_[k] - query).squaredNorm();
-          if (d2 <= radius2_) out->push_back({order_[k], d2});
-        }
+      // Cells below the origin hold no point (and their keys would wrap).
+      if (c.x() + dx < 0 || c.y() + dy < 0 || c.z() + 1 < 0) continue;
+      const std::int64_t first_key = Key(c.x() + dx, c.y() + dy, std::max(c.z() - 1, 0));
+      const std::int64_t last_key = Key(c.x() + dx, c.y() + dy, c.z() + 1);
+      const auto lo = std::lower_bound(cell_keys_.begin(), cell_keys_.end(), first_key);
+      const auto hi = std::upper_bound(lo, cell_keys_.end(), last_key);
+      if (lo == hi) continue;
+      const std::size_t begin = cell_start_[static_cast<std::size_t>(lo - cell_keys_.begin())];
+      const std::size_t end = cell_start_[static_cast<std::size_t>(hi - cell_keys_.begin())];
+      const std::size_t count = end - begin;
+      if (d2.size() < count) d2.resize(count);
+      RunDistances(xs_.data() + begin, ys_.data() + begin, zs_.data() + begin, count, query.x(), query.y(), query.z(),
+                   d2.data());
+      // Branch-free compaction: every candidate is written, the count advances for hits.
+      std::size_t found = out->size();
+      out->resize(found + count);
+      Neighbor* slots = out->data();
+      for (std::size_t k = 0; k < count; ++k) {
+        slots[found] = {order_[begin + k], d2[k]};
+        found += d2[k] <= radius2_ ? 1 : 0;
       }
+      out->resize(found);
     }
   }
   if (max_neighbors > 0 && out->size() > static_cast<std::size_t>(max_neighbors)) {

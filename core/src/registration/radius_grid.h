@@ -6,7 +6,6 @@
 #pragma once
 
 #include <cstdint>
-#include <unordered_map>
 #include <vector>
 
 #include <Eigen/Core>
@@ -33,12 +32,15 @@ class RadiusGrid {
   float radius2_;
   float inverse_cell_;
   Eigen::Vector3f origin_;
-  std::vector<std::uint32_t> order_;  // point indices sorted by cell
-  // The points in that order: a cell's candidates are contiguous in memory, which the
-  // indirect reads through order_ were not (the subsampled clouds come in random order).
-  std::vector<Eigen::Vector3f> sorted_points_;
-  // cell key -> [begin, end) into order_
-  std::unordered_map<std::int64_t, std::pair<std::uint32_t, std::uint32_t>> cells_;
+  std::vector<std::uint32_t> order_;  // point indices sorted by cell key
+  // The points in that order, one array per coordinate: a cell's candidates are contiguous
+  // in memory (the subsampled clouds come in random order) and their distances vectorize.
+  std::vector<float> xs_, ys_, zs_;
+  // The occupied cells' keys, ascending, and where each cell's points start in order_
+  // (cell_start_[c] .. cell_start_[c + 1]). z is the key's lowest field, so the three cells
+  // (x, y, z - 1 .. z + 1) of a column are one contiguous run of points.
+  std::vector<std::int64_t> cell_keys_;
+  std::vector<std::uint32_t> cell_start_;
 };
 
 }  // namespace adpro::internal

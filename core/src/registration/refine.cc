@@ -158,8 +158,9 @@ namespace {
 // `matched_source` and `matched_target` are what the residuals use (projected or as
 // given); `source` and `target.cloud` are what fitness and RMSE are measured on.
 StatusOr<RefineResult> Refine(const PointCloud& source, const PointCloud& matched_source,
-                              const CloudFeatures& target, const Eigen::Matrix4d& initial_target_T_source,
+                              const RefinementTarget& prepared, const Eigen::Matrix4d& initial_target_T_source,
                               const RefineOptions& options) {
+  const CloudFeatures& target = prepared.features();
   if (Status s = options.Validate(); !s.ok()) return s;
   if (!initial_target_T_source.allFinite()) return InvalidArgument("refine: initial transform is not finite");
   const double voxel = target.scale.voxel_equivalent_m();
@@ -173,8 +174,8 @@ StatusOr<RefineResult> Refine(const PointCloud& source, const PointCloud& matche
   }
 
   const bool project = options.match_smoothed_points;
-  const PointCloud matched_target = project ? SmoothedCloud(target) : PointCloud{};
-  const PointKdTree tree(project ? matched_target : target.cloud);
+  const PointCloud& matched_target = project ? prepared.smoothed() : target.cloud;
+  const PointKdTree& tree = project ? prepared.smoothed_tree() : prepared.tree();
   const PointCloud residual_points = options.max_points > 0
                                          ? RandomSubsample(matched_source, options.max_points, options.seed)
                                          : matched_source;
@@ -209,7 +210,7 @@ StatusOr<RefineResult> Refine(const PointCloud& source, const PointCloud& matche
       if (nn.squared_distance > radius2) continue;
       const std::uint32_t m = nn.index;
       const Eigen::Vector3d sd = s.cast<double>();
-      const Eigen::Vector3d md = (project ? matched_target : target.cloud).points[m].cast<double>();
+      const Eigen::Vector3d md = matched_target.points[m].cast<double>();
       if (target.valid[m] && static_cast<double>(target.surface_variation[m]) < options.max_plane_surface_variation) {
         problem.AddResidualBlock(new PointToPlaneCost(sd, md, target.normals[m].cast<double>()), &loss,
                                  q_xyzw, translation);
@@ -260,30 +261,40 @@ StatusOr<RefineResult> Refine(const PointCloud& source, const PointCloud& matche
   result.target_T_source.topLeftCorner<3, 3>() = q.toRotationMatrix();
   result.target_T_source.topRightCorner<3, 1>() = t;
   result.inlier_distance_m = inlier_distance;
-  if (project) {
-    const PointKdTree given_target(target.cloud);
-    internal::ScoreWithTree(source, given_target, result.target_T_source, inlier_distance, &result.fitness,
-                            &result.inlier_rmse_m);
-  } else {
-    internal::ScoreWithTree(source, tree, result.target_T_source, inlier_distance, &result.fitness,
-                            &result.inlier_rmse_m);
-  }
+  internal::ScoreWithTree(source, prepared.tree(), result.target_T_source, inlier_distance, &result.fitness,
+                          &result.inlier_rmse_m);
   return result;
 }
 
 }  // namespace
 
-StatusOr<RefineResult> RefineAlignment(const CloudFeatures& source, const CloudFeatures& target,
+RefinementTarget::RefinementTarget(const CloudFeatures& target)
+    : features_(target),
+      smoothed_(SmoothedCloud(target)),
+      tree_(std::make_unique<PointKdTree>(target.cloud)),
+      smoothed_tree_(std::make_unique<PointKdTree>(smoothed_)) {}
+
+RefinementTarget::~RefinementTarget() = default;
+
+StatusOr<RefineResult> RefineAlignment(const CloudFeatures& source, const RefinementTarget& target,
                                        const Eigen::Matrix4d& initial_target_T_source,
                                        const RefineOptions& options) {
   if (!options.match_smoothed_points) return Refine(source.cloud, source.cloud, target, initial_target_T_source, options);
   return Refine(source.cloud, SmoothedCloud(source), target, initial_target_T_source, options);
 }
 
+StatusOr<RefineResult> RefineAlignment(const CloudFeatures& source, const CloudFeatures& target,
+                                       const Eigen::Matrix4d& initial_target_T_source,
+                                       const RefineOptions& options) {
+  const RefinementTarget prepared(target);
+  return RefineAlignment(source, prepared, initial_target_T_source, options);
+}
+
 StatusOr<RefineResult> RefineAlignment(const PointCloud& source, const CloudFeatures& target,
                                        const Eigen::Matrix4d& initial_target_T_source,
                                        const RefineOptions& options) {
-  return Refine(source, source, target, initial_target_T_source, options);
+  const RefinementTarget prepared(target);
+  return Refine(source, source, prepared, initial_target_T_source, options);
 }
 
 }  // namespace adpro

@@ -222,7 +222,8 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
 
   const auto refine_start = Clock::now();
   if (options.refine) {
-    auto refined = RefineAlignment(sf, tf, result.fgr.target_T_source, options.refinement);
+    const RefinementTarget target_search(tf);  // shared by every refinement below
+    auto refined = RefineAlignment(sf, target_search, result.fgr.target_T_source, options.refinement);
     const Status first_error = refined.ok() ? Status::Ok() : refined.status();
     bool have = refined.ok();
     if (have) {
@@ -249,7 +250,7 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
       std::vector<std::optional<StatusOr<RefineResult>>> screened(alternatives.size());
       internal::ParallelFor(alternatives.size(), threads, [&](std::size_t begin, std::size_t end) {
         for (std::size_t k = begin; k < end; ++k) {
-          screened[k] = RefineAlignment(sf, tf, alternatives[k].target_T_source, screening);
+          screened[k] = RefineAlignment(sf, target_search, alternatives[k].target_T_source, screening);
         }
       }, /*min_per_thread=*/1);
       std::optional<RefineResult> best_alternative;
@@ -265,7 +266,7 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
         }
       }
       if (best_alternative) {
-        auto full = RefineAlignment(sf, tf, best_alternative->target_T_source, options.refinement);
+        auto full = RefineAlignment(sf, target_search, best_alternative->target_T_source, options.refinement);
         if (full.ok()) {
           best_alternative = *full;
         } else {

@@ -1,6 +1,7 @@
 #include "adp_executor.h"
 
 #include <algorithm>
+#include <atomic>
 #include <exception>
 #include <functional>
 #include <map>
@@ -46,6 +47,7 @@ AdpExecutor::AdpExecutor(const EngineOptions& options, ModelRegistry* registry)
     : default_deadline_ms_(options.default_deadline_ms),
       max_deadline_ms_(options.max_deadline_ms),
       min_split_batch_(options.min_split_batch),
+      threads_(std::max(1, options.threads)),
       registry_(registry) {
   if (options.step_threads > 1) step_helper_ = std::make_unique<HelperThread>();
 }
@@ -72,9 +74,21 @@ Status AdpExecutor::Admit(StepItem& item) {
 Status AdpExecutor::Prepare(StepItem& item) {
   AdpItem& w = Adp(item);
   const ServedModel& model = *w.model;
+  // The registrations in progress share the engine's cores: alone, one uses them all; as
+  // many at once as there are cores, one each. The answer does not depend on the count.
+  struct Registering {
+    std::atomic<int>* count;
+    int now;
+    explicit Registering(std::atomic<int>* c) : count(c), now(c->fetch_add(1) + 1) {}
+    ~Registering() { count->fetch_sub(1); }
+  } registering(&registering_);
+  PolicyOptions options = w.request.options;
+  const int threads = std::max(1, threads_ / registering.now);
+  options.registration.features.threads = threads;
+  options.registration.fgr.threads = threads;
   // Admit validated the input already: no second scan of the clouds.
-  auto prepared = PrepareValidatedRequest(w.request.input, w.request.options, model.predictor->config(),
-                                          model.schedule, &feature_cache_);
+  auto prepared = PrepareValidatedRequest(w.request.input, options, model.predictor->config(), model.schedule,
+                                          &feature_cache_);
   if (!prepared.ok()) return prepared.status();
   w.prepared.emplace(std::move(*prepared));
   // The big inputs are not needed any more; the prepared request holds what the network sees.

@@ -12,6 +12,7 @@
 // step throws is run again one request at a time, and only the request that throws alone
 // ends (kInternal); an exception in one request's sampler update or guidance ends that one.
 #pragma once
+#include <atomic>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -67,6 +68,8 @@ class AdpExecutor final : public StepExecutor {
   const double default_deadline_ms_;
   const double max_deadline_ms_;
   const std::size_t min_split_batch_;
+  const int threads_;                 // EngineOptions::threads, resolved
+  std::atomic<int> registering_{0};   // Prepare calls in progress
   ModelRegistry* const registry_;
   FeatureCache feature_cache_;  // the gripper cloud repeats in every request of a robot
   std::unique_ptr<HelperThread> step_helper_;  // the second step thread (step_threads == 2)

@@ -5,6 +5,7 @@
 
 #include "adp_executor.h"
 #include "adpro/serving/step_batcher.h"
+#include "adpro/usable_cpus.h"
 
 namespace adpro {
 
@@ -14,10 +15,11 @@ Status EngineOptions::Validate() const {
     return InvalidArgument("max_queue_delay_ms must be in [0, 1000]");
   }
   if (max_queue_size < 1) return InvalidArgument("max_queue_size must be >= 1");
-  if (registration_workers < 1 || registration_workers > 64) {
-    return InvalidArgument("registration_workers must be in [1, 64]");
+  if (threads < 0 || threads > 256) return InvalidArgument("threads must be in [0, 256] (0 = the usable CPUs)");
+  if (registration_workers < 0 || registration_workers > 64) {
+    return InvalidArgument("registration_workers must be in [0, 64] (0 = threads)");
   }
-  if (step_threads < 1 || step_threads > 2) return InvalidArgument("step_threads must be 1 or 2");
+  if (step_threads < 0 || step_threads > 2) return InvalidArgument("step_threads must be 0, 1 or 2 (0 = from threads)");
   if (!(max_deadline_ms > 0)) return InvalidArgument("max_deadline_ms must be > 0");
   if (!(default_deadline_ms > 0 && default_deadline_ms <= max_deadline_ms)) {
     return InvalidArgument("default_deadline_ms must be in (0, max_deadline_ms]");
@@ -25,9 +27,18 @@ Status EngineOptions::Validate() const {
   return Status::Ok();
 }
 
-StatusOr<std::unique_ptr<InferenceEngine>> InferenceEngine::Create(const EngineOptions& options,
+EngineOptions EngineOptions::Resolved() const {
+  EngineOptions r = *this;
+  if (r.threads == 0) r.threads = UsableCpuCount();
+  if (r.registration_workers == 0) r.registration_workers = std::min(r.threads, 64);
+  if (r.step_threads == 0) r.step_threads = r.threads >= 2 ? 2 : 1;
+  return r;
+}
+
+StatusOr<std::unique_ptr<InferenceEngine>> InferenceEngine::Create(const EngineOptions& requested,
                                                                    ModelRegistry* registry) {
-  if (Status s = options.Validate(); !s.ok()) return s;
+  if (Status s = requested.Validate(); !s.ok()) return s;
+  const EngineOptions options = requested.Resolved();
   if (registry == nullptr) return InvalidArgument("registry: null");
   std::unique_ptr<InferenceEngine> engine(
       new InferenceEngine(options, std::make_unique<internal::AdpExecutor>(options, registry)));

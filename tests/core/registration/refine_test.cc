@@ -27,6 +27,23 @@ TEST(RefineTest, ConvergesFromAFewDegreesOff) {
   EXPECT_GT(r->point_to_plane, r->correspondences / 2);
 }
 
+TEST(RefineTest, ASharedTargetGivesTheSameAnswerAsOneBuiltPerCall) {
+  const PointCloud shape = test::AsymmetricShape(3000, 5);
+  const Eigen::Matrix4d gt = test::MakeTransform(0.5, {0, 1, 1}, {0.1, 0.0, 0.05});
+  const auto source = ComputeFeatures(test::AsymmetricShape(2500, 6), FeatureOptions{});
+  const auto target = ComputeFeatures(test::Transformed(shape, gt), FeatureOptions{});
+  ASSERT_TRUE(source.ok() && target.ok());
+  const RefinementTarget shared(*target);
+  for (double angle : {0.03, 0.08}) {
+    const Eigen::Matrix4d start = test::MakeTransform(angle, {1, 0, 1}, {0.003, 0.002, -0.001}) * gt;
+    const auto once = RefineAlignment(*source, *target, start, RefineOptions{});
+    const auto reused = RefineAlignment(*source, shared, start, RefineOptions{});
+    ASSERT_TRUE(once.ok() && reused.ok());
+    EXPECT_EQ(once->target_T_source, reused->target_T_source);
+    EXPECT_EQ(once->fitness, reused->fitness);
+  }
+}
+
 TEST(RefineTest, TooFarOffIsAnErrorNamingTheCause) {
   const PointCloud shape = test::AsymmetricShape(2000, 3);
   const auto features = ComputeFeatures(shape, FeatureOptions{});

@@ -160,7 +160,7 @@ TEST_F(InferenceEngineTest, AFullQueueAnswersOverloaded) {
   // preparing at a submission does not count then.
   const std::size_t admitted = engine->Load().in_flight;
   EXPECT_GE(admitted, 2u);
-  EXPECT_LE(admitted, 2u + static_cast<std::size_t>(options.registration_workers));
+  EXPECT_LE(admitted, 2u + static_cast<std::size_t>(options.Resolved().registration_workers));
   engine->Shutdown(std::chrono::hours(1));  // drains the admitted ones
   std::size_t ok = 0;
   for (auto& f : results) {

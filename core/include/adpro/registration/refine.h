@@ -13,10 +13,12 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 
 #include <Eigen/Core>
 
+#include "adpro/cloud/kdtree.h"
 #include "adpro/registration/features.h"
 #include "adpro/status.h"
 
@@ -75,8 +77,35 @@ struct RefineResult {
   std::string message;           // Ceres' brief report of the last solve
 };
 
+// A target's nearest-neighbour search structures (over its points as given and over its
+// smoothed points), built once and shared by every refinement against that target: a
+// registration refines FGR's answer and up to max_attempts - 1 alternatives. Refers to
+// `target`, which must outlive it. Thread-safe for concurrent refinements.
+class RefinementTarget {
+ public:
+  explicit RefinementTarget(const CloudFeatures& target);
+  ~RefinementTarget();
+  RefinementTarget(const RefinementTarget&) = delete;
+  RefinementTarget& operator=(const RefinementTarget&) = delete;
+
+  const CloudFeatures& features() const { return features_; }
+  const PointKdTree& tree() const { return *tree_; }                // over features().cloud
+  const PointKdTree& smoothed_tree() const { return *smoothed_tree_; }  // over features().smoothed_points
+  const PointCloud& smoothed() const { return smoothed_; }
+
+ private:
+  const CloudFeatures& features_;
+  PointCloud smoothed_;
+  std::unique_ptr<PointKdTree> tree_;
+  std::unique_ptr<PointKdTree> smoothed_tree_;
+};
+
 // kInvalidArgument for bad options; kFailedPrecondition when fewer than
 // min_correspondences pairs fall inside the correspondence radius.
+StatusOr<RefineResult> RefineAlignment(const CloudFeatures& source, const RefinementTarget& target,
+                                       const Eigen::Matrix4d& initial_target_T_source,
+                                       const RefineOptions& options);
+// The same, building the target's search structures for this one call.
 StatusOr<RefineResult> RefineAlignment(const CloudFeatures& source, const CloudFeatures& target,
                                        const Eigen::Matrix4d& initial_target_T_source,
                                        const RefineOptions& options);

@@ -51,10 +51,16 @@ struct EngineOptions {
   // burst starts as one batch. A running batch never waits: newcomers join at the next step.
   double max_queue_delay_ms = 1.0;
   std::size_t max_queue_size = 64;  // admitted, not yet running; beyond: kOverloaded
-  int registration_workers = 1;     // threads that validate, subsample and register
+  // Cores the engine spends: 0 = the CPUs this process may run on (UsableCpuCount: taskset
+  // and cpusets count). Requests register on up to `threads` workers at once, and the
+  // registrations in progress share the cores: one registering alone uses all of them
+  // (latency), `threads` registering at once one each (throughput). No answer depends on it.
+  int threads = 0;
+  int registration_workers = 0;     // threads that validate, subsample and register; 0 = `threads`
   // Threads that share one predictor step (1 or 2): the batch is split in halves, each
   // stepped and guided on its own core. A request's answer never depends on this.
-  int step_threads = 2;
+  // 0 = 2 when `threads` >= 2, else 1.
+  int step_threads = 0;
   std::size_t min_split_batch = 4;  // smaller batches run on one thread
   double default_deadline_ms = 10'000;
   double max_deadline_ms = 120'000;
@@ -63,6 +69,8 @@ struct EngineOptions {
   // one, leave ServeRequest::received at its default.
   std::shared_ptr<Clock> clock;
   Status Validate() const;
+  // The same with threads, registration_workers and step_threads resolved (none is 0).
+  EngineOptions Resolved() const;
 };
 
 struct ServeRequest {

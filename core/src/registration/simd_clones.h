@@ -1,0 +1,11 @@
+// internal: ADPRO_SIMD_CLONES marks a plain loop kernel that GCC builds twice on x86-64,
+// for AVX2 and for the baseline, and picks between at load time (function multi-versioning).
+// Neither clone enables FMA, so both compute the same IEEE operations and give identical
+// results; elsewhere (aarch64: NEON is the baseline) the kernel is built once.
+#pragma once
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define ADPRO_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define ADPRO_SIMD_CLONES
+#endif
