@@ -31,6 +31,7 @@ adpro_add_test(core_cloud_test
   SOURCES
     core/cloud/cloud_validation_test.cc
     core/cloud/subsample_test.cc
+    core/cloud/kdtree_test.cc
     core/cloud/pcd_io_test.cc
   LIBS adpro::core)
 
@@ -58,8 +59,9 @@ adpro_add_test(core_registration_test
     core/registration/registration_test.cc
     core/registration/pair_features_test.cc
     core/registration/radius_grid_test.cc
-  LIBS adpro::registration)
-# The vectorized kernels' internal headers (pair_features.h, radius_grid.h).
+    core/registration/alignment_cost_test.cc
+  LIBS adpro::registration Ceres::ceres)
+# Internal headers of the registration (pair_features.h, radius_grid.h, alignment_cost.h).
 target_include_directories(core_registration_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src/registration)
 
 adpro_add_test(tools_synthetic_pairs_test

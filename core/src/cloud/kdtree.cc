@@ -1,6 +1,7 @@
 #include "adpro/cloud/kdtree.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include <nanoflann.hpp>
@@ -17,6 +18,33 @@ struct CloudAdaptor {
   bool kdtree_get_bbox(BBox&) const {
     return false;
   }
+};
+
+// nanoflann result set for the nearest point closer than sqrt(bound2): the bound
+// prunes the search from the start (KNNResultSet takes its first visited point as the bound).
+// Ties keep the first point found, as KNNResultSet does.
+class NearestWithinResult {
+ public:
+  explicit NearestWithinResult(float bound2) : best_(bound2) {}
+  std::size_t size() const { return found_ ? 1 : 0; }
+  bool full() const { return true; }
+  bool addPoint(float distance, std::uint32_t index) {
+    if (distance < best_) {
+      best_ = distance;
+      index_ = index;
+      found_ = true;
+    }
+    return true;
+  }
+  float worstDist() const { return best_; }
+  Neighbor Result() const {
+    return found_ ? Neighbor{index_, best_} : Neighbor{0, std::numeric_limits<float>::infinity()};
+  }
+
+ private:
+  float best_;
+  std::uint32_t index_ = 0;
+  bool found_ = false;
 };
 
 using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, CloudAdaptor>, CloudAdaptor,
@@ -61,6 +89,13 @@ Neighbor PointKdTree::Nearest1(const Eigen::Vector3f& query) const {
   results.init(&idx, &d2);
   impl_->tree.findNeighbors(results, query.data(), nanoflann::SearchParams());
   return {idx, d2};
+}
+
+Neighbor PointKdTree::Nearest1Within(const Eigen::Vector3f& query, float limit2) const {
+  // Strictly below the next float: every point at most sqrt(limit2) away qualifies.
+  NearestWithinResult result(std::nextafter(limit2, std::numeric_limits<float>::infinity()));
+  if (!impl_->cloud.empty()) impl_->tree.findNeighbors(result, query.data(), nanoflann::SearchParams());
+  return result.Result();
 }
 
 }  // namespace adpro

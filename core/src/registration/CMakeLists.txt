@@ -8,6 +8,7 @@ add_library(adpro_registration
   feature_matching.cc
   fgr.cc
   compatible_hypotheses.cc
+  alignment_cost.cc
   refine.cc
   feature_cache.cc
   registration.cc)

@@ -9,87 +9,13 @@
 #include <Eigen/Geometry>
 
 #include "adpro/cloud/subsample.h"
+#include "alignment_cost.h"
 #include "alignment_score.h"
 #include "adpro/cloud/kdtree.h"
 #include "parallel_for.h"
 
 namespace adpro {
 namespace {
-
-// d(R(q) s)/dq for a unit quaternion stored as Eigen's (x, y, z, w), in the ambient 4-D
-// coordinates Ceres expects (the manifold projects onto the tangent space). With q = (v, w),
-// R s = s + 2w (v x s) + 2 v x (v x s) (ALGORITHMS.md §5):
-//   d/dv = -2w [s]x + 2((v.s) I + v s^T - 2 s v^T),   d/dw = 2 (v x s).
-Eigen::Matrix<double, 3, 4> RotatedPointJacobian(const double* q_xyzw, const Eigen::Vector3d& s) {
-  const Eigen::Vector3d v(q_xyzw[0], q_xyzw[1], q_xyzw[2]);
-  const double w = q_xyzw[3];
-  Eigen::Matrix3d s_cross;
-  s_cross << 0, -s.z(), s.y(), s.z(), 0, -s.x(), -s.y(), s.x(), 0;
-  Eigen::Matrix<double, 3, 4> j;
-  j.leftCols<3>() = -2.0 * w * s_cross +
-                    2.0 * (v.dot(s) * Eigen::Matrix3d::Identity() + v * s.transpose() - 2.0 * s * v.transpose());
-  j.col(3) = 2.0 * v.cross(s);
-  return j;
-}
-
-Eigen::Vector3d RotatedPoint(const double* q_xyzw, const Eigen::Vector3d& s) {
-  const Eigen::Vector3d v(q_xyzw[0], q_xyzw[1], q_xyzw[2]);
-  const double w = q_xyzw[3];
-  const Eigen::Vector3d vxs = v.cross(s);
-  return s + 2.0 * w * vxs + 2.0 * v.cross(vxs);
-}
-
-// r = n . (R(q) s + t - m), analytic Jacobians (autodiff cost 3x more in this hot loop).
-class PointToPlaneCost final : public ceres::SizedCostFunction<1, 4, 3> {
- public:
-  PointToPlaneCost(const Eigen::Vector3d& s, const Eigen::Vector3d& m, const Eigen::Vector3d& n)
-      : s_(s), m_(m), n_(n) {}
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
-    const double* q = parameters[0];
-    const Eigen::Vector3d t(parameters[1][0], parameters[1][1], parameters[1][2]);
-    residuals[0] = n_.dot(RotatedPoint(q, s_) + t - m_);
-    if (jacobians != nullptr) {
-      if (jacobians[0] != nullptr) {
-        Eigen::Map<Eigen::Matrix<double, 1, 4>> d_q(jacobians[0]);
-        d_q = n_.transpose() * RotatedPointJacobian(q, s_);
-      }
-      if (jacobians[1] != nullptr) {
-        Eigen::Map<Eigen::Matrix<double, 1, 3>> d_t(jacobians[1]);
-        d_t = n_.transpose();
-      }
-    }
-    return true;
-  }
-
- private:
-  Eigen::Vector3d s_, m_, n_;
-};
-
-// r = R(q) s + t - m.
-class PointToPointCost final : public ceres::SizedCostFunction<3, 4, 3> {
- public:
-  PointToPointCost(const Eigen::Vector3d& s, const Eigen::Vector3d& m) : s_(s), m_(m) {}
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
-    const double* q = parameters[0];
-    const Eigen::Vector3d t(parameters[1][0], parameters[1][1], parameters[1][2]);
-    Eigen::Map<Eigen::Vector3d> r(residuals);
-    r = RotatedPoint(q, s_) + t - m_;
-    if (jacobians != nullptr) {
-      if (jacobians[0] != nullptr) {
-        Eigen::Map<Eigen::Matrix<double, 3, 4, Eigen::RowMajor>> d_q(jacobians[0]);
-        d_q = RotatedPointJacobian(q, s_);
-      }
-      if (jacobians[1] != nullptr) {
-        Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> d_t(jacobians[1]);
-        d_t.setIdentity();
-      }
-    }
-    return true;
-  }
-
- private:
-  Eigen::Vector3d s_, m_;
-};
 
 // The cloud with every point on its fitted local surface.
 PointCloud SmoothedCloud(const CloudFeatures& features) {
@@ -134,7 +60,7 @@ void ScoreWithTree(const PointCloud& source, const PointKdTree& tree,
   std::size_t inliers = 0;
   double sum2 = 0.0;
   for (const auto& s : source.points) {
-    const double d2 = tree.Nearest1(r * s + t).squared_distance;
+    const double d2 = tree.Nearest1Within(r * s + t, static_cast<float>(limit2)).squared_distance;
     if (d2 <= limit2) {
       ++inliers;
       sum2 += d2;
@@ -192,40 +118,45 @@ StatusOr<RefineResult> Refine(const PointCloud& source, const PointCloud& matche
     const double radius = initial_distance * std::pow(final_distance / initial_distance, progress);
     const float radius2 = static_cast<float>(radius * radius);
 
-    ceres::Problem::Options problem_options;
-    problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    ceres::Problem problem(problem_options);
     // The loss scale shrinks with the radius: far pairs count while the radius is wide.
-    ceres::CauchyLoss loss(loss_scale * radius / final_distance);
-    double q_xyzw[4] = {q.x(), q.y(), q.z(), q.w()};
-    double translation[3] = {t.x(), t.y(), t.z()};
-    problem.AddParameterBlock(q_xyzw, 4, new ceres::EigenQuaternionManifold);
-    problem.AddParameterBlock(translation, 3);
-
-    const Eigen::Matrix3f rf = q.toRotationMatrix().cast<float>();
+    const double loss_at_radius = loss_scale * radius / final_distance;
+    const Eigen::Matrix3d rd = q.toRotationMatrix();
+    const Eigen::Matrix3f rf = rd.cast<float>();
     const Eigen::Vector3f tf = t.cast<float>();
-    std::size_t pairs = 0, planes = 0;
+    std::vector<internal::AlignmentPair> pairs;
+    pairs.reserve(residual_points.size());
+    std::size_t planes = 0;
     for (const auto& s : residual_points.points) {
-      const Neighbor nn = tree.Nearest1(rf * s + tf);
-      if (nn.squared_distance > radius2) continue;
+      const Neighbor nn = tree.Nearest1Within(rf * s + tf, radius2);
+      if (!(nn.squared_distance <= radius2)) continue;
       const std::uint32_t m = nn.index;
-      const Eigen::Vector3d sd = s.cast<double>();
-      const Eigen::Vector3d md = matched_target.points[m].cast<double>();
-      if (target.valid[m] && static_cast<double>(target.surface_variation[m]) < options.max_plane_surface_variation) {
-        problem.AddResidualBlock(new PointToPlaneCost(sd, md, target.normals[m].cast<double>()), &loss,
-                                 q_xyzw, translation);
+      internal::AlignmentPair pair;
+      pair.source = s.cast<double>();
+      pair.target = matched_target.points[m].cast<double>();
+      pair.plane = target.valid[m] && static_cast<double>(target.surface_variation[m]) < options.max_plane_surface_variation;
+      const Eigen::Vector3d offset = rd * pair.source + t - pair.target;
+      double squared_residual = offset.squaredNorm();
+      if (pair.plane) {
+        pair.normal = target.normals[m].cast<double>();
+        squared_residual = pair.normal.dot(offset) * pair.normal.dot(offset);
         ++planes;
-      } else {
-        problem.AddResidualBlock(new PointToPointCost(sd, md), &loss, q_xyzw, translation);
       }
-      ++pairs;
+      pair.sqrt_weight = internal::CauchySqrtWeight(squared_residual, loss_at_radius);
+      pairs.push_back(pair);
     }
-    if (pairs < static_cast<std::size_t>(options.min_correspondences)) {
-      return FailedPrecondition("refine: " + std::to_string(pairs) + " source points within " +
+    const std::size_t pair_count = pairs.size();
+    if (pair_count < static_cast<std::size_t>(options.min_correspondences)) {
+      return FailedPrecondition("refine: " + std::to_string(pair_count) + " source points within " +
                                 std::to_string(radius) + " m of the target after outer iteration " +
                                 std::to_string(outer) + " (need " + std::to_string(options.min_correspondences) +
                                 "); the coarse alignment is too far off");
     }
+    double q_xyzw[4] = {q.x(), q.y(), q.z(), q.w()};
+    double translation[3] = {t.x(), t.y(), t.z()};
+    ceres::Problem problem;
+    problem.AddParameterBlock(q_xyzw, 4, new ceres::EigenQuaternionManifold);
+    problem.AddParameterBlock(translation, 3);
+    problem.AddResidualBlock(new internal::AlignmentCost(std::move(pairs)), nullptr, q_xyzw, translation);
 
     ceres::Solver::Options solver_options;
     solver_options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // 7 unknowns: normal equations are cheap and well conditioned
@@ -246,7 +177,7 @@ StatusOr<RefineResult> Refine(const PointCloud& source, const PointCloud& matche
     q = q_new;
     t = t_new;
     result.outer_iterations = outer + 1;
-    result.correspondences = pairs;
+    result.correspondences = pair_count;
     result.point_to_plane = planes;
     result.message = summary.BriefReport();
     // Only converged once the radius has finished shrinking.

@@ -29,6 +29,10 @@ class PointKdTree {
   std::vector<Neighbor> Nearest(const Eigen::Vector3f& query, int k) const;
   // The nearest point (squared distance infinity for an empty tree); no allocation.
   Neighbor Nearest1(const Eigen::Vector3f& query) const;
+  // The nearest point at most sqrt(limit2) away, or squared distance infinity when there is
+  // none: the same point as Nearest1 where that one is within the limit, found faster
+  // because the limit prunes the search from the start.
+  Neighbor Nearest1Within(const Eigen::Vector3f& query, float limit2) const;
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
