@@ -4,4 +4,5 @@
 #define ADPRO_DENSE_VARIANT avx2
 #define ADPRO_DENSE_BLOCK_ROWS 4
 #define ADPRO_DENSE_BLOCK_COLS 32
+#define ADPRO_DENSE_VECTOR_FLOATS 8
 #include "dense_kernels.inc"

@@ -4,4 +4,5 @@
 #define ADPRO_DENSE_VARIANT avx512
 #define ADPRO_DENSE_BLOCK_ROWS 4
 #define ADPRO_DENSE_BLOCK_COLS 64
+#define ADPRO_DENSE_VECTOR_FLOATS 16
 #include "dense_kernels.inc"

@@ -4,4 +4,5 @@
 #define ADPRO_DENSE_VARIANT baseline
 #define ADPRO_DENSE_BLOCK_ROWS 4
 #define ADPRO_DENSE_BLOCK_COLS 32
+#define ADPRO_DENSE_VECTOR_FLOATS 4
 #include "dense_kernels.inc"

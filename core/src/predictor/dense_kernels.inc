@@ -26,23 +26,48 @@ namespace {
 constexpr int kBlockRows = ADPRO_DENSE_BLOCK_ROWS;
 constexpr int kBlockCols = ADPRO_DENSE_BLOCK_COLS;
 
-// Rows [r0, r0 + R) x columns [j0, j0 + C): accumulators stay in registers across k.
+// One SIMD register of floats, as GCC's generic vectors (no intrinsics header). The blocks
+// name their accumulators as vectors so that they stay in registers across k: as float
+// arrays, GCC 12 kept the one-row block's on the stack, reloading, multiply-adding and
+// storing them for every k, and a batch-1 step (one row per product at horizon 1) ran at
+// the speed of store-to-load forwarding.
+constexpr int kVectorFloats = ADPRO_DENSE_VECTOR_FLOATS;
+typedef float Vec __attribute__((vector_size(kVectorFloats * sizeof(float))));
+// The same for loads and stores at any float's alignment: Eigen aligns a matrix to 16 bytes
+// and its rows start wherever their width puts them.
+typedef float UnalignedVec
+    __attribute__((vector_size(kVectorFloats * sizeof(float)), aligned(alignof(float)), may_alias));
+static_assert(kBlockCols % kVectorFloats == 0, "a block is whole vectors wide");
+
+inline Vec Load(const float* p) { return *reinterpret_cast<const UnalignedVec*>(p); }
+inline void Store(float* p, Vec v) { *reinterpret_cast<UnalignedVec*>(p) = v; }
+
+// Rows [r0, r0 + R) x columns [j0, j0 + C): R x C / kVectorFloats accumulator registers.
+// Each lane is its own element's chain (bias, then acc + x * w per k), the arithmetic of
+// the scalar statement it replaces.
 template <int R, int C>
 inline void Block(const float* __restrict x, int in, const float* __restrict wt, const float* __restrict bias,
                   int out, float* __restrict y, int r0, int j0) {
-  float acc[R][C];
+  constexpr int kVectors = C / kVectorFloats;
+  Vec acc[R][kVectors];
+#pragma GCC unroll 16
   for (int r = 0; r < R; ++r) {
-    for (int j = 0; j < C; ++j) acc[r][j] = bias[j0 + j];
+#pragma GCC unroll 16
+    for (int v = 0; v < kVectors; ++v) acc[r][v] = Load(bias + j0 + v * kVectorFloats);
   }
   for (int k = 0; k < in; ++k) {
     const float* w = wt + static_cast<long>(k) * out + j0;
+#pragma GCC unroll 16
     for (int r = 0; r < R; ++r) {
       const float xv = x[static_cast<long>(r0 + r) * in + k];
-      for (int j = 0; j < C; ++j) acc[r][j] += xv * w[j];  // one FMA where the ISA has it
+#pragma GCC unroll 16
+      for (int v = 0; v < kVectors; ++v) acc[r][v] += xv * Load(w + v * kVectorFloats);  // one FMA where the ISA has it
     }
   }
+#pragma GCC unroll 16
   for (int r = 0; r < R; ++r) {
-    for (int j = 0; j < C; ++j) y[static_cast<long>(r0 + r) * out + j0 + j] = acc[r][j];
+#pragma GCC unroll 16
+    for (int v = 0; v < kVectors; ++v) Store(y + static_cast<long>(r0 + r) * out + j0 + v * kVectorFloats, acc[r][v]);
   }
 }
 

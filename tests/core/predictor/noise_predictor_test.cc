@@ -3,6 +3,7 @@
 // independence of each variant; and refusal of every kind of malformed model.
 #include "adpro/predictor/noise_predictor.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -348,6 +349,39 @@ TEST(DenseKernelsTest, EveryVariantSumsEachElementInOrderWhateverTheBatch) {
       expected_sum[static_cast<std::size_t>(d)] = acc;
     }
     EXPECT_TRUE(SameBits(sum, expected_sum));
+  }
+}
+
+// The blocks load and store whole SIMD vectors; Eigen guarantees only 16-byte alignment and
+// a row of x, wt or y starts wherever its width puts it. Every offset of every buffer gives
+// the same bits as the aligned call.
+TEST(DenseKernelsTest, EveryVariantGivesTheSameBitsAtAnyFloatOffset) {
+  std::mt19937 rng(11);
+  std::normal_distribution<float> normal(0.0f, 1.0f);
+  const int rows = 7, in = 19, out = 160;  // 4 + 2 + 1 rows; full blocks and a column tail
+  const auto random = [&](std::size_t n) {
+    std::vector<float> v(n);
+    for (float& x : v) x = normal(rng);
+    return v;
+  };
+  const std::vector<float> x = random(rows * in), wt = random(in * out), bias = random(out);
+  // `v` copied to start `offset` floats into a fresh buffer.
+  const auto shifted = [](const std::vector<float>& v, int offset) {
+    std::vector<float> s(v.size() + static_cast<std::size_t>(offset));
+    std::copy(v.begin(), v.end(), s.begin() + offset);
+    return s;
+  };
+  for (const PredictorIsa isa : SupportedIsas()) {
+    SCOPED_TRACE(PredictorIsaName(isa));
+    const DenseKernels& k = *DenseKernelsFor(isa);
+    std::vector<float> expected(rows * out);
+    k.dense_forward(x.data(), rows, in, wt.data(), bias.data(), out, expected.data());
+    for (int offset = 1; offset < 16; offset += 5) {
+      const std::vector<float> xs = shifted(x, offset), wts = shifted(wt, offset), bs = shifted(bias, offset);
+      std::vector<float> ys(rows * out + static_cast<std::size_t>(offset));
+      k.dense_forward(xs.data() + offset, rows, in, wts.data() + offset, bs.data() + offset, out, ys.data() + offset);
+      EXPECT_TRUE(SameBits(std::vector<float>(ys.begin() + offset, ys.end()), expected)) << "offset " << offset;
+    }
   }
 }
 
