@@ -16,6 +16,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "adpro/logging.h"
 #include "adpro/percentile.h"
 #include "adpro/pipeline/inc_registration.h"
 #include "adpro/pipeline/policy.h"
@@ -32,7 +33,9 @@ int main(int argc, char** argv) {
   int threads = 1;
   std::optional<double> voxel, normal_radius, feature_radius;
   std::optional<int> max_attempts;
-  std::string json_path;
+  std::string json_path, log_level = "warn";
+  app.add_option("--log-level", log_level, std::string("log level (debug: per-phase feature times): ") + adpro::LogLevelNames())
+      ->capture_default_str();
   app.add_option("--policy-config", policy_config, "server config whose policy: section is used")->capture_default_str();
   app.add_option("--split", split_name, "train, validation or test")->capture_default_str();
   app.add_option("--episodes", episodes, "episodes per copies value")->capture_default_str()->check(CLI::PositiveNumber);
@@ -46,6 +49,10 @@ int main(int argc, char** argv) {
   app.add_option("--max-attempts", max_attempts, "override: refined answers at most");
   app.add_option("--json", json_path, "write the summary and the per-episode rows as JSON");
   CLI11_PARSE(app, argc, argv);
+  if (adpro::Status s = adpro::SetLogLevel(log_level); !s.ok()) {
+    std::fprintf(stderr, "adpro-bench-inc: --log-level: %s\n", s.message().c_str());
+    return 2;
+  }
 
   auto policy = adpro::ReadPolicyFromServerConfig(policy_config);
   if (!policy.ok()) {

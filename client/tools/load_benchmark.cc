@@ -83,6 +83,7 @@ class Recorder {
     const double qs[4] = {0.50, 0.90, 0.95, 0.99};
     for (int i = 0; i < 4; ++i) out.latency_ms[i] = Percentile(latency, qs[i]);
     for (int i = 0; i < 5; ++i) out.server_ms[i] = Percentile(server[i], 0.5);
+    for (int i = 0; i < 4; ++i) out.registration_ms[i] = Percentile(server[1], qs[i]);
     out.overhead_p50_ms = Percentile(overhead, 0.5);
     out.mean_batch = ok > 0 ? batch_sum / ok : 0;
     return out;
@@ -212,6 +213,8 @@ nlohmann::json LoadResultsJson(const std::vector<LevelResult>& results) {
                                       {"p99", r.latency_ms[3]}}},
                       {"server_ms_p50", {{"queue", r.server_ms[0]}, {"registration", r.server_ms[1]},
                                          {"encode", r.server_ms[2]}, {"denoise", r.server_ms[3]}, {"total", r.server_ms[4]}}},
+                      {"server_registration_ms", {{"p50", r.registration_ms[0]}, {"p90", r.registration_ms[1]},
+                                                  {"p95", r.registration_ms[2]}, {"p99", r.registration_ms[3]}}},
                       {"overhead_p50_ms", r.overhead_p50_ms},
                       {"mean_batch", r.mean_batch},
                       {"ok_by_version", [&] {
@@ -226,21 +229,23 @@ nlohmann::json LoadResultsJson(const std::vector<LevelResult>& results) {
 void WriteLoadCsv(const std::vector<LevelResult>& results, std::ostream& out) {
   out << "mode,load,window_s,sent,replied,timed_out,ok,invalid_argument,overloaded,deadline_exceeded,"
          "model_unavailable,internal,throughput_rps,p50_ms,p90_ms,p95_ms,p99_ms,server_queue_ms,"
-         "server_registration_ms,server_encode_ms,server_denoise_ms,server_total_ms,overhead_p50_ms,mean_batch\n";
+         "server_registration_ms,server_encode_ms,server_denoise_ms,server_total_ms,overhead_p50_ms,mean_batch,"
+         "registration_p90_ms,registration_p99_ms\n";
   for (const auto& r : results) {
     out << r.mode << "," << r.load << "," << r.window_s << "," << r.sent << "," << r.replied << "," << r.timed_out;
     for (auto n : r.by_status) out << "," << n;
     out << "," << r.throughput_rps;
     for (double v : r.latency_ms) out << "," << v;
     for (double v : r.server_ms) out << "," << v;
-    out << "," << r.overhead_p50_ms << "," << r.mean_batch << "\n";
+    out << "," << r.overhead_p50_ms << "," << r.mean_batch << "," << r.registration_ms[1] << "," << r.registration_ms[3]
+        << "\n";
   }
 }
 
 void PrintLoadTable(const std::vector<LevelResult>& results, std::ostream& out) {
   out << "| mode | load | sent | replied | timed out | OK | OVERLOADED | DEADLINE | other | req/s | p50 ms | p90 ms | "
-         "p95 ms | p99 ms | server total p50 | overhead p50 | mean batch |\n";
-  out << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+         "p95 ms | p99 ms | server total p50 | registration p50 / p99 | overhead p50 | mean batch |\n";
+  out << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   out << std::fixed;
   for (const auto& r : results) {
     const auto other = r.by_status[msg::STATUS_INVALID_ARGUMENT] + r.by_status[msg::STATUS_MODEL_UNAVAILABLE] +
@@ -250,7 +255,7 @@ void PrintLoadTable(const std::vector<LevelResult>& results, std::ostream& out) 
         << r.by_status[msg::STATUS_OVERLOADED] << " | " << r.by_status[msg::STATUS_DEADLINE_EXCEEDED] << " | " << other
         << " | " << std::setprecision(1) << r.throughput_rps << " | " << std::setprecision(2) << r.latency_ms[0] << " | "
         << r.latency_ms[1] << " | " << r.latency_ms[2] << " | " << r.latency_ms[3] << " | " << r.server_ms[4] << " | "
-        << std::setprecision(3) << r.overhead_p50_ms << " | " << std::setprecision(1) << r.mean_batch << " |\n";
+        << r.registration_ms[0] << " / " << r.registration_ms[3] << " | " << std::setprecision(3) << r.overhead_p50_ms << " | " << std::setprecision(1) << r.mean_batch << " |\n";
   }
 }
 

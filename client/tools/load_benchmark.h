@@ -36,6 +36,7 @@ struct LevelResult {
   double throughput_rps = 0;         // OK replies per second of window
   double latency_ms[4] = {0, 0, 0, 0};  // p50 p90 p95 p99, client side, OK replies
   double server_ms[5] = {0, 0, 0, 0, 0};  // medians of the reply's queue, registration, encode, denoise, total
+  double registration_ms[4] = {0, 0, 0, 0};  // p50 p90 p95 p99 of the reply's timing_ms.registration
   double overhead_p50_ms = 0;        // median of (client latency - server total)
   double mean_batch = 0;
   std::map<std::uint64_t, std::uint64_t> ok_by_version;  // OK replies per model version

@@ -322,13 +322,20 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
   // Pass 3: FPFH = own SPFH + distance-weighted, block-normalized neighbour SPFHs.
   out.fpfh = Eigen::MatrixXf::Zero(kFpfhDimension, static_cast<Eigen::Index>(n));
   internal::ParallelFor(n, threads, [&](std::size_t begin, std::size_t end) {
+    std::vector<std::uint32_t> index(static_cast<std::size_t>(options.max_feature_neighbors));
+    std::vector<float> squared_distance(index.size());
     for (std::size_t i = begin; i < end; ++i) {
       if (!out.valid[i]) continue;
       Eigen::Matrix<float, kFpfhDimension, 1> acc = Eigen::Matrix<float, kFpfhDimension, 1>::Zero();
+      int count = 0;
       for (const auto& nb : neighbors.Of(i)) {
         if (nb.index == i || nb.squared_distance == 0.f || !out.valid[nb.index]) continue;
-        acc += spfh.col(nb.index) / nb.squared_distance;
+        index[static_cast<std::size_t>(count)] = nb.index;
+        squared_distance[static_cast<std::size_t>(count)] = nb.squared_distance;
+        ++count;
       }
+      internal::SumWeightedHistograms(spfh.data(), kFpfhDimension, index.data(), squared_distance.data(), count,
+                                      acc.data());
       for (int b = 0; b < 3; ++b) {
         const float sum = acc.segment<kBins>(b * kBins).sum();
         if (sum > 0.f) acc.segment<kBins>(b * kBins) *= 100.f / sum;

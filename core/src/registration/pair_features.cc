@@ -1,6 +1,7 @@
 #include "pair_features.h"
 
 #include <cmath>
+#include <cstddef>
 
 #include "simd_clones.h"
 
@@ -73,6 +74,19 @@ void BinPairFeatures(const float p[3], const float n[3], const NeighborArrays& q
     bin_f2[j] = framed ? Bin((f2 + 1.f) * 0.5f) : 0;
     bin_f3[j] = framed ? Bin((f3 + 1.f) * 0.5f) : 0;
     usable[j] = framed ? 1 : 0;
+  }
+}
+
+// The inner loop over k vectorizes (dims = 33: four AVX2 vectors and one remainder); the
+// division stays a division so that the sums are those of the plain form.
+ADPRO_SIMD_CLONES
+void SumWeightedHistograms(const float* histograms, int dims, const std::uint32_t* index,
+                           const float* squared_distance, int count, float* acc) {
+  for (int j = 0; j < count; ++j) {
+    const float* __restrict h = histograms + static_cast<std::size_t>(index[j]) * static_cast<std::size_t>(dims);
+    const float d2 = squared_distance[j];
+    float* __restrict a = acc;
+    for (int k = 0; k < dims; ++k) a[k] += h[k] / d2;
   }
 }
 

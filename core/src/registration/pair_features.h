@@ -29,4 +29,10 @@ struct NeighborArrays {
 void BinPairFeatures(const float p[3], const float n[3], const NeighborArrays& q, int count, std::int32_t* bin_f1,
                      std::int32_t* bin_f2, std::int32_t* bin_f3, std::int32_t* usable);
 
+// acc[k] += histograms[index[j] * dims + k] / squared_distance[j] for every j < count and
+// k < dims: the distance-weighted sum of neighbour SPFHs in the FPFH, summed in the order
+// given (the same sums as one neighbour at a time).
+void SumWeightedHistograms(const float* histograms, int dims, const std::uint32_t* index,
+                           const float* squared_distance, int count, float* acc);
+
 }  // namespace adpro::internal

@@ -176,8 +176,11 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
   result.normal_radius_m = feature_options.normal_radius_m;
   result.feature_radius_m = feature_options.feature_radius_m;
 
-  // Features of both clouds. When both must be computed, each gets half the threads and
-  // they run side by side: their serial parts (grid, normal orientation) then overlap.
+  // Features of both clouds. When both must be computed and are of similar size, each gets
+  // half the threads and they run side by side: their serial parts (grid, normal
+  // orientation) then overlap. A small cloud beside a large one (a held object of ~900
+  // points against a 4096-point scene) would leave its thread idle for most of the large
+  // one's time, so then each gets all the threads in turn.
   std::uint64_t source_key = 0, target_key = 0;
   StatusOr<std::shared_ptr<const CloudFeatures>> source_features =
       CachedFeatures(*source_prepared, feature_options, cache, &source_key);
@@ -186,7 +189,10 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
   result.source_features_cached = *source_features != nullptr;
   result.target_features_cached = *target_features != nullptr;
   const int threads = internal::ResolveThreadCount(feature_options.threads);
-  if (!result.source_features_cached && !result.target_features_cached && threads >= 2) {
+  const std::size_t smaller = std::min(source_prepared->size(), target_prepared->size());
+  const std::size_t larger = std::max(source_prepared->size(), target_prepared->size());
+  const bool similar_sizes = 2 * smaller >= larger;
+  if (!result.source_features_cached && !result.target_features_cached && threads >= 2 && similar_sizes) {
     FeatureOptions half = feature_options;
     half.threads = threads / 2;
     std::thread source_worker([&] {
