@@ -46,14 +46,48 @@ class NeighborLists {
   std::vector<Neighbor> flat_;
   std::vector<std::uint32_t> count_;
 };
+// The kMstNeighbors nearest valid neighbours of every valid point inside the normal
+// radius (fewer where it has fewer), kMstNeighbors slots per point: the MST's edges. Each
+// point's list depends only on its own neighbour list, so the lists are found in parallel
+// and the serial tree growth below only reads them.
+class MstEdges {
+ public:
+  MstEdges(const NeighborLists& neighbors, std::size_t n, float normal_r2, const std::vector<std::uint8_t>& valid,
+           int threads)
+      : to_(n * kMstNeighbors), count_(n, 0) {
+    internal::ParallelFor(n, threads, [&](std::size_t begin, std::size_t end) {
+      std::vector<Neighbor> near;
+      for (std::size_t i = begin; i < end; ++i) {
+        if (!valid[i]) continue;
+        near.clear();
+        for (const auto& nb : neighbors.Of(i)) {
+          if (nb.squared_distance <= normal_r2 && nb.index != i && valid[nb.index]) near.push_back(nb);
+        }
+        if (near.size() > kMstNeighbors) {
+          std::nth_element(near.begin(), near.begin() + kMstNeighbors, near.end(),
+                           [](const auto& a, const auto& b) { return a.squared_distance < b.squared_distance; });
+          near.resize(kMstNeighbors);
+        }
+        for (std::size_t k = 0; k < near.size(); ++k) to_[i * kMstNeighbors + k] = near[k].index;
+        count_[i] = static_cast<std::uint8_t>(near.size());
+      }
+    });
+  }
+  const std::uint32_t* begin(std::size_t i) const { return to_.data() + i * kMstNeighbors; }
+  const std::uint32_t* end(std::size_t i) const { return begin(i) + count_[i]; }
+
+ private:
+  std::vector<std::uint32_t> to_;
+  std::vector<std::uint8_t> count_;
+};
+
 // Orients normals consistently along the surface, then per connected piece outward from
 // the cloud's centroid (Hoppe et al. 1992). A per-point rule such as "away from the
-// centroid" flips arbitrarily wherever the normal is nearly perpendicular to p - c, and
-// those flips differ between two partial views of one surface; propagating along a
-// minimum spanning tree of 1 - |n_i . n_j| carries each sign from where it is certain.
+// centroid" flips arbitrarily wherever the normal is nearly perpendicular to p - c; those
+// flips differ between two partial views of one surface; propagating along a minimum
+// spanning tree of 1 - |n_i . n_j| carries each sign from where it is certain.
 // Everything here is invariant under rigid motion, so two views of a surface agree.
-void OrientNormalsConsistently(const PointCloud& cloud, const Eigen::Vector3f& centroid, float normal_r2,
-                               const NeighborLists& neighbors,
+void OrientNormalsConsistently(const PointCloud& cloud, const Eigen::Vector3f& centroid, const MstEdges& edges,
                                const std::vector<std::uint8_t>& valid, std::vector<Eigen::Vector3f>* normals) {
   const std::size_t n = cloud.size();
   std::vector<std::uint8_t> visited(n, 0);
@@ -66,26 +100,15 @@ void OrientNormalsConsistently(const PointCloud& cloud, const Eigen::Vector3f& c
   std::priority_queue<Edge, std::vector<Edge>, std::greater<Edge>> queue;
   for (std::size_t seed = 0; seed < n; ++seed) {
     if (!valid[seed] || visited[seed]) continue;
-    // Prim's algorithm from `seed` over neighbours within the normal radius.
+    // Prim's algorithm from `seed` over each point's nearest neighbours (MstEdges): enough
+    // to connect the surface, and a fraction of the queue traffic of all of them.
     component.clear();
     visited[seed] = 1;
     component.push_back(static_cast<std::uint32_t>(seed));
-    // Edges to the kMstNeighbors nearest valid neighbours inside the normal radius: enough
-    // to connect the surface, and a fraction of the queue traffic of all of them.
     const auto push_edges = [&](std::uint32_t i) {
-      thread_local std::vector<Neighbor> near;
-      near.clear();
-      for (const auto& nb : neighbors.Of(i)) {
-        if (nb.squared_distance <= normal_r2 && nb.index != i && valid[nb.index]) near.push_back(nb);
-      }
-      if (near.size() > kMstNeighbors) {
-        std::nth_element(near.begin(), near.begin() + kMstNeighbors, near.end(),
-                         [](const auto& a, const auto& b) { return a.squared_distance < b.squared_distance; });
-        near.resize(kMstNeighbors);
-      }
-      for (const auto& nb : near) {
-        if (visited[nb.index]) continue;
-        queue.push({1.f - std::abs((*normals)[i].dot((*normals)[nb.index])), i, nb.index});
+      for (const std::uint32_t* to = edges.begin(i); to != edges.end(i); ++to) {
+        if (visited[*to]) continue;
+        queue.push({1.f - std::abs((*normals)[i].dot((*normals)[*to])), i, *to});
       }
     };
     push_edges(static_cast<std::uint32_t>(seed));
@@ -261,7 +284,8 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
 
   const double search_ms = ms_since(phase_start);
   phase_start = Clock::now();
-  OrientNormalsConsistently(cloud, centroid, normal_r2, neighbors, out.valid, &out.normals);
+  OrientNormalsConsistently(cloud, centroid, MstEdges(neighbors, n, normal_r2, out.valid, threads), out.valid,
+                            &out.normals);
   const double orient_ms = ms_since(phase_start);
   phase_start = Clock::now();
 
