@@ -26,7 +26,8 @@ if [[ "${1:-}" == "--quick" ]]; then levels="1,32"; warmup=1; duration=3; overlo
 profiles=(--profiles deploy/fastdds/same_host.xml --profile adpro_same_host)
 mkdir -p "$out"
 
-server=""
+# shellcheck source=bench/server_common.sh
+source bench/server_common.sh
 start_server_named() {  # name, flags...
   local name=$1
   shift
@@ -34,14 +35,6 @@ start_server_named() {  # name, flags...
     >"$out/server_$name.log" 2>&1 &
   server=$!
 }
-stop_server() {
-  if [[ -n "$server" ]] && kill -0 "$server" 2>/dev/null; then
-    kill -TERM "$server"
-    wait "$server" || true
-  fi
-  server=""
-}
-trap stop_server EXIT
 load() {  # name, warm-up s, window s, adpro load flags...
   local name=$1 warm=$2 window=$3
   shift 3

@@ -26,7 +26,8 @@ profiles=(--profiles deploy/fastdds/same_host.xml --profile adpro_same_host)
 ddpm=(--steps 100 --no-inc --no-og)
 mkdir -p "$out"
 
-server=""
+# shellcheck source=bench/server_common.sh
+source bench/server_common.sh
 start_server() {  # name, cpu list, flags...
   local name=$1 cpus=$2
   shift 2
@@ -34,14 +35,6 @@ start_server() {  # name, cpu list, flags...
     "$@" >"$out/b6_server_$name.log" 2>&1 &
   server=$!
 }
-stop_server() {
-  if [[ -n "$server" ]] && kill -0 "$server" 2>/dev/null; then
-    kill -TERM "$server"
-    wait "$server" || true
-  fi
-  server=""
-}
-trap stop_server EXIT
 cpu_s() {  # user + system CPU seconds of a process so far
   awk '{ printf "%.2f", ($14 + $15) / 100 }' "/proc/$1/stat"
 }

@@ -35,10 +35,15 @@ cleanup() {
 }
 trap cleanup EXIT
 
-common=(--domain "$domain" --service "$service" "${profiles[@]}" --wait-ms 60000 --timeout-ms 10000 --no-progress)
+# As B6: more distinct payloads than the feature cache holds, and the capacity at the
+# concurrency where the batcher is full. 16 payloads at concurrency 4 measured a capacity
+# (46.5 requests/s) that the server could not sustain for 20 minutes at half of it.
+episodes="${SOAK_EPISODES:-64}"
+common=(--domain "$domain" --service "$service" "${profiles[@]}" --wait-ms 60000 --timeout-ms 10000 --no-progress
+  --episodes "$episodes")
 
-echo "== capacity: closed loop, concurrency 4, 20 s"
-"${adpro[@]}" load "${common[@]}" --concurrency 4 --warmup 3 --duration 20 --json "$out/capacity.json" >/dev/null
+echo "== capacity: closed loop, concurrency 16, 20 s"
+"${adpro[@]}" load "${common[@]}" --concurrency 16 --warmup 3 --duration 20 --json "$out/capacity.json" >/dev/null
 capacity=$(/usr/bin/python3 -c "import json;print(json.load(open('$out/capacity.json'))['levels'][0]['throughput_rps'])")
 rate=$(/usr/bin/python3 -c "print(round($capacity / 2, 2))")
 echo "capacity $capacity req/s -> soak at $rate req/s for $minutes min"

@@ -54,9 +54,10 @@ Status WarmUp(InferenceEngine& engine, const server::ServerConfig& config) {
 // buffers of 0.1-10 MB (clouds, features, kd-trees) on several threads; glibc keeps what is
 // freed inside the threads' heap arenas, where fragmentation kept RSS creeping up for
 // minutes under load (+5% between minutes 1 and 3, 94.6 -> 99.1 MB). Giving the free pages
-// back once a second (when no request is in flight) keeps it flat (87-94 MB over the same
-// run); a fixed mmap threshold did the same but cost registration 40% in page faults
-// (docs/reliability.md, "Soak").
+// back once a second keeps it flat (87-94 MB over the same run); a fixed mmap threshold did
+// the same but cost registration 40% in page faults. Trimming only while no request was in
+// flight let the registration slow down after about 11 minutes of load (47-53 -> 65-135
+// ms, twice); trimming every second did not (docs/reliability.md, "Soak").
 void ReturnFreeMemory() {
 #ifdef __GLIBC__
   malloc_trim(0);
@@ -159,9 +160,7 @@ int Run(int argc, char** argv) {
     const timespec period{1, 0};
     const int signal_number = sigtimedwait(&signals, nullptr, &period);
     if (signal_number < 0) {
-      // Only while idle: the pages returned are faulted back in by the next requests'
-      // buffers, which on this kind of virtual machine cost a registration 10-20 ms.
-      if ((*engine)->Load().in_flight == 0) ReturnFreeMemory();
+      ReturnFreeMemory();
       continue;
     }
     if (signal_number == SIGHUP) {

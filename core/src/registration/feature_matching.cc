@@ -7,6 +7,7 @@
 
 #include "adpro/random.h"
 #include "parallel_for.h"
+#include "simd_clones.h"
 
 namespace adpro {
 namespace {
@@ -40,7 +41,7 @@ constexpr int kTargetsPerTile = 16;
 // register, the baseline clone in two SSE registers.
 typedef float Float8 __attribute__((vector_size(32)));
 
-__attribute__((target_clones("avx2", "default"), optimize("O3")))
+ADPRO_SIMD_CLONES __attribute__((optimize("O3")))
 void SquaredDistances(const float* targets, int dims, int stride, const float* const* queries, float* const* out) {
   static_assert(kQueriesPerPass == 4 && kTargetsPerTile == 16, "the tile below is written out for 4 x 16");
   const float* __restrict q0 = queries[0];
@@ -69,7 +70,7 @@ void SquaredDistances(const float* targets, int dims, int stride, const float* c
 
 // best[t] = min(best[t], d[t]), remembering `source` where d wins (strictly, so the lower
 // source index keeps ties).
-__attribute__((target_clones("avx2", "default"), optimize("O3")))
+ADPRO_SIMD_CLONES __attribute__((optimize("O3")))
 void UpdateMinima(const float* __restrict d, int nt, int source, float* __restrict best, int* __restrict best_source) {
   for (int t = 0; t < nt; ++t) {
     const bool better = d[t] < best[t];
@@ -80,7 +81,7 @@ void UpdateMinima(const float* __restrict d, int nt, int source, float* __restri
 
 // argmin_t d[t], the first on ties. The values are finite squared distances, so the
 // min reduction may be reordered (finite-math lets the compiler vectorize it).
-__attribute__((target_clones("avx2", "default"), optimize("O3", "finite-math-only", "no-signed-zeros")))
+ADPRO_SIMD_CLONES __attribute__((optimize("O3", "finite-math-only", "no-signed-zeros")))
 int ArgMin(const float* d, int nt) {
   float m = d[0];
   for (int t = 0; t < nt; ++t) m = d[t] < m ? d[t] : m;
