@@ -25,14 +25,8 @@ repo="$(mktemp -d -t adpro-b5-repo.XXXXXX)"
 mkdir -p "$repo/adp-reference"
 cp -r models/adp-reference/1 "$repo/adp-reference/1"
 
-server=""
-stop_server() {
-  if [[ -n "$server" ]] && kill -0 "$server" 2>/dev/null; then
-    kill -TERM "$server"
-    wait "$server" || true
-  fi
-  server=""
-}
+# shellcheck source=bench/server_common.sh
+source bench/server_common.sh
 cleanup() { stop_server; rm -rf "$repo"; }
 trap cleanup EXIT
 start_server() {  # log name

@@ -328,12 +328,19 @@ TEST_F(WireHardeningTest, AClientKilledMidRunCostsTheNextClientNothing) {
   }
   EXPECT_EQ(ok, 400) << failures << server.Log();
 
-  // Every request the server took is accounted for: answered, dropped or undelivered.
-  const msg::ServerStatus s = IdleStatus(*survivor);
-  EXPECT_EQ(Accounted(s.counters()), s.counters().received())
-      << "ok " << s.counters().ok() << ", dropped " << s.counters().dropped() << ", undelivered "
+  // Every request the server took is accounted for: answered, dropped or undelivered. The
+  // status is a snapshot taken once a period, so a request counted received just before it
+  // may be counted dropped just after: wait for an idle status that balances (a request
+  // lost for good never does, and the wait fails).
+  msg::ServerStatus s;
+  EXPECT_TRUE(WaitUntil([&] {
+    return survivor->ReadStatus(&s, 1s) && s.in_flight() == 0 && s.queue_depth() == 0 &&
+           Accounted(s.counters()) == s.counters().received();
+  })) << "ok " << s.counters().ok() << ", dropped " << s.counters().dropped() << ", undelivered "
       << s.counters().undelivered() << ", received " << s.counters().received();
-  EXPECT_GE(s.counters().received(), 448u);  // the dead client's 48 and the survivor's 400
+  // The dead client's 40 answered requests and the survivor's 400; of the 8 it had in flight
+  // when it died, those still inside its process when SIGKILL came never left it.
+  EXPECT_GE(s.counters().received(), 440u);
   EXPECT_EQ(server.Kill(SIGTERM), 0);
   EXPECT_NE(server.Log().find(" received: "), std::string::npos) << server.Log();
 }

@@ -100,7 +100,7 @@ StatusOr<RefineResult> Refine(const PointCloud& source, const PointCloud& matche
   }
 
   const bool project = options.match_smoothed_points;
-  const PointCloud& matched_target = project ? prepared.smoothed() : target.cloud;
+  const std::vector<Eigen::Vector3f>& matched_target = project ? target.smoothed_points : target.cloud.points;
   const PointKdTree& tree = project ? prepared.smoothed_tree() : prepared.tree();
   const PointCloud residual_points = options.max_points > 0
                                          ? RandomSubsample(matched_source, options.max_points, options.seed)
@@ -132,7 +132,7 @@ StatusOr<RefineResult> Refine(const PointCloud& source, const PointCloud& matche
       const std::uint32_t m = nn.index;
       internal::AlignmentPair pair;
       pair.source = s.cast<double>();
-      pair.target = matched_target.points[m].cast<double>();
+      pair.target = matched_target[m].cast<double>();
       pair.plane = target.valid[m] && static_cast<double>(target.surface_variation[m]) < options.max_plane_surface_variation;
       const Eigen::Vector3d offset = rd * pair.source + t - pair.target;
       double squared_residual = offset.squaredNorm();
@@ -201,9 +201,8 @@ StatusOr<RefineResult> Refine(const PointCloud& source, const PointCloud& matche
 
 RefinementTarget::RefinementTarget(const CloudFeatures& target)
     : features_(target),
-      smoothed_(SmoothedCloud(target)),
       tree_(std::make_unique<PointKdTree>(target.cloud)),
-      smoothed_tree_(std::make_unique<PointKdTree>(smoothed_)) {}
+      smoothed_tree_(std::make_unique<PointKdTree>(SmoothedCloud(target))) {}  // the tree keeps its own copy
 
 RefinementTarget::~RefinementTarget() = default;
 

@@ -91,11 +91,9 @@ class RefinementTarget {
   const CloudFeatures& features() const { return features_; }
   const PointKdTree& tree() const { return *tree_; }                // over features().cloud
   const PointKdTree& smoothed_tree() const { return *smoothed_tree_; }  // over features().smoothed_points
-  const PointCloud& smoothed() const { return smoothed_; }
 
  private:
   const CloudFeatures& features_;
-  PointCloud smoothed_;
   std::unique_ptr<PointKdTree> tree_;
   std::unique_ptr<PointKdTree> smoothed_tree_;
 };
