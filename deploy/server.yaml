@@ -12,6 +12,10 @@ dds:
   reply_match_timeout_ms: 1000   # a reply waits this long for the client's reply reader to match
   status_period_ms: 1000
   max_sample_bytes: 33554432     # 32 MiB: larger samples (and DATA_FRAGs announcing them) are dropped as malformed
+  # DDS Security (docs/security.md): this server's credentials from deploy/security/adpro-pki
+  # enroll. With them the server is secure or does not start; without, plain DDS.
+  # security:
+  #   folder: ../lab/participants/server1
 
 model:
   repository: ../models       # <repository>/<name>/<version>/{config.json, model.safetensors}

@@ -31,8 +31,10 @@ add_library(adpro_wire
   src/service_entities.cc
   src/malformed_input.cc
   src/rtps_message_check.cc
-  src/guard_transport.cc)
+  src/guard_transport.cc
+  src/dds_security.cc)
 add_library(adpro::wire ALIAS adpro_wire)
 target_include_directories(adpro_wire PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(adpro_wire PUBLIC adpro::idl spdlog::spdlog)
+find_package(OpenSSL REQUIRED)
+target_link_libraries(adpro_wire PUBLIC adpro::idl spdlog::spdlog PRIVATE OpenSSL::Crypto)
 adpro_set_warnings(adpro_wire)

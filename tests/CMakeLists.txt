@@ -136,6 +136,7 @@ adpro_add_server_test(server_denoise_service_test server/denoise_service_test.cc
 adpro_add_server_test(server_wire_hardening_test server/wire_hardening_test.cc LIBS adpro_client_tools)
 adpro_add_server_test(server_model_swap_test server/model_swap_test.cc
   LIBS adpro_client_tools nlohmann_json::nlohmann_json)
+adpro_add_server_test(server_security_test server/security_test.cc LIBS adpro_client_tools nlohmann_json::nlohmann_json)
 adpro_add_server_test(client_adpro_cli_test client/adpro_cli_test.cc LIBS adpro::client nlohmann_json::nlohmann_json)
 
 adpro_add_test(server_config_test

@@ -37,6 +37,7 @@ const char* CallCodeName(CallCode code) {
     case CallCode::kTimeout: return "timeout";
     case CallCode::kTransport: return "transport";
     case CallCode::kClosed: return "closed";
+    case CallCode::kNotPermitted: return "not_permitted";
   }
   return "unknown";
 }
@@ -84,7 +85,7 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
     }
     participant_ = wire::CreateParticipant({options.domain_id, options.profiles_file, options.participant_profile,
                                             "adpro-client " + client_id_, malformed_,
-                                            wire::RtpsCheckLimits{options.max_sample_bytes}},
+                                            wire::RtpsCheckLimits{options.max_sample_bytes}, options.security},
                                            error);
     if (participant_ == nullptr) return false;
     // Replies and status come from the network: a malformed one is dropped and counted,
@@ -106,39 +107,69 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
     }
     names_ = wire::TopicsFor(options.service);
     const wire::ServiceTopics& names = names_;
-    auto* request_topic = participant_->create_topic(names.denoise_request, request_type, dds::TOPIC_QOS_DEFAULT);
-    auto* reply_topic = participant_->create_topic(names.denoise_reply, reply_type, dds::TOPIC_QOS_DEFAULT);
-    auto* status_topic = participant_->create_topic(names.status, status_type, dds::TOPIC_QOS_DEFAULT);
     auto* publisher = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
     auto* subscriber = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
-    if (!request_topic || !reply_topic || !status_topic || !publisher || !subscriber) {
-      *error = "dds: cannot create the client's topics";
+    if (!publisher || !subscriber) {
+      *error = "dds: cannot create the client's publisher or subscriber";
       return false;
     }
+    // Under DDS Security, access control refuses the topics, writers and readers that this
+    // identity's permissions do not grant (a robot may not swap models, a monitor only
+    // reads status). What it refuses is recorded, and those calls end with kNotPermitted
+    // naming the grant. Without security every entity is required, as before.
+    const auto writer = [&](const std::string& topic_name, const std::string& type, dds::DataWriterListener* listener,
+                            std::string* refused) -> dds::DataWriter* {
+      dds::Topic* topic = participant_->create_topic(topic_name, type, dds::TOPIC_QOS_DEFAULT);
+      dds::DataWriter* w = topic == nullptr ? nullptr
+                                            : publisher->create_datawriter(topic, wire::RequestReplyWriterQos(publisher),
+                                                                           listener, dds::StatusMask::publication_matched());
+      if (w == nullptr) Refuse(refused, wire::PermissionHint(options.security, "publish", topic_name));
+      return w;
+    };
+    const auto reader = [&](const std::string& topic_name, const std::string& type, const dds::DataReaderQos& qos,
+                            dds::DataReaderListener* listener, std::string* refused) -> dds::DataReader* {
+      dds::Topic* topic = participant_->create_topic(topic_name, type, dds::TOPIC_QOS_DEFAULT);
+      dds::DataReader* r =
+          topic == nullptr
+              ? nullptr
+              : subscriber->create_datareader(topic, qos, listener,
+                                              listener == nullptr ? dds::StatusMask::none()
+                                                                  : dds::StatusMask::data_available()
+                                                                        << dds::StatusMask::subscription_matched());
+      if (r == nullptr) Refuse(refused, wire::PermissionHint(options.security, "subscribe", topic_name));
+      return r;
+    };
     // The reply reader first: its GUID goes into every request.
-    reply_reader_ = subscriber->create_datareader(reply_topic, wire::RequestReplyReaderQos(subscriber), this,
-                                                  dds::StatusMask::data_available() << dds::StatusMask::subscription_matched());
-    request_writer_ = publisher->create_datawriter(request_topic, wire::RequestReplyWriterQos(publisher), this,
-                                                   dds::StatusMask::publication_matched());
-    status_reader_ = subscriber->create_datareader(status_topic, wire::StatusReaderQos(subscriber));
-    auto* control_request_topic =
-        participant_->create_topic(names.model_request, control_request_type, dds::TOPIC_QOS_DEFAULT);
-    auto* control_reply_topic = participant_->create_topic(names.model_reply, control_reply_type, dds::TOPIC_QOS_DEFAULT);
-    if (!control_request_topic || !control_reply_topic) {
-      *error = "dds: cannot create the model-control topics";
+    const std::string not_asked = "not among the operations this client was created for (ClientOptions)";
+    if (options.denoise) {
+      reply_reader_ = reader(names.denoise_reply, reply_type, wire::RequestReplyReaderQos(subscriber), this, &refused_denoise_);
+      request_writer_ = writer(names.denoise_request, request_type, this, &refused_denoise_);
+    }
+    if (options.status) {
+      status_reader_ = reader(names.status, status_type, wire::StatusReaderQos(subscriber), nullptr, &refused_status_);
+    }
+    if (options.model_control) {
+      control_reader_ = reader(names.model_reply, control_reply_type, wire::RequestReplyReaderQos(subscriber), this,
+                               &refused_control_);
+      control_writer_ = writer(names.model_request, control_request_type, this, &refused_control_);
+    }
+    if (!options.security.enabled() && ((options.denoise && (!reply_reader_ || !request_writer_)) ||
+                                         (options.status && !status_reader_) ||
+                                         (options.model_control && (!control_reader_ || !control_writer_)))) {
+      *error = "dds: cannot create the client's readers and writers";
       return false;
     }
-    control_reader_ = subscriber->create_datareader(control_reply_topic, wire::RequestReplyReaderQos(subscriber), this,
-                                                    dds::StatusMask::data_available() << dds::StatusMask::subscription_matched());
-    control_writer_ = publisher->create_datawriter(control_request_topic, wire::RequestReplyWriterQos(publisher), this,
-                                                   dds::StatusMask::publication_matched());
-    if (!reply_reader_ || !request_writer_ || !status_reader_ || !control_reader_ || !control_writer_) {
-      *error = "dds: cannot create the client's reader or writer";
-      return false;
-    }
-    reader_guid_ = reply_reader_->guid();
+    if (!options.denoise) refused_denoise_ = not_asked;
+    if (!options.status) refused_status_ = not_asked;
+    if (!options.model_control) refused_control_ = not_asked;
+    if (reply_reader_ != nullptr) reader_guid_ = reply_reader_->guid();
     timer_ = std::thread([this] { TimerLoop(); });
     return true;
+  }
+
+  static void Refuse(std::string* refused, const std::string& why) {
+    if (why.empty()) return;
+    *refused += (refused->empty() ? "" : "; ") + why;
   }
 
   void Close() {
@@ -236,6 +267,7 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
   }
 
   bool WaitForServer(Clock::time_point until) {
+    if (!refused_denoise_.empty()) return false;  // no writer to match: Refused() says why
     std::unique_lock<std::mutex> lock(mutex_);
     return cv_.wait_until(lock, until, [&] { return closed_ || (writer_matches_ > 0 && reader_matches_ > 0); }) &&
            !closed_;
@@ -255,6 +287,14 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
       CallResult r;
       r.code = CallCode::kClosed;
       r.message = "the client is closed";
+      done(std::move(r));
+      return;
+    }
+    if (!refused_denoise_.empty()) {
+      lock.unlock();
+      CallResult r;
+      r.code = CallCode::kNotPermitted;
+      r.message = refused_denoise_;
       done(std::move(r));
       return;
     }
@@ -349,6 +389,7 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
   }
 
   bool ReadStatus(msg::ServerStatus* status, std::chrono::milliseconds timeout) {
+    if (status_reader_ == nullptr) return false;  // refused_status_ says why
     const auto until = Clock::now() + timeout;
     dds::SampleInfo info;
     bool got = false;
@@ -368,6 +409,11 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
   ControlResult Control(msg::ModelCommand command, const std::string& model, std::uint64_t version,
                         std::chrono::milliseconds timeout) {
     ControlResult out;
+    if (!refused_control_.empty()) {
+      out.code = CallCode::kNotPermitted;
+      out.message = refused_control_;
+      return out;
+    }
     const auto until = Clock::now() + timeout;
     auto promise = std::make_shared<std::promise<msg::ModelControlReply>>();
     auto future = promise->get_future();
@@ -415,6 +461,8 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
   }
 
   std::string client_id_;
+  // Under DDS Security: why each operation was refused (empty: allowed); set in Init only.
+  std::string refused_denoise_, refused_status_, refused_control_;
   std::shared_ptr<wire::MalformedInput> malformed_ = std::make_shared<wire::MalformedInput>();
   wire::ServiceTopics names_;
   dds::DomainParticipant* participant_ = nullptr;
@@ -447,6 +495,14 @@ std::unique_ptr<Client> Client::Create(const ClientOptions& options, std::string
 }
 
 const std::string& Client::client_id() const { return impl_->client_id_; }
+const std::string& Client::Refused(Operation op) const {
+  switch (op) {
+    case Operation::kDenoise: return impl_->refused_denoise_;
+    case Operation::kStatus: return impl_->refused_status_;
+    case Operation::kModelControl: return impl_->refused_control_;
+  }
+  return impl_->refused_denoise_;
+}
 bool Client::WaitForServer(std::chrono::milliseconds timeout) { return impl_->WaitForServer(Clock::now() + timeout); }
 bool Client::ServerMatched() const { return impl_->Matched(); }
 

@@ -24,6 +24,7 @@ using namespace adpro::client;
 
 struct Connection {
   ClientOptions options;
+  std::string security_folder;
   int timeout_ms = 10'000;
   int wait_ms = 10'000;  // for a server to match
 };
@@ -34,6 +35,8 @@ void AddConnectionOptions(CLI::App* app, Connection* c) {
       ->capture_default_str();
   app->add_option("--profiles", c->options.profiles_file, "Fast DDS XML profiles file");
   app->add_option("--profile", c->options.participant_profile, "participant profile in that file");
+  app->add_option("--security", c->security_folder,
+                  "DDS Security: this participant's folder made by deploy/security/adpro-pki enroll");
   app->add_option("--timeout-ms", c->timeout_ms, "per call")->capture_default_str()->check(CLI::PositiveNumber);
   app->add_option("--wait-ms", c->wait_ms, "how long to wait for a server to match")->capture_default_str();
 }
@@ -51,15 +54,28 @@ void AddRequestOptions(CLI::App* app, RequestSettings* s) {
   app->add_option("--model-version", s->model_version, "pin a version (0 = the serving one)")->capture_default_str();
 }
 
-std::unique_ptr<Client> Connect(const Connection& c) {
+// A client, or nullptr with the reason printed; also when its permissions refuse `op`.
+std::unique_ptr<Client> Connect(const Connection& c, Operation op) {
   std::string error;
-  auto client = Client::Create(c.options, &error);
-  if (!client) std::fprintf(stderr, "adpro: %s\n", error.c_str());
+  ClientOptions options = c.options;
+  options.denoise = op == Operation::kDenoise;
+  options.status = op != Operation::kModelControl;  // denoise and load read it at the end
+  options.model_control = op == Operation::kModelControl;
+  if (!c.security_folder.empty()) options.security = wire::SecurityFilesInFolder(c.security_folder);
+  auto client = Client::Create(options, &error);
+  if (!client) {
+    std::fprintf(stderr, "adpro: %s\n", error.c_str());
+    return nullptr;
+  }
+  if (const std::string& refused = client->Refused(op); !refused.empty()) {
+    std::fprintf(stderr, "adpro: not permitted: %s\n", refused.c_str());
+    return nullptr;
+  }
   return client;
 }
 
 int PrintStatus(const Connection& c) {
-  auto client = Connect(c);
+  auto client = Connect(c, Operation::kStatus);
   if (!client) return 1;
   msg::ServerStatus status;
   if (!client->ReadStatus(&status, std::chrono::milliseconds(c.wait_ms))) {
@@ -100,7 +116,7 @@ int Denoise(const Connection& c, const std::string& gripper_path, const std::str
   request.gripper_pose().orientation_xyzw({pose[3], pose[4], pose[5], pose[6]});
   request.gripper_width(width);
   if (auto s = ApplySettings(settings, &request); !s.ok()) return std::fprintf(stderr, "adpro: %s\n", s.message().c_str()), 2;
-  auto client = Connect(c);
+  auto client = Connect(c, Operation::kDenoise);
   if (!client) return 1;
   if (!client->WaitForServer(std::chrono::milliseconds(c.wait_ms))) {
     std::fprintf(stderr, "adpro: no server of service '%s' matched on domain %d within %d ms\n", c.options.service.c_str(),
@@ -129,7 +145,7 @@ int Load(const Connection& c, LoadOptions options, const RequestSettings& settin
       return std::fprintf(stderr, "adpro: %s\n", s.message().c_str()), 2;
     }
   }
-  auto client = Connect(c);
+  auto client = Connect(c, Operation::kDenoise);
   if (!client) return 1;
   if (!client->WaitForServer(std::chrono::milliseconds(c.wait_ms))) {
     std::fprintf(stderr, "adpro: no server matched within %d ms\n", c.wait_ms);
@@ -161,7 +177,7 @@ int Load(const Connection& c, LoadOptions options, const RequestSettings& settin
 }
 
 int Models(const Connection& c, msg::ModelCommand command, const std::string& name, std::uint64_t version) {
-  auto client = Connect(c);
+  auto client = Connect(c, Operation::kModelControl);
   if (!client) return 1;
   const ControlResult r = client->ModelControl(command, name, version, std::chrono::milliseconds(c.timeout_ms));
   if (r.code != CallCode::kOk) {

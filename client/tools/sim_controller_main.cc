@@ -26,6 +26,9 @@ int main(int argc, char** argv) {
   app.add_option("--service", options.service, "service name")->capture_default_str();
   app.add_option("--profiles", options.profiles_file, "Fast DDS XML profiles file");
   app.add_option("--profile", options.participant_profile, "participant profile in that file");
+  std::string security_folder;
+  app.add_option("--security", security_folder,
+                 "DDS Security: this robot's folder made by deploy/security/adpro-pki enroll");
   app.add_option("--episodes", episodes, "episodes to run")->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--first", first, "first episode index within the split")->capture_default_str();
   app.add_option("--split", split_name, "train, validation or test")->capture_default_str();
@@ -37,9 +40,14 @@ int main(int argc, char** argv) {
 
   auto split = task::ParseSplit(split_name);
   if (!split.ok()) return std::fprintf(stderr, "--split: %s\n", split.status().message().c_str()), 2;
+  if (!security_folder.empty()) options.security = wire::SecurityFilesInFolder(security_folder);
+  options.model_control = false;  // a robot's controller: actions and status only
   std::string error;
   auto client = Client::Create(options, &error);
   if (!client) return std::fprintf(stderr, "adpro-sim-controller: %s\n", error.c_str()), 1;
+  if (const std::string& refused = client->Refused(Operation::kDenoise); !refused.empty()) {
+    return std::fprintf(stderr, "adpro-sim-controller: not permitted: %s\n", refused.c_str()), 1;
+  }
   std::printf("waiting for adpro-server (service '%s', domain %d)...\n", options.service.c_str(), options.domain_id);
   if (!client->WaitForServer(std::chrono::milliseconds(wait_ms))) {
     return std::fprintf(stderr, "adpro-sim-controller: no server matched within %d ms\n", wait_ms), 1;

@@ -26,6 +26,28 @@
         <useBuiltinTransports>false</useBuiltinTransports>
       </rtps>
     </participant>
+    <!-- The same with DDS Security (docs/security.md). -->
+    <participant profile_name="adpro_lan_secure">
+      <rtps>
+        <sendSocketBufferSize>4194304</sendSocketBufferSize>
+        <listenSocketBufferSize>4194304</listenSocketBufferSize>
+        <userTransports>
+          <transport_id>adpro_lan_udp</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <!-- The built-in plugins; each participant's files (identity, permissions) come from
+             dds.security in the server's YAML, or the tools' security option
+             (docs/security.md). Security turns data-sharing off, and RTPS messages are
+             protected one by one. -->
+        <propertiesPolicy>
+          <properties>
+            <property><name>dds.sec.auth.plugin</name><value>builtin.PKI-DH</value></property>
+            <property><name>dds.sec.access.plugin</name><value>builtin.Access-Permissions</value></property>
+            <property><name>dds.sec.crypto.plugin</name><value>builtin.AES-GCM-GMAC</value></property>
+          </properties>
+        </propertiesPolicy>
+      </rtps>
+    </participant>
     <!-- The topics' QoS (read by adpro's server and client; FASTDDS.md: what worked). -->
     <data_writer profile_name="adpro_request_reply_writer">
       <!-- KEEP_ALL within bounds: KEEP_LAST would replace unacknowledged samples in a burst. -->

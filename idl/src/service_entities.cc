@@ -7,6 +7,7 @@
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 
+#include "adpro/wire/dds_security.h"
 #include "adpro/wire/guard_transport.h"
 
 namespace adpro::wire {
@@ -179,10 +180,27 @@ dds::DomainParticipant* CreateParticipant(const ParticipantOptions& options, std
     factory->get_default_participant_qos(qos);
   }
   if (!options.name.empty()) qos.name(options.name);
+  if (options.security.enabled()) {
+    if (std::string bad = CheckSecurityFiles(options.security); !bad.empty()) {
+      *error = bad;
+      return nullptr;
+    }
+    AddSecurityProperties(options.security, &qos);
+  } else if (std::string property = FirstSecurityProperty(qos); !property.empty()) {
+    // A secure profile without this participant's files: refuse rather than let Fast DDS
+    // fail on missing properties, or run plain.
+    *error = "the participant profile '" + options.participant_profile + "' sets " + property +
+             " (DDS Security) but no security files were given (dds.security in the server's YAML, --security DIR "
+             "on the tools)";
+    return nullptr;
+  }
   GuardUdpTransports(qos, options.malformed ? options.malformed : std::make_shared<MalformedInput>(),
                      options.rtps_limits);
   dds::DomainParticipant* participant = factory->create_participant(options.domain_id, qos);
-  if (participant == nullptr) *error = "Fast DDS could not create a participant on domain " + std::to_string(options.domain_id);
+  if (participant == nullptr) {
+    *error = "Fast DDS could not create a participant on domain " + std::to_string(options.domain_id) +
+             (options.security.enabled() ? " with DDS Security (Fast DDS's log above says why)" : "");
+  }
   return participant;
 }
 

@@ -104,7 +104,7 @@ Status DenoiseService::CreateEntities() {
   std::string error;
   participant_ = wire::CreateParticipant({config_.dds.domain_id, config_.dds.profiles_file, config_.dds.participant_profile,
                                           "adpro-server " + config_.server_id, malformed_,
-                                          wire::RtpsCheckLimits{config_.dds.max_sample_bytes}},
+                                          wire::RtpsCheckLimits{config_.dds.max_sample_bytes}, config_.dds.security},
                                          &error);
   if (participant_ == nullptr) return Internal("dds: " + error);
   const wire::ServiceTopics names = wire::TopicsFor(config_.dds.service);
@@ -122,13 +122,21 @@ Status DenoiseService::CreateEntities() {
   publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
   if (!request_topic_ || !reply_topic_ || !status_topic_ || !publisher_ || !subscriber_) {
-    return Internal("dds: cannot create the topics, publisher or subscriber");
+    return Internal("dds: cannot create the topics, publisher or subscriber. " +
+                    wire::PermissionHint(config_.dds.security, "publish or subscribe", names.denoise_request + ", " +
+                                                                                        names.denoise_reply + ", " + names.status));
   }
   reply_listener_ = std::make_unique<ReplyWriterListener>(this);
   reply_writer_ = publisher_->create_datawriter(reply_topic_, wire::ReplyWriterQos(publisher_), reply_listener_.get(),
                                                 dds::StatusMask::publication_matched());
   status_writer_ = publisher_->create_datawriter(status_topic_, wire::StatusWriterQos(publisher_));
-  if (!reply_writer_ || !status_writer_) return Internal("dds: cannot create the reply or status writer");
+  const wire::SecurityFiles& security = config_.dds.security;
+  if (!reply_writer_) {
+    return Internal("dds: cannot create the reply writer. " + wire::PermissionHint(security, "publish", names.denoise_reply));
+  }
+  if (!status_writer_) {
+    return Internal("dds: cannot create the status writer. " + wire::PermissionHint(security, "publish", names.status));
+  }
   spdlog::info("dds: domain {}, topics {} / {} / {}", config_.dds.domain_id, names.denoise_request,
                names.denoise_reply, names.status);
   return Status::Ok();
@@ -139,7 +147,10 @@ Status DenoiseService::Start() {
   request_reader_ = subscriber_->create_datareader(request_topic_, wire::RequestReplyReaderQos(subscriber_),
                                                    request_listener_.get(),
                                                    dds::StatusMask::data_available() << dds::StatusMask::subscription_matched());
-  if (request_reader_ == nullptr) return Internal("dds: cannot create the request reader");
+  if (request_reader_ == nullptr) {
+    return Internal("dds: cannot create the request reader. " +
+                    wire::PermissionHint(config_.dds.security, "subscribe", request_topic_->get_name()));
+  }
   ready_ = true;
   PublishStatus(true);
   return Status::Ok();

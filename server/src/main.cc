@@ -78,6 +78,9 @@ int Run(int argc, char** argv) {
   bool echo_only = false;
   app.add_option("--max-batch-size", max_batch, "requests per predictor step (overrides engine.max_batch_size)")
       ->check(CLI::Range(1, 1024));
+  std::string security;
+  app.add_option("--security", security,
+                 "DDS Security: this server's folder made by deploy/security/adpro-pki enroll (overrides dds.security)");
   app.add_flag("--echo-only", echo_only, "benchmark B4's DDS floor: answer at once, do no work");
   int threads = -1;
   app.add_option("--threads", threads, "cores the engine spends (overrides engine.threads; 0 = the usable CPUs)")
@@ -110,6 +113,16 @@ int Run(int argc, char** argv) {
   if (max_batch > 0) config->engine.max_batch_size = max_batch;
   if (threads >= 0) config->engine.threads = threads;
   if (echo_only) config->dds.echo_only = true;
+  if (!security.empty()) config->dds.security = wire::SecurityFilesInFolder(security);
+  if (config->dds.security.enabled()) {
+    // Before the model loads: a server with broken credentials must say so at once, and
+    // never come up plain.
+    if (std::string bad = wire::CheckSecurityFiles(config->dds.security); !bad.empty()) {
+      spdlog::error("dds.{}", bad);
+      return 2;
+    }
+    spdlog::info("dds: DDS Security on, identity {}", wire::CertificateSubject(config->dds.security.identity_certificate));
+  }
   if (Status s = SetLogLevel(config->log_level); !s.ok()) {
     spdlog::error("log_level: {}", s.message());
     return 2;

@@ -131,13 +131,24 @@ Status ModelControlService::CreateEntities() {
   reply_topic_ = participant_->create_topic(names.model_reply, reply_type, dds::TOPIC_QOS_DEFAULT);
   publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
-  if (!request_topic_ || !reply_topic_ || !publisher_ || !subscriber_) return Internal("dds: model-control topics");
+  const wire::SecurityFiles& security = config_.dds.security;
+  if (!request_topic_ || !reply_topic_ || !publisher_ || !subscriber_) {
+    return Internal("dds: cannot create the model-control topics. " +
+                    wire::PermissionHint(security, "publish or subscribe", names.model_request + ", " + names.model_reply));
+  }
   listener_ = std::make_unique<Listener>(this);
   writer_ = publisher_->create_datawriter(reply_topic_, wire::ReplyWriterQos(publisher_), listener_.get(),
                                           dds::StatusMask::publication_matched());
   reader_ = subscriber_->create_datareader(request_topic_, wire::RequestReplyReaderQos(subscriber_), listener_.get(),
                                            dds::StatusMask::data_available());
-  if (!writer_ || !reader_) return Internal("dds: model-control reader or writer");
+  if (!writer_) {
+    return Internal("dds: cannot create the model-control reply writer. " +
+                    wire::PermissionHint(security, "publish", names.model_reply));
+  }
+  if (!reader_) {
+    return Internal("dds: cannot create the model-control request reader. " +
+                    wire::PermissionHint(security, "subscribe", names.model_request));
+  }
   return Status::Ok();
 }
 

@@ -25,6 +25,29 @@ std::string Resolve(const std::string& path, const std::string& base_dir) {
     if (Status s_ = (expr); !s_.ok()) return s_; \
   } while (0)
 
+Status ReadSecuritySection(const YAML::Node& node, const std::string& base_dir, wire::SecurityFiles* files) {
+  if (!node || node.IsNull()) return Status::Ok();
+  YamlSection section(node, "dds.security.");
+  std::string folder;
+  ADPRO_TRY(section.Get("folder", &folder));
+  wire::SecurityFiles f;
+  if (!folder.empty()) f = wire::SecurityFilesInFolder(Resolve(folder, base_dir));
+  const std::pair<const char*, std::string*> keys[] = {
+      {"identity_ca", &f.identity_ca},       {"identity_certificate", &f.identity_certificate},
+      {"private_key", &f.private_key},       {"permissions_ca", &f.permissions_ca},
+      {"governance", &f.governance},         {"permissions", &f.permissions},
+      {"identity_crl", &f.identity_crl}};
+  for (const auto& [key, value] : keys) {
+    std::string given;
+    ADPRO_TRY(section.Get(key, &given));
+    if (!given.empty()) *value = Resolve(given, base_dir);
+  }
+  ADPRO_TRY(section.CheckUnknown());
+  if (!f.enabled()) return InvalidArgument("dds.security: give a folder or the files (or leave the key out for plain DDS)");
+  *files = std::move(f);
+  return Status::Ok();
+}
+
 StatusOr<ServerConfig> ParseServerConfigUnchecked(const std::string& yaml_text, const std::string& base_dir) {
   YAML::Node root;
   try {
@@ -47,6 +70,7 @@ StatusOr<ServerConfig> ParseServerConfigUnchecked(const std::string& yaml_text, 
   ADPRO_TRY(dds.Get("status_period_ms", &c.dds.status_period_ms));
   ADPRO_TRY(dds.Get("echo_only", &c.dds.echo_only));
   ADPRO_TRY(dds.Get("max_sample_bytes", &c.dds.max_sample_bytes));
+  ADPRO_TRY(ReadSecuritySection(dds.Child("security"), base_dir, &c.dds.security));
   ADPRO_TRY(dds.CheckUnknown());
 
   YamlSection model(top.Child("model"), "model.");

@@ -9,6 +9,7 @@
 #include "adpro/pipeline/policy.h"
 #include "adpro/serving/inference_engine.h"
 #include "adpro/status.h"
+#include "adpro/wire/dds_security.h"
 
 namespace adpro::server {
 
@@ -26,6 +27,11 @@ struct DdsConfig {
   // Benchmarks only (B4's DDS floor): answer every request at once with an empty OK reply,
   // no validation and no work.
   bool echo_only = false;
+  // DDS Security (docs/security.md): this participant's files. YAML `dds.security`:
+  // `folder:` (what deploy/security/adpro-pki enroll made) and/or each file by its key
+  // (identity_ca, identity_certificate, private_key, permissions_ca, governance, permissions,
+  // identity_crl), a key overriding the folder's file. Absent: plain DDS.
+  wire::SecurityFiles security;
 };
 
 struct ModelConfig {

@@ -40,6 +40,25 @@ TEST(FastddsProfileTest, LanProfileLoadsAndCreatesAParticipant) {
   EXPECT_EQ(factory->delete_participant(participant), ReturnCode_t::RETCODE_OK);
 }
 
+// The secure variants name DDS Security's plugins; without this participant's files adpro
+// refuses them (naming what is missing) instead of letting Fast DDS fail or run plain.
+TEST(FastddsProfileTest, SecureProfilesNeedTheParticipantsFiles) {
+  for (const auto& [file, profile] : {std::pair<std::string, std::string>{"same_host.xml", "adpro_same_host_secure"},
+                                      {"lan.xml", "adpro_lan_secure"}}) {
+    adpro::wire::ParticipantOptions options;
+    options.domain_id = 100 + static_cast<int>(getpid() % 100);
+    options.profiles_file = std::string(ADPRO_DEPLOY_DIR) + "/fastdds/" + file;
+    options.participant_profile = profile;
+    std::string error;
+    DomainParticipant* participant = adpro::wire::CreateParticipant(options, &error);
+    EXPECT_EQ(participant, nullptr) << profile;
+    adpro::wire::DeleteParticipant(participant);
+    EXPECT_NE(error.find("'" + profile + "' sets dds.sec.auth.plugin (DDS Security) but no security files"),
+              std::string::npos)
+        << error;
+  }
+}
+
 // The topics' QoS come from the profiles, and equal what the code would set without them.
 TEST(FastddsProfileTest, TopicQosComesFromTheProfiles) {
   namespace dds = eprosima::fastdds::dds;

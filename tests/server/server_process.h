@@ -86,8 +86,11 @@ class ServerProcess {
     }
   }
 
-  bool Start() {
-    pid_ = Spawn({ADPRO_SERVER_EXE, "--config", config_}, log_);
+  // `extra_args` follow --config, e.g. {"--security", folder}.
+  bool Start(const std::vector<std::string>& extra_args = {}) {
+    std::vector<std::string> argv = {ADPRO_SERVER_EXE, "--config", config_};
+    argv.insert(argv.end(), extra_args.begin(), extra_args.end());
+    pid_ = Spawn(argv, log_);
     return pid_ > 0;
   }
   // Sends `signal` and waits for the exit; returns the exit status (or -signal).
@@ -96,16 +99,19 @@ class ServerProcess {
     ::kill(pid_, signal);
     return Wait();
   }
+  // The exit status (or -signal); of the last exit when Running() already saw it.
   int Wait() {
-    int status = 0;
-    if (pid_ > 0) waitpid(pid_, &status, 0);
-    pid_ = -1;
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+    if (pid_ > 0) {
+      waitpid(pid_, &exit_status_, 0);
+      pid_ = -1;
+    }
+    return WIFEXITED(exit_status_) ? WEXITSTATUS(exit_status_) : -WTERMSIG(exit_status_);
   }
-  bool Running() const {
+  bool Running() {
     if (pid_ <= 0) return false;
-    int status = 0;
-    return waitpid(pid_, &status, WNOHANG) == 0;
+    if (waitpid(pid_, &exit_status_, WNOHANG) == 0) return true;
+    pid_ = -1;  // reaped: Wait() reports the status kept here
+    return false;
   }
   std::string Log() const {
     std::ifstream in(log_);
@@ -120,6 +126,7 @@ class ServerProcess {
   std::filesystem::path dir_;
   std::string config_, log_;
   pid_t pid_ = -1;
+  int exit_status_ = 0;
 };
 
 }  // namespace adpro::testing

@@ -53,7 +53,7 @@ class RawWriter {
   RawWriter(const std::string& topic, const std::string& type_name, const dds::DataWriterQos& qos,
             const std::string& profile = "adpro_test") {
     std::string error;
-    participant_ = wire::CreateParticipant({TestDomain(), TestProfiles(), profile, "raw writer", nullptr, {}}, &error);
+    participant_ = wire::CreateParticipant({TestDomain(), TestProfiles(), profile, "raw writer", nullptr, {}, {}}, &error);
     EXPECT_NE(participant_, nullptr) << error;
     if (participant_ == nullptr) return;
     dds::TypeSupport type(new RawBytesType(type_name));

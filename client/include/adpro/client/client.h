@@ -19,6 +19,7 @@
 #include <string>
 
 #include "adpro/msg/adpro.h"
+#include "adpro/wire/dds_security.h"
 
 namespace adpro::client {
 
@@ -31,7 +32,20 @@ struct ClientOptions {
   // Replies and status larger than this are dropped as malformed (and so are datagrams
   // announcing larger samples).
   std::uint32_t max_sample_bytes = 32u << 20;
+  // DDS Security (docs/security.md): this participant's files, e.g.
+  // wire::SecurityFilesInFolder(<folder made by deploy/security/adpro-pki enroll>). Empty:
+  // plain DDS. Set: the participant is secure or Create fails; never plain.
+  wire::SecurityFiles security;
+  // The operations this client will call; the DDS writers and readers of the others are not
+  // created (a robot's controller needs no model control, and under DDS Security asking for
+  // what the permissions do not grant makes Fast DDS log an error per refused entity).
+  bool denoise = true;
+  bool status = true;
+  bool model_control = true;
 };
+
+// What a client may do; under DDS Security its permissions may refuse some (Client::Refused).
+enum class Operation { kDenoise, kStatus, kModelControl };
 
 enum class CallCode {
   kOk,          // a reply arrived (its own status may still be an error)
@@ -39,6 +53,7 @@ enum class CallCode {
   kTimeout,     // sent, but no reply within the timeout
   kTransport,   // the DDS write failed
   kClosed,      // the client is shutting down
+  kNotPermitted,  // DDS Security: this identity's permissions do not grant the topics
 };
 const char* CallCodeName(CallCode code);
 
@@ -66,6 +81,9 @@ class Client {
   Client& operator=(const Client&) = delete;
 
   const std::string& client_id() const;
+  // Empty when this client may do `op`; else why not (under DDS Security, the grant its
+  // permissions lack, naming the topic and the file). Such calls end with kNotPermitted.
+  const std::string& Refused(Operation op) const;
 
   // True once both the request writer and the reply reader have matched a server.
   bool WaitForServer(std::chrono::milliseconds timeout);

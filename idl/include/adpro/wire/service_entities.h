@@ -12,6 +12,7 @@
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/rtps/common/Guid.h>
 
+#include "adpro/wire/dds_security.h"
 #include "adpro/wire/malformed_input.h"
 #include "adpro/wire/rtps_message_check.h"
 
@@ -64,6 +65,9 @@ struct ParticipantOptions {
   // never null (a default-constructed counter is made when none is given).
   std::shared_ptr<MalformedInput> malformed;
   RtpsCheckLimits rtps_limits;
+  // DDS Security (dds_security.h): when any file is set, all are checked first and the
+  // participant is secure or not created; never plain.
+  SecurityFiles security;
 };
 
 // nullptr and `*error` set when the profile cannot be loaded or the participant not created.
