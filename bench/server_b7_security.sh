@@ -9,6 +9,8 @@
 #   secure: profile adpro_lan_secure, credentials of a lab made here by deploy/security/adpro-pki
 #           (governance: discovery, liveliness, RTPS messages and topic data encrypted)
 # Targets: p50 at concurrency 1 at most 1 ms above plain, throughput at 32 at least 0.9x.
+# ADPRO_PKI_TOPIC_PROTECTION=ENCRYPT measures a governance that also encrypts each topic's
+# data and metadata (on top of the RTPS protection of the shipped one).
 # Writes docs/benchmarks/security/{b7.md, <mode>_<round>.json}.
 #   bash bench/server_b7_security.sh [--quick]     (after building the release preset; as root)
 set -euo pipefail
@@ -95,7 +97,7 @@ import json, statistics, sys
 out, rounds = sys.argv[1], int(sys.argv[2])
 def level(mode, r, c):
     for lv in json.load(open(f"{out}/{mode}_{r}.json"))["levels"]:
-        if lv["concurrency"] == c:
+        if lv["load"] == c:
             return lv
 rows = {}
 for mode in ("plain", "secure"):
@@ -106,7 +108,10 @@ for mode in ("plain", "secure"):
     rows[mode] = (statistics.median(p50), statistics.median(p99), statistics.median(rps), statistics.median(p50_32), p50, rps)
 d = rows["secure"][0] - rows["plain"][0]
 ratio = rows["secure"][2] / rows["plain"][2]
+import os
+topic = os.environ.get("ADPRO_PKI_TOPIC_PROTECTION", "NONE")
 lines = [f"# B7: DDS Security on vs off, LAN profile across two network namespaces ({rounds} rounds, medians)", "",
+         f"Governance: RTPS messages ENCRYPT, per-topic data and metadata {topic}. Request: DDPM, 100 steps, no INC, no OG.", "",
          "| | c1 p50 (ms) | c1 p99 (ms) | c32 req/s | c32 p50 (ms) | c1 p50 per round | c32 req/s per round |",
          "|---|---|---|---|---|---|---|"]
 for mode in ("plain", "secure"):
