@@ -49,13 +49,14 @@ rate=$(/usr/bin/python3 -c "print(round($capacity / 2, 2))")
 echo "capacity $capacity req/s -> soak at $rate req/s for $minutes min"
 
 sample() {  # elapsed_s
-  local rss threads fds
+  local rss threads fds faults
   rss=$(awk '/VmRSS/ {print $2}' "/proc/$server/status")
   threads=$(awk '/Threads/ {print $2}' "/proc/$server/status")
   fds=$(ls "/proc/$server/fd" | wc -l)
-  echo "$1,$rss,$threads,$fds" >>"$out/samples.csv"
+  faults=$(awk '{print $10}' "/proc/$server/stat")  # minor page faults so far
+  echo "$1,$rss,$threads,$fds,$faults" >>"$out/samples.csv"
 }
-echo "elapsed_s,rss_kib,threads,fds" >"$out/samples.csv"
+echo "elapsed_s,rss_kib,threads,fds,minor_faults" >"$out/samples.csv"
 
 rates=$(/usr/bin/python3 -c "print(','.join(['$rate'] * $minutes))")
 "${adpro[@]}" load "${common[@]}" --rate "$rates" --warmup 0 --duration 60 --json "$out/valid.json" \
@@ -70,9 +71,19 @@ children+=("$invalid")
 start=$(date +%s)
 kills=0
 next_leaver=20
+next_reference=30
+echo "elapsed_s,features_p50_ms" >"$out/reference.csv"
 while kill -0 "$valid" 2>/dev/null; do
   now=$(($(date +%s) - start))
   sample "$now"
+  if ((now >= next_reference)); then
+    # The machine's own speed beside the server (this VM drifts by 20-30% an hour): INC's
+    # feature stage on 8 validation episodes, one thread, in a separate process.
+    "$build/tools/adpro-bench-inc" --episodes 8 --copies 1 --threads 1 --json "$out/reference.json" >/dev/null 2>&1 &&
+      /usr/bin/python3 -c "import json;print('$now,' + str(json.load(open('$out/reference.json'))['summary']['features']['p50_ms']))" \
+        >>"$out/reference.csv" || true
+    next_reference=$((next_reference + 60))
+  fi
   if ((now >= next_leaver)); then
     # In the background, so that a slow exit never delays the samples.
     signal=KILL
@@ -93,6 +104,20 @@ wait "$valid" || true
 wait "$invalid" || true
 sample $(($(date +%s) - start))
 "${adpro[@]}" status --domain "$domain" --service "$service" "${profiles[@]}" --wait-ms 30000 >"$out/status.json" || true
+# Did the server itself slow down, or the machine? The same closed loop (concurrency 1,
+# 15 s) on the soaked server once its backlog is gone, then on a fresh one started right after.
+for _ in $(seq 60); do
+  "${adpro[@]}" status --domain "$domain" --service "$service" "${profiles[@]}" --wait-ms 5000 >"$out/idle.json" 2>/dev/null || true
+  if /usr/bin/python3 -c "import json,sys;s=json.load(open('$out/idle.json'));sys.exit(0 if s['queue_depth']==0 and s['in_flight']==0 else 1)" 2>/dev/null; then break; fi
+  sleep 1
+done
+"${adpro[@]}" load "${common[@]}" --concurrency 1 --warmup 2 --duration 15 --json "$out/probe_soaked.json" >/dev/null
+kill -TERM "$server"
+wait "$server" || true
+"$build/server/adpro-server" --config deploy/server.yaml --domain "$domain" --service "$service" \
+  >"$out/server_fresh.log" 2>&1 &
+server=$!
+"${adpro[@]}" load "${common[@]}" --concurrency 1 --warmup 2 --duration 15 --json "$out/probe_fresh.json" >/dev/null
 kill -TERM "$server"
 wait "$server" || true
 fastdds shm clean >/dev/null 2>&1 || true  # what the killed clients left in /dev/shm
@@ -134,6 +159,17 @@ lines = [
     "",
     "Server counters at the end: " + ", ".join(f"{k} {v}" for k, v in status.items()),
 ]
+probe = {}
+for name in ("soaked", "fresh"):
+    lv = json.load(open(f"{out}/probe_{name}.json"))["levels"][0]
+    probe[name] = (lv["server_registration_ms"]["p50"], lv["server_ms_p50"]["total"], lv["latency_ms"]["p50"])
+lines += ["", "End probe, closed loop at concurrency 1 for 15 s: the soaked server registration p50 "
+          f"{probe['soaked'][0]:.1f} ms, server total p50 {probe['soaked'][1]:.1f} ms; a fresh server right after "
+          f"{probe['fresh'][0]:.1f} / {probe['fresh'][1]:.1f} ms.",
+          "Machine reference (INC's features on 8 validation episodes, one thread, p50 ms, once a minute): "
+          + ", ".join(r["features_p50_ms"][:5] for r in csv.DictReader(open(f"{out}/reference.csv"))),
+          f"Minor page faults of the server: {samples[-1]['minor_faults']} in {t[-1]} s "
+          f"({(int(samples[-1]['minor_faults']) - int(samples[1]['minor_faults'])) / max(1, t[-1] - t[1]):.0f}/s after the first sample)."]
 open(f"{out}/summary.md", "w").write("\n".join(lines) + "\n")
 print("\n".join(lines))
 PY
