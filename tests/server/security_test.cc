@@ -316,8 +316,13 @@ std::string PointBytes(const msg::DenoiseRequest& request, std::size_t point) {
 TEST_F(SecurityTest, NoPointOfARequestTravelsInTheClear) {
   auto robot = Connect(Robot());
   ASSERT_TRUE(robot && robot->WaitForServer(60s)) << server_->Log();
-  const msg::DenoiseRequest request = TestRequest(1, 7);
-  const std::string needle = PointBytes(request, request.scene_cloud().size() / 6);
+  msg::DenoiseRequest request = TestRequest(1, 7);
+  // One point of this process's own, so that other tests' plain traffic on loopback (the
+  // same episodes) can never carry it.
+  const std::size_t point = request.scene_cloud().size() / 6;
+  const float tag = 0.5f + static_cast<float>(getpid() % 100000) * 1e-6f;
+  for (std::size_t k = 0; k < 3; ++k) request.scene_cloud()[point * 3 + k] = tag + 0.01f * static_cast<float>(k);
+  const std::string needle = PointBytes(request, point);
   const auto secure = LoopbackCarries(needle, [&] {
     for (int i = 0; i < 3; ++i) EXPECT_EQ(robot->Denoise(request, 30s).code, CallCode::kOk);
   });
