@@ -1,5 +1,7 @@
 // The shipped Fast DDS profiles parse and yield a working participant (a real one, on a
 // dedicated domain id, deleted at the end).
+#include <sched.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <string>
@@ -30,14 +32,32 @@ TEST(FastddsProfileTest, SameHostProfileLoadsAndCreatesAParticipant) {
   EXPECT_EQ(factory->delete_participant(participant), ReturnCode_t::RETCODE_OK);
 }
 
+// The LAN profile uses every interface, so its participant announces itself by multicast
+// beyond loopback: it is created in a child process inside a network namespace of its own
+// (only a loopback there; as root, as CI runs), and only parsed where that is not allowed.
 TEST(FastddsProfileTest, LanProfileLoadsAndCreatesAParticipant) {
   auto* factory = DomainParticipantFactory::get_instance();
   ASSERT_EQ(factory->load_XML_profiles_file(std::string(ADPRO_DEPLOY_DIR) + "/fastdds/lan.xml"),
             ReturnCode_t::RETCODE_OK);
-  const int domain = 100 + static_cast<int>(getpid() % 100);
-  DomainParticipant* participant = factory->create_participant_with_profile(domain, "adpro_lan");
-  ASSERT_NE(participant, nullptr);
-  EXPECT_EQ(factory->delete_participant(participant), ReturnCode_t::RETCODE_OK);
+  eprosima::fastdds::dds::DomainParticipantQos qos;
+  ASSERT_EQ(factory->get_participant_qos_from_profile("adpro_lan", qos), ReturnCode_t::RETCODE_OK);
+  EXPECT_FALSE(qos.transport().use_builtin_transports);
+  ASSERT_EQ(qos.transport().user_transports.size(), 1u);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    if (unshare(CLONE_NEWNET) != 0) _exit(77);  // no privilege: nothing may be sent
+    const int domain = 100 + static_cast<int>(getpid() % 100);
+    DomainParticipant* participant = factory->create_participant_with_profile(domain, "adpro_lan");
+    const bool created = participant != nullptr;
+    if (created) factory->delete_participant(participant);
+    _exit(created ? 0 : 1);
+  }
+  int status = 0;
+  waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  if (WEXITSTATUS(status) == 77) GTEST_SKIP() << "no network namespace (not root): the profile was parsed only";
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "no participant from the LAN profile";
 }
 
 // The secure variants name DDS Security's plugins; without this participant's files adpro
