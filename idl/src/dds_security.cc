@@ -8,7 +8,6 @@
 #include <openssl/x509_vfy.h>
 
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <vector>
 
@@ -77,13 +76,20 @@ std::string VerifySigned(const std::string& path, const std::string& what, X509*
   return std::string(data, static_cast<std::size_t>(size));
 }
 
-std::string Readable(const std::string& path, const std::string& key) {
+// Set and a regular file; whether it can be read, OpenSSL says when it opens it.
+std::string Present(const std::string& path, const std::string& key) {
   if (path.empty()) return key + ": not set";
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) return key + ": " + path + " is not a file";
-  std::ifstream in(path);
-  if (!in) return key + ": cannot read " + path;
   return "";
+}
+
+std::string SubjectOf(X509* cert) {
+  Bio out(BIO_new(BIO_s_mem()));
+  X509_NAME_print_ex(out.get(), X509_get_subject_name(cert), 0, XN_FLAG_RFC2253);
+  char* data = nullptr;
+  const long size = BIO_get_mem_data(out.get(), &data);
+  return std::string(data, static_cast<std::size_t>(size));
 }
 
 std::string FileUri(const std::string& path) {
@@ -115,12 +121,7 @@ SecurityFiles SecurityFilesInFolder(const std::string& folder) {
 
 std::string CertificateSubject(const std::string& certificate_path) {
   Cert cert = ReadCertificate(certificate_path);
-  if (!cert) return "";
-  Bio out(BIO_new(BIO_s_mem()));
-  X509_NAME_print_ex(out.get(), X509_get_subject_name(cert.get()), 0, XN_FLAG_RFC2253);
-  char* data = nullptr;
-  const long size = BIO_get_mem_data(out.get(), &data);
-  return std::string(data, static_cast<std::size_t>(size));
+  return cert ? SubjectOf(cert.get()) : "";
 }
 
 std::string CheckSecurityFiles(const SecurityFiles& f) {
@@ -130,10 +131,10 @@ std::string CheckSecurityFiles(const SecurityFiles& f) {
       {&f.private_key, "private_key"},       {&f.permissions_ca, "permissions_ca"},
       {&f.governance, "governance"},         {&f.permissions, "permissions"}};
   for (const auto& [path, key] : required) {
-    if (std::string bad = Readable(*path, key); !bad.empty()) return "security: " + bad;
+    if (std::string bad = Present(*path, key); !bad.empty()) return "security: " + bad;
   }
   if (!f.identity_crl.empty()) {
-    if (std::string bad = Readable(f.identity_crl, "identity_crl"); !bad.empty()) return "security: " + bad;
+    if (std::string bad = Present(f.identity_crl, "identity_crl"); !bad.empty()) return "security: " + bad;
   }
   Cert identity_ca = ReadCertificate(f.identity_ca);
   if (!identity_ca) return "security: identity_ca " + f.identity_ca + ": not a PEM certificate (" + OpensslReason() + ")";
@@ -180,7 +181,7 @@ std::string CheckSecurityFiles(const SecurityFiles& f) {
   const std::string permissions =
       VerifySigned(f.permissions, "security: permissions", permissions_ca.get(), f.permissions_ca, &error);
   if (!error.empty()) return error;
-  const std::string subject = CertificateSubject(f.identity_certificate);
+  const std::string subject = SubjectOf(cert.get());
   if (permissions.find("<subject_name>" + subject + "</subject_name>") == std::string::npos) {
     return "security: permissions " + f.permissions + " has no grant for '" + subject + "', the subject of " +
            f.identity_certificate;

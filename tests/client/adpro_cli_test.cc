@@ -17,23 +17,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct ToolRun {
-  int exit_code = -1;
-  std::string output;
-};
-
-ToolRun RunTool(const std::vector<std::string>& argv) {
-  const std::string log = ::testing::TempDir() + "/adpro_cli_" + std::to_string(getpid()) + ".out";
-  fs::remove(log);
-  const pid_t pid = Spawn(argv, log);
-  int status = 0;
-  waitpid(pid, &status, 0);
-  std::ifstream in(log);
-  ToolRun r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, std::string(std::istreambuf_iterator<char>(in), {})};
-  fs::remove(log);
-  return r;
-}
-
 std::vector<std::string> Connection(const ServerProcess& server) {
   return {"--domain", std::to_string(TestDomain()), "--service", server.service(), "--profiles", TestProfiles(),
           "--profile", "adpro_test"};

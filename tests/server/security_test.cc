@@ -19,10 +19,17 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include "adpro/msg/adproPubSubTypes.h"
 #include "adpro/wire/dds_security.h"
+#include "adpro/wire/service_entities.h"
 #include "server_process.h"
 #include "test_requests.h"
 #include "testing/model_versions.h"
+#include "testing/wire_bytes.h"
 
 namespace adpro::testing {
 namespace {
@@ -32,21 +39,6 @@ using client::CallCode;
 using client::Client;
 using client::Operation;
 using namespace std::chrono_literals;
-
-struct ToolRun {
-  int exit_code = -1;
-  std::string output;
-};
-
-ToolRun RunTool(const std::vector<std::string>& argv, const std::string& log) {
-  const pid_t pid = Spawn(argv, log);
-  int status = 0;
-  if (pid > 0) waitpid(pid, &status, 0);
-  std::ifstream in(log);
-  ToolRun r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, std::string(std::istreambuf_iterator<char>(in), {})};
-  fs::remove(log);
-  return r;
-}
 
 // One lab per test process: the server, a robot, an operator, a monitor; and a robot of
 // another lab (another identity CA) that must be refused.
@@ -73,11 +65,11 @@ class Lab {
   bool Make(const std::string& pki, const std::string& lab, const std::vector<std::pair<std::string, std::string>>& who) {
     const std::string path = (dir_ / lab).string();
     fs::create_directories(dir_);
-    ToolRun r = RunTool({"/bin/bash", pki, "init", path}, (dir_ / "pki.log").string());
+    ToolRun r = RunTool({"/bin/bash", pki, "init", path});
     log_ += r.output;
     if (r.exit_code != 0) return false;
     for (const auto& [name, role] : who) {
-      r = RunTool({"/bin/bash", pki, "enroll", path, name, role}, (dir_ / "pki.log").string());
+      r = RunTool({"/bin/bash", pki, "enroll", path, name, role});
       log_ += r.output;
       if (r.exit_code != 0) return false;
     }
@@ -134,7 +126,6 @@ class SecurityTest : public ::testing::Test {
     }
     return argv;
   }
-  static std::string CliLog() { return (lab_->dir() / "cli.log").string(); }
   std::string Robot() const { return lab_->Participant("lab", "robot1"); }
   std::string Operator() const { return lab_->Participant("lab", "op"); }
   std::string Monitor() const { return lab_->Participant("lab", "mon"); }
@@ -193,12 +184,12 @@ TEST_F(SecurityTest, AMonitorReadsTheStatusAndNothingElse) {
   const auto r = monitor->Denoise(TestRequest(0, 1), 2s);
   EXPECT_EQ(r.code, CallCode::kNotPermitted);
 
-  const ToolRun cli = RunTool(Cli({"status"}, Monitor()), CliLog());
+  const ToolRun cli = RunTool(Cli({"status"}, Monitor()));
   ASSERT_EQ(cli.exit_code, 0) << cli.output;
   const auto json = nlohmann::json::parse(cli.output.substr(cli.output.find('{')));
   EXPECT_EQ(json["server_id"], "test-server");
   const ToolRun denied =
-      RunTool(Cli({"load", "--episodes", "1", "--concurrency", "1", "--duration", "1", "--warmup", "0"}, Monitor()), CliLog());
+      RunTool(Cli({"load", "--episodes", "1", "--concurrency", "1", "--duration", "1", "--warmup", "0"}, Monitor()));
   EXPECT_EQ(denied.exit_code, 1) << denied.output;
   EXPECT_NE(denied.output.find("not permitted: DDS Security"), std::string::npos) << denied.output;
   EXPECT_NE(denied.output.find("rq/" + server_->service() + "/denoiseRequest"), std::string::npos) << denied.output;
@@ -255,19 +246,81 @@ TEST_F(SecurityTest, ARobotCannotSwapModelsAndAnOperatorCan) {
   }
   for (const auto& command : std::vector<std::vector<std::string>>{{"models", "load", "adp-reference", "1"},
                                                                    {"models", "rollback", "adp-reference"}}) {
-    const ToolRun cli = RunTool(Cli(command, Robot()), CliLog());
+    const ToolRun cli = RunTool(Cli(command, Robot()));
     EXPECT_EQ(cli.exit_code, 1) << cli.output;
     EXPECT_NE(cli.output.find("not permitted"), std::string::npos) << cli.output;
     EXPECT_NE(cli.output.find(permission), std::string::npos) << cli.output;
   }
   EXPECT_EQ(ServedVersion(), 2u) << "a robot's request changed the served model";
 
-  const ToolRun load = RunTool(Cli({"models", "load", "adp-reference", "1"}, Operator()), CliLog());
+  const ToolRun load = RunTool(Cli({"models", "load", "adp-reference", "1"}, Operator()));
   ASSERT_EQ(load.exit_code, 0) << load.output << server_->Log();
   EXPECT_EQ(ServedVersion(), 1u);
-  const ToolRun back = RunTool(Cli({"models", "rollback", "adp-reference"}, Operator()), CliLog());
+  const ToolRun back = RunTool(Cli({"models", "rollback", "adp-reference"}, Operator()));
   ASSERT_EQ(back.exit_code, 0) << back.output;
   EXPECT_EQ(ServedVersion(), 2u);
+}
+
+// An enrolled robot is trusted to join, not to send well-formed samples: raw bytes it writes
+// (bad bools, a huge length, truncation) go through the same checked type support as on a
+// plain domain, dropped and counted, and the server keeps serving.
+TEST_F(SecurityTest, MalformedBytesFromAnEnrolledRobotAreDroppedAndCounted) {
+  namespace dds = eprosima::fastdds::dds;
+  auto robot = Connect(Robot());
+  ASSERT_TRUE(robot && robot->WaitForServer(60s)) << server_->Log();
+  wire::ParticipantOptions options;
+  options.domain_id = TestDomain();
+  options.profiles_file = TestProfiles();
+  options.participant_profile = "adpro_test";
+  options.name = "raw robot";
+  options.security = wire::SecurityFilesInFolder(Robot());
+  std::string error;
+  dds::DomainParticipant* participant = wire::CreateParticipant(options, &error);
+  ASSERT_NE(participant, nullptr) << error;
+  const std::string type_name = msg::DenoiseRequestPubSubType().getName();
+  dds::TypeSupport type(new RawBytesType(type_name));
+  type.register_type(participant);
+  auto* topic =
+      participant->create_topic(wire::TopicsFor(server_->service()).denoise_request, type_name, dds::TOPIC_QOS_DEFAULT);
+  auto* writer = participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT)
+                     ->create_datawriter(topic, wire::RequestReplyWriterQos(nullptr));
+  ASSERT_NE(writer, nullptr);
+
+  msg::DenoiseRequest base = TestRequest(0, 1);
+  base.client_id("raw");
+  base.request_id(1);
+  const std::vector<std::uint8_t> good = CdrBytes<msg::DenoiseRequestPubSubType>(base);
+  std::vector<std::vector<std::uint8_t>> bad;
+  for (const auto& [name, set] : BoolOptions()) {
+    std::vector<std::uint8_t> b = good;
+    b[static_cast<std::size_t>(BoolOptionOffset(base, set))] = 209;
+    bad.push_back(b);
+  }
+  {
+    std::vector<std::uint8_t> b = good;
+    const std::uint32_t huge = 0xFFFFFFF0u;
+    std::memcpy(&b[20], &huge, 4);  // gripper_cloud's length, after encapsulation, client_id, request_id
+    bad.push_back(b);
+  }
+  bad.emplace_back(good.begin(), good.begin() + static_cast<long>(good.size() / 2));
+  msg::ServerStatus s;
+  // Until the first is counted (the writer may not have matched the server's reader yet).
+  const auto until = std::chrono::steady_clock::now() + 60s;
+  while (!(robot->ReadStatus(&s, 200ms) && s.counters().malformed_samples() >= 1)) {
+    ASSERT_LT(std::chrono::steady_clock::now(), until) << server_->Log();
+    writer->write(&bad[0]);
+  }
+  const std::uint64_t expected = s.counters().malformed_samples() + bad.size() - 1;
+  for (std::size_t i = 1; i < bad.size(); ++i) ASSERT_TRUE(writer->write(&bad[i]));
+  while (!(robot->ReadStatus(&s, 200ms) && s.counters().malformed_samples() >= expected)) {
+    ASSERT_LT(std::chrono::steady_clock::now(), until) << "counted " << s.counters().malformed_samples() << " of "
+                                                       << expected;
+  }
+  wire::DeleteParticipant(participant);
+  EXPECT_TRUE(server_->Running());
+  const auto r = robot->Denoise(TestRequest(1, 2), 30s);
+  ASSERT_EQ(r.code, CallCode::kOk) << r.message;
+  EXPECT_EQ(r.reply.status(), msg::STATUS_OK);
 }
 
 // Captures every packet on loopback while `traffic` runs; true when `needle` was in one.
@@ -418,13 +471,13 @@ TEST_F(SecurityConfigTest, AnotherParticipantsPermissionsStopTheServer) {
 TEST_F(SecurityConfigTest, ARevokedRobotIsRefusedByAServerStartedAfterTheRevocation) {
   const std::string pki = std::string(ADPRO_DEPLOY_DIR) + "/security/adpro-pki";
   const std::string lab = (lab_.dir() / "lab").string();
-  ToolRun r = RunTool({"/bin/bash", pki, "enroll", lab, "robot7", "robot"}, (lab_.dir() / "pki.log").string());
+  ToolRun r = RunTool({"/bin/bash", pki, "enroll", lab, "robot7", "robot"});
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(wire::CheckSecurityFiles(wire::SecurityFilesInFolder(lab_.Participant("lab", "robot7"))), "");
   // The robot keeps its folder (a stolen robot would); the lab revokes it.
   const fs::path kept = lab_.dir() / "robot7_kept";
   fs::copy(lab_.Participant("lab", "robot7"), kept);
-  r = RunTool({"/bin/bash", pki, "revoke", lab, "robot7"}, (lab_.dir() / "pki.log").string());
+  r = RunTool({"/bin/bash", pki, "revoke", lab, "robot7"});
   ASSERT_EQ(r.exit_code, 0) << r.output;
   wire::SecurityFiles checked = wire::SecurityFilesInFolder(kept.string());
   checked.identity_crl = lab_.Participant("lab", "server") + "/identity_crl.pem";

@@ -56,6 +56,25 @@ inline pid_t Spawn(const std::vector<std::string>& argv, const std::string& log_
   return rc == 0 ? pid : -1;
 }
 
+// A tool run to its end: exit code and what it printed (stdout and stderr).
+struct ToolRun {
+  int exit_code = -1;
+  std::string output;
+};
+inline ToolRun RunTool(const std::vector<std::string>& argv) {
+  static int runs = 0;
+  const std::string log = ::testing::TempDir() + "/adpro_tool_" + std::to_string(getpid()) + "_" +
+                          std::to_string(runs++) + ".out";
+  std::filesystem::remove(log);
+  const pid_t pid = Spawn(argv, log);
+  int status = 0;
+  if (pid > 0) waitpid(pid, &status, 0);
+  std::ifstream in(log);
+  ToolRun r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, std::string(std::istreambuf_iterator<char>(in), {})};
+  std::filesystem::remove(log);
+  return r;
+}
+
 class ServerProcess {
  public:
   // `engine_yaml`: extra lines of the engine section, e.g. "  max_batch_size: 1\n".
