@@ -1,5 +1,5 @@
 # libadpro_client: the thin client, on the wire types only.
-add_library(adpro_client src/client.cc)
+add_library(adpro_client src/client.cc src/instance_choice.cc)
 add_library(adpro::client ALIAS adpro_client)
 target_include_directories(adpro_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(adpro_client PUBLIC adpro::wire Threads::Threads)

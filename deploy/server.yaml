@@ -1,8 +1,9 @@
 # adpro-server's default configuration. Relative paths are relative to this file's folder.
 #   build/release/server/adpro-server --config deploy/server.yaml
-server_id: ""                 # empty: <hostname>-<pid>
+server_id: ""                 # the instance name in a fleet (docs/fleet.md); empty: <hostname>-<pid>
 log_level: info
-drain_timeout_ms: 5000        # SIGINT / SIGTERM: in-flight work may finish this long
+drain_notice_ms: 500          # SIGINT / SIGTERM: publish ready = false, keep admitting this long (clients move away)
+drain_timeout_ms: 5000        # then stop admitting; in-flight work may finish this long
 
 dds:
   domain_id: 0
@@ -12,6 +13,9 @@ dds:
   reply_match_timeout_ms: 1000   # a reply waits this long for the client's reply reader to match
   status_period_ms: 1000
   max_sample_bytes: 33554432     # 32 MiB: larger samples (and DATA_FRAGs announcing them) are dropped as malformed
+  # Requests and replies travel in the partition named server_id; with this on the server also
+  # answers clients that use no partition (other vendors): in a fleet, on one instance only.
+  serve_default_partition: true
   # DDS Security (docs/security.md): this server's credentials from deploy/security/adpro-pki
   # enroll. With them the server is secure or does not start; without, plain DDS.
   # security:

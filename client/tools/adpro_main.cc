@@ -1,5 +1,6 @@
 // adpro: the command-line client of adpro-server.
 //   adpro status                         the latest ServerStatus, as JSON
+//   adpro instances                      every server instance of the fleet, as JSON
 //   adpro denoise --gripper G.pcd --scene S.pcd --embedding E.json --pose x y z qx qy qz qw
 //   adpro load --concurrency 1,8,32 --rate 20 --duration 10 --json out.json   (benchmark B4)
 //   adpro models list | load NAME VERSION | rollback NAME                      (hot swap)
@@ -7,6 +8,7 @@
 #include <fstream>
 #include <iostream>
 #include <sstream>
+#include <thread>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -27,6 +29,7 @@ struct Connection {
   std::string security_folder;
   int timeout_ms = 10'000;
   int wait_ms = 10'000;  // for a server to match
+  int min_instances = 1;  // wait for this many ready instances before the first call
 };
 
 void AddConnectionOptions(CLI::App* app, Connection* c) {
@@ -39,6 +42,28 @@ void AddConnectionOptions(CLI::App* app, Connection* c) {
                   "DDS Security: this participant's folder made by deploy/security/adpro-pki enroll");
   app->add_option("--timeout-ms", c->timeout_ms, "per call")->capture_default_str()->check(CLI::PositiveNumber);
   app->add_option("--wait-ms", c->wait_ms, "how long to wait for a server to match")->capture_default_str();
+  app->add_option("--instance", c->options.instance, "send to this server instance only (its server_id)");
+}
+
+// Waits until `c.min_instances` instances are ready and matched (a fleet's load spreads from
+// the first call); false, said on stderr, when they are not within --wait-ms.
+bool WaitForInstances(const Connection& c, Client& client) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(c.wait_ms);
+  if (!client.WaitForServer(std::chrono::milliseconds(c.wait_ms))) {
+    std::fprintf(stderr, "adpro: no server matched within %d ms\n", c.wait_ms);
+    return false;
+  }
+  for (;;) {
+    int ready = 0;
+    for (const auto& i : client.Instances()) ready += i.alive && i.ready && i.matched;
+    if (ready >= c.min_instances) return true;
+    if (std::chrono::steady_clock::now() >= until) {
+      std::fprintf(stderr, "adpro: %d of --min-instances %d ready and matched within %d ms\n", ready, c.min_instances,
+                   c.wait_ms);
+      return false;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
 }
 
 void AddRequestOptions(CLI::App* app, RequestSettings* s) {
@@ -84,6 +109,21 @@ int PrintStatus(const Connection& c) {
     return 1;
   }
   std::printf("%s\n", StatusJson(status).dump(2).c_str());
+  return 0;
+}
+
+int PrintInstances(const Connection& c) {
+  auto client = Connect(c, Operation::kStatus);
+  if (!client) return 1;
+  msg::ServerStatus status;
+  if (!client->ReadStatus(&status, std::chrono::milliseconds(c.wait_ms))) {
+    std::fprintf(stderr, "adpro: no status from any server of service '%s' on domain %d within %d ms\n",
+                 c.options.service.c_str(), c.options.domain_id, c.wait_ms);
+    return 1;
+  }
+  // The others' statuses arrive with the first (TRANSIENT_LOCAL), or within a status period.
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  std::printf("%s\n", InstancesJson(client->Instances()).dump(2).c_str());
   return 0;
 }
 
@@ -147,23 +187,24 @@ int Load(const Connection& c, LoadOptions options, const RequestSettings& settin
   }
   auto client = Connect(c, Operation::kDenoise);
   if (!client) return 1;
-  if (!client->WaitForServer(std::chrono::milliseconds(c.wait_ms))) {
-    std::fprintf(stderr, "adpro: no server matched within %d ms\n", c.wait_ms);
-    return 1;
-  }
+  if (!WaitForInstances(c, *client)) return 1;
   options.timeout = std::chrono::milliseconds(c.timeout_ms);
   const auto results = RunLoad(*client, payloads, options);
   PrintLoadTable(results, std::cout);
   msg::ServerStatus status;
   nlohmann::json server_status = nullptr;
   if (client->ReadStatus(&status, std::chrono::milliseconds(2000))) server_status = StatusJson(status);
+  const nlohmann::json instances = InstancesJson(client->Instances());
   if (!json_path.empty()) {
     std::ofstream out(json_path);
     out << nlohmann::json{{"levels", LoadResultsJson(results)},
                           {"payload", {{"episodes", episodes}, {"copies", copies},
                                        {"request_bytes_approx", payloads[0].scene_cloud().size() * 4 +
                                                                     payloads[0].gripper_cloud().size() * 4}}},
-                          {"server_status_after", server_status}}
+                          {"server_status_after", server_status},
+                          {"instances_after", instances},
+                          {"client_replies", {{"received", client->replies_received()},
+                                              {"for_other_clients", client->foreign_replies()}}}}
                .dump(2)
         << "\n";
   }
@@ -172,7 +213,9 @@ int Load(const Connection& c, LoadOptions options, const RequestSettings& settin
     WriteLoadCsv(results, out);
   }
   bool accounted = true;
-  for (const auto& r : results) accounted = accounted && r.sent == r.replied + r.timed_out + r.not_sent;
+  for (const auto& r : results) {
+    accounted = accounted && r.sent == r.replied + r.timed_out + r.not_sent + r.server_lost;
+  }
   return accounted ? 0 : 4;
 }
 
@@ -197,6 +240,9 @@ int main(int argc, char** argv) {
 
   CLI::App* status = app.add_subcommand("status", "print the latest server status as JSON");
   AddConnectionOptions(status, &connection);
+
+  CLI::App* instances = app.add_subcommand("instances", "print every server instance of the fleet as JSON");
+  AddConnectionOptions(instances, &connection);
 
   CLI::App* denoise = app.add_subcommand("denoise", "send one request, print the reply as JSON");
   AddConnectionOptions(denoise, &connection);
@@ -225,6 +271,11 @@ int main(int argc, char** argv) {
   load->add_option("--json", json_path, "write the results as JSON");
   load->add_option("--csv", csv_path, "write the results as CSV");
   load->add_flag("!--no-progress", load_options.progress, "no live progress line");
+  load->add_flag("--retry-on-server-lost", load_options.retry_on_server_lost,
+                 "a call whose instance is lost is sent once more to another");
+  load->add_option("--min-instances", connection.min_instances, "wait for this many ready instances first")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1024));
   AddRequestOptions(load, &settings);
 
   CLI::App* models = app.add_subcommand("models", "hot swap: list, load or roll back model versions");
@@ -249,6 +300,7 @@ int main(int argc, char** argv) {
     return Models(connection, msg::MODEL_ROLLBACK, model_name, 0);
   }
   if (status->parsed()) return PrintStatus(connection);
+  if (instances->parsed()) return PrintInstances(connection);
   if (denoise->parsed()) return Denoise(connection, gripper, scene, embedding, pose, width, settings);
   if (load_options.concurrency.empty() && load_options.rates.empty()) load_options.concurrency = {1, 2, 4, 8, 16, 32, 64};
   return Load(connection, load_options, settings, episodes, copies, json_path, csv_path);

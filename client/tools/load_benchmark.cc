@@ -26,6 +26,8 @@ struct Sample {
   float server[5] = {0, 0, 0, 0, 0};
   unsigned batch = 0;
   std::uint64_t version = 0;
+  std::string instance;
+  int attempts = 0;
 };
 
 
@@ -37,6 +39,8 @@ class Recorder {
     Sample s;
     s.code = r.code;
     s.latency_ms = r.latency_ms;
+    s.instance = r.instance;
+    s.attempts = r.attempts;
     if (r.code == CallCode::kOk) {
       s.status = r.reply.status();
       const auto& t = r.reply.timing_ms();
@@ -68,8 +72,10 @@ class Recorder {
     double batch_sum = 0;
     for (const Sample& s : samples_) {
       if (s.code == CallCode::kTimeout) { ++out.timed_out; continue; }
+      if (s.code == CallCode::kServerLost) { ++out.server_lost; continue; }
       if (s.code != CallCode::kOk) { ++out.not_sent; continue; }
       ++out.replied;
+      if (s.attempts > 1) ++out.retried;
       ++out.by_status[std::min<unsigned>(static_cast<unsigned>(s.status), 5)];
       if (s.status != msg::STATUS_OK) continue;
       latency.push_back(s.latency_ms);
@@ -77,6 +83,7 @@ class Recorder {
       for (int i = 0; i < 5; ++i) server[i].push_back(s.server[i]);
       batch_sum += s.batch;
       ++out.ok_by_version[s.version];
+      ++out.ok_by_instance[s.instance];
     }
     const double ok = static_cast<double>(out.by_status[msg::STATUS_OK]);
     out.throughput_rps = window_s > 0 ? ok / window_s : 0;
@@ -139,7 +146,7 @@ LevelResult RunClosed(Client& client, const std::vector<msg::DenoiseRequest>& pa
         if (now >= end) return;
         const bool counted = now >= window_start;
         if (counted) rec.Sent();
-        CallResult r = client.Denoise(payloads[next++ % payloads.size()], o.timeout);
+        CallResult r = client.Denoise(payloads[next++ % payloads.size()], CallOptions{o.timeout, o.retry_on_server_lost});
         if (counted) rec.Done(r);
       }
     });
@@ -171,7 +178,8 @@ LevelResult RunOpen(Client& client, const std::vector<msg::DenoiseRequest>& payl
     const bool counted = next >= window_start;
     if (counted) rec->Sent();
     else ++*warm;
-    client.DenoiseAsync(payloads[index++ % payloads.size()], o.timeout, [rec, warm, counted](CallResult r) {
+    client.DenoiseAsync(payloads[index++ % payloads.size()], CallOptions{o.timeout, o.retry_on_server_lost},
+                        [rec, warm, counted](CallResult r) {
       if (counted) rec->Done(r);
       else --*warm;
     });
@@ -206,7 +214,9 @@ nlohmann::json LoadResultsJson(const std::vector<LevelResult>& results) {
                       {"replied", r.replied},
                       {"timed_out", r.timed_out},
                       {"not_sent", r.not_sent},
-                      {"accounted", r.sent == r.replied + r.timed_out + r.not_sent},
+                      {"server_lost", r.server_lost},
+                      {"retried", r.retried},
+                      {"accounted", r.sent == r.replied + r.timed_out + r.not_sent + r.server_lost},
                       {"by_status", status},
                       {"throughput_rps", r.throughput_rps},
                       {"latency_ms", {{"p50", r.latency_ms[0]}, {"p90", r.latency_ms[1]}, {"p95", r.latency_ms[2]},
@@ -217,6 +227,7 @@ nlohmann::json LoadResultsJson(const std::vector<LevelResult>& results) {
                                                   {"p95", r.registration_ms[2]}, {"p99", r.registration_ms[3]}}},
                       {"overhead_p50_ms", r.overhead_p50_ms},
                       {"mean_batch", r.mean_batch},
+                      {"ok_by_instance", r.ok_by_instance},
                       {"ok_by_version", [&] {
                          nlohmann::json v = nlohmann::json::object();
                          for (const auto& [version, n] : r.ok_by_version) v[std::to_string(version)] = n;

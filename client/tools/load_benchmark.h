@@ -25,6 +25,7 @@ struct LoadOptions {
   std::chrono::milliseconds timeout{30'000};  // per call
   bool progress = true;              // a live line on stderr
   std::uint64_t seed = 1;            // Poisson arrivals and payload choice
+  bool retry_on_server_lost = false; // CallOptions::retry_on_server_lost for every call
 };
 
 struct LevelResult {
@@ -32,6 +33,8 @@ struct LevelResult {
   double load = 0;                   // concurrency, or rate in requests per second
   double window_s = 0;
   std::uint64_t sent = 0, replied = 0, timed_out = 0, not_sent = 0;
+  std::uint64_t server_lost = 0;     // of not_sent+...: ended with kServerLost (counted apart)
+  std::uint64_t retried = 0;         // replies that came from a second instance (retry_on_server_lost)
   std::uint64_t by_status[6] = {0, 0, 0, 0, 0, 0};  // indexed by msg::StatusCode
   double throughput_rps = 0;         // OK replies per second of window
   double latency_ms[4] = {0, 0, 0, 0};  // p50 p90 p95 p99, client side, OK replies
@@ -40,6 +43,7 @@ struct LevelResult {
   double overhead_p50_ms = 0;        // median of (client latency - server total)
   double mean_batch = 0;
   std::map<std::uint64_t, std::uint64_t> ok_by_version;  // OK replies per model version
+  std::map<std::string, std::uint64_t> ok_by_instance;   // OK replies per server instance
 };
 
 std::vector<LevelResult> RunLoad(Client& client, const std::vector<msg::DenoiseRequest>& payloads,

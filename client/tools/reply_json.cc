@@ -70,7 +70,24 @@ nlohmann::json StatusJson(const msg::ServerStatus& s) {
             {"malformed_samples", c.malformed_samples()},
             {"malformed_datagrams", c.malformed_datagrams()}}},
           {"latency_ms", {{"p50", l.p50()}, {"p90", l.p90()}, {"p95", l.p95()}, {"p99", l.p99()}}},
-          {"stamp_ns", s.stamp_ns()}};
+          {"stamp_ns", s.stamp_ns()},
+          {"max_batch_size", s.max_batch_size()},
+          {"max_queue_size", s.max_queue_size()},
+          {"threads", s.threads()},
+          {"draining", s.draining()}};
+}
+
+nlohmann::json InstancesJson(const std::vector<InstanceView>& instances) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& i : instances) {
+    out.push_back({{"name", i.name},
+                   {"alive", i.alive},
+                   {"ready", i.ready},
+                   {"matched", i.matched},
+                   {"outstanding", i.outstanding},
+                   {"status", StatusJson(i.status)}});
+  }
+  return out;
 }
 
 nlohmann::json ModelControlJson(const msg::ModelControlReply& r) {

@@ -2,6 +2,9 @@
 #pragma once
 #include <nlohmann/json.hpp>
 
+#include <vector>
+
+#include "adpro/client/client.h"
 #include "adpro/msg/adpro.h"
 
 namespace adpro::client {
@@ -10,6 +13,8 @@ const char* WireStatusName(msg::StatusCode code);  // "OK", "INVALID_ARGUMENT", 
 nlohmann::json PoseJson(const msg::Pose& pose);
 nlohmann::json ReplyJson(const msg::DenoiseReply& reply);
 nlohmann::json StatusJson(const msg::ServerStatus& status);
+// The fleet as a client sees it (`adpro instances`).
+nlohmann::json InstancesJson(const std::vector<InstanceView>& instances);
 nlohmann::json ModelControlJson(const msg::ModelControlReply& reply);
 
 }  // namespace adpro::client

@@ -36,6 +36,10 @@ int main(int argc, char** argv) {
   app.add_option("--steps", settings.steps, "denoising steps (0 = the server's default)")->capture_default_str();
   app.add_option("--timeout-ms", timeout_ms, "per request")->capture_default_str();
   app.add_option("--wait-ms", wait_ms, "how long to wait for the server to be ready")->capture_default_str();
+  bool retry_on_server_lost = false;
+  app.add_flag("--retry-on-server-lost", retry_on_server_lost,
+               "a request whose server instance is lost is sent once more to another");
+  app.add_option("--instance", options.instance, "send to this server instance only (its server_id)");
   CLI11_PARSE(app, argc, argv);
 
   auto split = task::ParseSplit(split_name);
@@ -61,7 +65,8 @@ int main(int argc, char** argv) {
     msg::DenoiseRequest request = RequestFromEpisode(episode);
     settings.seed = episode.seed + 1;
     if (auto s = ApplySettings(settings, &request); !s.ok()) return std::fprintf(stderr, "%s\n", s.message().c_str()), 2;
-    const CallResult r = client->Denoise(std::move(request), std::chrono::milliseconds(timeout_ms));
+    const CallResult r =
+        client->Denoise(std::move(request), CallOptions{std::chrono::milliseconds(timeout_ms), retry_on_server_lost});
     if (r.code != CallCode::kOk) {
       std::printf("episode %2d  seed %llu: %s (%s)\n", i, static_cast<unsigned long long>(episode.seed),
                   CallCodeName(r.code), r.message.c_str());

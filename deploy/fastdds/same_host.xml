@@ -106,22 +106,47 @@
         <durability><kind>VOLATILE</kind></durability>
       </qos>
     </data_reader>
+    <!-- Status: one instance per server (keyed by its name), the latest of each kept. Its
+         writer's liveliness is how clients learn within 1.5 s that a server died
+         (docs/fleet.md): offered lease 1 s, asserted every 250 ms; the reader's lease (1.5 s)
+         is the time from the last assertion to "lost", and must be >= the writer's. -->
     <data_writer profile_name="adpro_status_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>1024</max_samples>
+          <max_instances>1024</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
+          <allocated_samples>4</allocated_samples>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration><sec>1</sec><nanosec>0</nanosec></lease_duration>
+          <announcement_period><sec>0</sec><nanosec>250000000</nanosec></announcement_period>
+        </liveliness>
       </qos>
     </data_writer>
     <data_reader profile_name="adpro_status_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>1024</max_samples>
+          <max_instances>1024</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
+          <allocated_samples>4</allocated_samples>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration><sec>1</sec><nanosec>500000000</nanosec></lease_duration>
+        </liveliness>
       </qos>
     </data_reader>
   </profiles>

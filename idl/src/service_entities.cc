@@ -42,7 +42,26 @@ std::string ServiceNameError(const std::string& service) {
   return "";
 }
 
+std::string InstanceNameError(const std::string& instance) {
+  if (instance.empty()) return "must not be empty";
+  if (instance.size() > 64) return std::to_string(instance.size()) + " characters exceed the limit of 64";
+  for (std::size_t i = 0; i < instance.size(); ++i) {
+    const char c = instance[i];
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+                    c == '-' || c == '.';
+    if (!ok) {
+      return "'" + instance + "': character '" + std::string(1, c) + "' at " + std::to_string(i) +
+             " is not a letter, digit, '_', '-' or '.'";
+    }
+  }
+  return "";
+}
+
 namespace {
+
+eprosima::fastrtps::Duration_t ToDuration(std::chrono::milliseconds ms) {
+  return {static_cast<std::int32_t>(ms.count() / 1000), static_cast<std::uint32_t>((ms.count() % 1000) * 1'000'000)};
+}
 
 // KEEP_ALL within bounds, never KEEP_LAST: with KEEP_LAST a burst of more requests (or
 // replies) than the depth replaces samples not yet acknowledged, and one whose fragment was
@@ -69,6 +88,11 @@ void StatusCommon(Qos& qos) {
   qos.durability().kind = dds::TRANSIENT_LOCAL_DURABILITY_QOS;
   qos.history().kind = dds::KEEP_LAST_HISTORY_QOS;
   qos.history().depth = 1;
+  qos.resource_limits().max_instances = kMaxFleetInstances;
+  qos.resource_limits().max_samples = kMaxFleetInstances;
+  qos.resource_limits().max_samples_per_instance = 1;
+  qos.resource_limits().allocated_samples = 4;
+  qos.liveliness().kind = dds::AUTOMATIC_LIVELINESS_QOS;
 }
 
 // Puts a GuardTransport in front of every UDPv4 transport: UDP is where anyone on the network
@@ -145,6 +169,8 @@ dds::DataWriterQos StatusWriterQos(const dds::Publisher* publisher) {
     return qos;
   }
   StatusCommon(qos);
+  qos.liveliness().lease_duration = ToDuration(kStatusLeaseOffered);
+  qos.liveliness().announcement_period = ToDuration(kStatusAnnouncement);
   return qos;
 }
 
@@ -155,6 +181,7 @@ dds::DataReaderQos StatusReaderQos(const dds::Subscriber* subscriber) {
     return qos;
   }
   StatusCommon(qos);
+  qos.liveliness().lease_duration = ToDuration(kStatusLeaseRequested);
   return qos;
 }
 

@@ -119,15 +119,26 @@ Status DenoiseService::CreateEntities() {
   request_topic_ = participant_->create_topic(names.denoise_request, request_type, dds::TOPIC_QOS_DEFAULT);
   reply_topic_ = participant_->create_topic(names.denoise_reply, reply_type, dds::TOPIC_QOS_DEFAULT);
   status_topic_ = participant_->create_topic(names.status, status_type, dds::TOPIC_QOS_DEFAULT);
+  // Requests and replies travel in the instance's partition (a fleet's clients address one
+  // instance by it); status in the default partition, where every client sees every server.
+  dds::PublisherQos instance_publisher = dds::PUBLISHER_QOS_DEFAULT;
+  dds::SubscriberQos instance_subscriber = dds::SUBSCRIBER_QOS_DEFAULT;
+  instance_publisher.partition().push_back(config_.server_id.c_str());
+  instance_subscriber.partition().push_back(config_.server_id.c_str());
+  if (config_.dds.serve_default_partition) {
+    instance_publisher.partition().push_back("");
+    instance_subscriber.partition().push_back("");
+  }
   publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
-  subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
-  if (!request_topic_ || !reply_topic_ || !status_topic_ || !publisher_ || !subscriber_) {
+  reply_publisher_ = participant_->create_publisher(instance_publisher);
+  subscriber_ = participant_->create_subscriber(instance_subscriber);
+  if (!request_topic_ || !reply_topic_ || !status_topic_ || !publisher_ || !reply_publisher_ || !subscriber_) {
     return Internal("dds: cannot create the topics, publisher or subscriber. " +
                     wire::PermissionHint(config_.dds.security, "publish or subscribe", names.denoise_request + ", " +
                                                                                         names.denoise_reply + ", " + names.status));
   }
   reply_listener_ = std::make_unique<ReplyWriterListener>(this);
-  reply_writer_ = publisher_->create_datawriter(reply_topic_, wire::ReplyWriterQos(publisher_), reply_listener_.get(),
+  reply_writer_ = reply_publisher_->create_datawriter(reply_topic_, wire::ReplyWriterQos(publisher_), reply_listener_.get(),
                                                 dds::StatusMask::publication_matched());
   status_writer_ = publisher_->create_datawriter(status_topic_, wire::StatusWriterQos(publisher_));
   const wire::SecurityFiles& security = config_.dds.security;
@@ -137,8 +148,9 @@ Status DenoiseService::CreateEntities() {
   if (!status_writer_) {
     return Internal("dds: cannot create the status writer. " + wire::PermissionHint(security, "publish", names.status));
   }
-  spdlog::info("dds: domain {}, topics {} / {} / {}", config_.dds.domain_id, names.denoise_request,
-               names.denoise_reply, names.status);
+  spdlog::info("dds: domain {}, topics {} / {} / {}, instance partition '{}'{}", config_.dds.domain_id,
+               names.denoise_request, names.denoise_reply, names.status, config_.server_id,
+               config_.dds.serve_default_partition ? " and the default partition" : "");
   return Status::Ok();
 }
 
@@ -290,6 +302,11 @@ void DenoiseService::PublishStatus(bool ready) {
   status.latency_ms().p90(static_cast<float>(p.p90));
   status.latency_ms().p95(static_cast<float>(p.p95));
   status.latency_ms().p99(static_cast<float>(p.p99));
+  const EngineOptions engine = config_.engine.Resolved();
+  status.max_batch_size(static_cast<unsigned>(engine.max_batch_size));
+  status.max_queue_size(static_cast<unsigned>(engine.max_queue_size));
+  status.threads(static_cast<unsigned>(engine.threads));
+  status.draining(draining_);
   status.stamp_ns(static_cast<unsigned long long>(
       std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count()));
   status_writer_->write(&status);
@@ -300,14 +317,21 @@ void DenoiseService::StatusLoop() {
   std::unique_lock<std::mutex> lock(status_mutex_);
   for (;;) {
     if (status_cv_.wait_for(lock, period, [&] { return stop_status_; })) return;
-    lock.unlock();
+    // Under the lock: Unready's ready = false must never be followed by a stale true.
     PublishStatus(ready_);
-    lock.lock();
   }
+}
+
+void DenoiseService::Unready() {
+  draining_ = true;
+  ready_ = false;
+  std::lock_guard<std::mutex> lock(status_mutex_);  // not while the status thread writes
+  if (!stop_status_) PublishStatus(false);
 }
 
 void DenoiseService::Stop(std::chrono::milliseconds drain) {
   std::call_once(stopped_, [&] {
+    draining_ = true;
     ready_ = false;
     // The engine stops admitting first: requests arriving during the drain still get a
     // reply (OVERLOADED, "shutting down"); every admitted one completes into the queue.

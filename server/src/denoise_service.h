@@ -52,6 +52,9 @@ class DenoiseService {
 
   // Opens the request topic and starts publishing ready = true.
   Status Start();
+  // Publishes ready = false (draining) at once and keeps serving: clients send their next
+  // calls to other instances, while what reaches this one is still answered.
+  void Unready();
   // Stops admitting (deletes the request reader), drains the engine for up to `drain`,
   // flushes the replies, publishes ready = false and deletes the participant.
   void Stop(std::chrono::milliseconds drain);
@@ -93,8 +96,9 @@ class DenoiseService {
   eprosima::fastdds::dds::Topic* request_topic_ = nullptr;
   eprosima::fastdds::dds::Topic* reply_topic_ = nullptr;
   eprosima::fastdds::dds::Topic* status_topic_ = nullptr;
-  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
-  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;  // requests: the instance's partition
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;        // status: default partition
+  eprosima::fastdds::dds::Publisher* reply_publisher_ = nullptr;  // replies: the instance's partition
   eprosima::fastdds::dds::DataReader* request_reader_ = nullptr;
   eprosima::fastdds::dds::DataWriter* reply_writer_ = nullptr;
   eprosima::fastdds::dds::DataWriter* status_writer_ = nullptr;
@@ -112,6 +116,7 @@ class DenoiseService {
   std::condition_variable status_cv_;
   bool stop_status_ = false;
   std::atomic<bool> ready_{false};
+  std::atomic<bool> draining_{false};
   std::thread status_thread_;
   std::once_flag stopped_;
 };

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <future>
+#include <thread>
 
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
@@ -78,6 +79,9 @@ int Run(int argc, char** argv) {
   bool echo_only = false;
   app.add_option("--max-batch-size", max_batch, "requests per predictor step (overrides engine.max_batch_size)")
       ->check(CLI::Range(1, 1024));
+  std::string instance;
+  app.add_option("--instance", instance,
+                 "instance name in a fleet: the partition of its requests and replies (overrides server_id)");
   std::string security;
   app.add_option("--security", security,
                  "DDS Security: this server's folder made by deploy/security/adpro-pki enroll (overrides dds.security)");
@@ -127,7 +131,12 @@ int Run(int argc, char** argv) {
     spdlog::error("log_level: {}", s.message());
     return 2;
   }
+  if (!instance.empty()) config->server_id = instance;
   if (config->server_id.empty()) config->server_id = DefaultServerId();
+  if (std::string error = wire::InstanceNameError(config->server_id); !error.empty()) {
+    spdlog::error("{}: {}", instance.empty() ? "server_id" : "--instance", error);
+    return 2;
+  }
 
   ModelRegistry registry({config->model.name});
   ModelManager models({config->model.repository, config->model.name, config->model.poll_interval_s}, &registry);
@@ -181,9 +190,14 @@ int Run(int argc, char** argv) {
       models.RescanAsync();
       continue;
     }
-    spdlog::info("{}: draining (up to {} ms)", signal_number == SIGINT ? "SIGINT" : "SIGTERM", config->drain_timeout_ms);
+    spdlog::info("{}: ready = false published; admitting for {} ms more, then draining (up to {} ms)",
+                 signal_number == SIGINT ? "SIGINT" : "SIGTERM", config->drain_notice_ms, config->drain_timeout_ms);
     break;
   }
+  // Not ready first, still serving: clients move their next calls to other instances while
+  // what already reached this one is answered (docs/fleet.md, "Graceful stop").
+  (*dds_service)->Unready();
+  std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(config->drain_notice_ms));
   (*control)->Stop();
   (*dds_service)->Stop(std::chrono::milliseconds(static_cast<long>(config->drain_timeout_ms)));
   const auto& c = (*dds_service)->counters();

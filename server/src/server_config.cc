@@ -60,6 +60,7 @@ StatusOr<ServerConfig> ParseServerConfigUnchecked(const std::string& yaml_text, 
   ADPRO_TRY(top.Get("server_id", &c.server_id));
   ADPRO_TRY(top.Get("log_level", &c.log_level));
   ADPRO_TRY(top.Get("drain_timeout_ms", &c.drain_timeout_ms));
+  ADPRO_TRY(top.Get("drain_notice_ms", &c.drain_notice_ms));
 
   YamlSection dds(top.Child("dds"), "dds.");
   ADPRO_TRY(dds.Get("domain_id", &c.dds.domain_id));
@@ -70,6 +71,7 @@ StatusOr<ServerConfig> ParseServerConfigUnchecked(const std::string& yaml_text, 
   ADPRO_TRY(dds.Get("status_period_ms", &c.dds.status_period_ms));
   ADPRO_TRY(dds.Get("echo_only", &c.dds.echo_only));
   ADPRO_TRY(dds.Get("max_sample_bytes", &c.dds.max_sample_bytes));
+  ADPRO_TRY(dds.Get("serve_default_partition", &c.dds.serve_default_partition));
   ADPRO_TRY(ReadSecuritySection(dds.Child("security"), base_dir, &c.dds.security));
   ADPRO_TRY(dds.CheckUnknown());
 
@@ -95,6 +97,14 @@ StatusOr<ServerConfig> ParseServerConfigUnchecked(const std::string& yaml_text, 
   ADPRO_TRY(top.CheckUnknown());
 
   if (c.model.repository.empty()) return InvalidArgument("model.repository: required");
+  if (!c.server_id.empty()) {
+    if (std::string error = wire::InstanceNameError(c.server_id); !error.empty()) {
+      return InvalidArgument("server_id: " + error);
+    }
+  }
+  if (!(c.drain_notice_ms >= 0 && c.drain_notice_ms <= 60000)) {
+    return InvalidArgument("drain_notice_ms: must be in [0, 60000]");
+  }
   if (c.model.name.empty()) return InvalidArgument("model.name: required");
   if (std::string error = wire::ServiceNameError(c.dds.service); !error.empty()) {
     return InvalidArgument("dds.service: " + error);

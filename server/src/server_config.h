@@ -27,6 +27,12 @@ struct DdsConfig {
   // Benchmarks only (B4's DDS floor): answer every request at once with an empty OK reply,
   // no validation and no work.
   bool echo_only = false;
+  // Requests and replies travel in the DDS partition named after the instance (server_id),
+  // which is how a fleet's clients address one instance (docs/fleet.md). With this on, the
+  // server also serves the default partition: clients that know nothing of partitions
+  // (another vendor's, an older adpro) reach it, but every instance that has it on answers
+  // them, so a fleet with such clients keeps it on one instance only.
+  bool serve_default_partition = true;
   // DDS Security (docs/security.md): this participant's files. YAML `dds.security`:
   // `folder:` (what deploy/security/adpro-pki enroll made) and/or each file by its key
   // (identity_ca, identity_certificate, private_key, permissions_ca, governance, permissions,
@@ -42,12 +48,18 @@ struct ModelConfig {
 };
 
 struct ServerConfig {
-  std::string server_id;              // empty = <hostname>-<pid>
+  // The instance name (docs/fleet.md): 1-64 letters, digits, '_', '-', '.'; empty =
+  // <hostname>-<pid>. Requests addressed to this name are this server's.
+  std::string server_id;
   DdsConfig dds;
   ModelConfig model;
   EngineOptions engine;
   PolicyOptions policy;               // defaults for what a request leaves at 0
-  double drain_timeout_ms = 5000;     // SIGINT/SIGTERM: how long in-flight work may finish
+  // SIGINT/SIGTERM: the server first publishes ready = false and goes on admitting for
+  // drain_notice_ms, so that clients move their new calls elsewhere; then it stops
+  // admitting and in-flight work may finish for drain_timeout_ms.
+  double drain_notice_ms = 500;
+  double drain_timeout_ms = 5000;
   std::string log_level = "info";
 };
 

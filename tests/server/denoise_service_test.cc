@@ -299,16 +299,21 @@ TEST_F(DenoiseServiceTest, AClientCrashingMidRequestLeavesTheServerServing) {
   EXPECT_GT(std::stoi(server_log.substr(start + 2, at - start - 2)), 0) << "no queued work was dropped:\n" << server_log;
 }
 
-TEST_F(DenoiseServiceTest, AServerRestartedWhileAClientWaitsTimesOutCleanlyThenServes) {
+TEST_F(DenoiseServiceTest, AServerKilledWhileAClientWaitsIsReportedLostThenARestartServes) {
   const std::string service = TestService("restart");
   auto first = std::make_unique<ServerProcess>(service);
   ASSERT_TRUE(first->Start());
   auto client = Connect(*first, "patient");
   ASSERT_TRUE(client);
-  auto waiting = client->DenoiseFuture(Request(0, 1, /*inc=*/true), 2s);
+  auto waiting = client->DenoiseFuture(Request(0, 1, /*inc=*/true), 30s);
   first->Kill(SIGKILL);  // no reply can come now
+  const auto killed = std::chrono::steady_clock::now();
   const CallResult lost = waiting.get();
-  EXPECT_EQ(lost.code, CallCode::kTimeout) << client::CallCodeName(lost.code) << " " << lost.message;
+  // Within 2 s (the status writer's liveliness), not at the call's 30 s timeout.
+  EXPECT_LT(std::chrono::steady_clock::now() - killed, 2s);
+  EXPECT_EQ(lost.code, CallCode::kServerLost) << client::CallCodeName(lost.code) << " " << lost.message;
+  EXPECT_EQ(lost.instance, "test-server");
+  EXPECT_NE(lost.message.find("'test-server'"), std::string::npos) << lost.message;
   EXPECT_EQ(client->pending_calls(), 0u);
 
   ServerProcess second(service);

@@ -51,15 +51,17 @@ bool WaitUntil(Condition condition, std::chrono::milliseconds bound = 30s) {
 class RawWriter {
  public:
   RawWriter(const std::string& topic, const std::string& type_name, const dds::DataWriterQos& qos,
-            const std::string& profile = "adpro_test") {
+            const std::string& profile = "adpro_test", const std::string& partition = "", bool keyed = false) {
     std::string error;
     participant_ = wire::CreateParticipant({TestDomain(), TestProfiles(), profile, "raw writer", nullptr, {}, {}}, &error);
     EXPECT_NE(participant_, nullptr) << error;
     if (participant_ == nullptr) return;
-    dds::TypeSupport type(new RawBytesType(type_name));
+    dds::TypeSupport type(new RawBytesType(type_name, keyed));
     type.register_type(participant_);
     auto* t = participant_->create_topic(topic, type_name, dds::TOPIC_QOS_DEFAULT);
-    auto* publisher = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
+    dds::PublisherQos publisher_qos = dds::PUBLISHER_QOS_DEFAULT;
+    if (!partition.empty()) publisher_qos.partition().push_back(partition.c_str());
+    auto* publisher = participant_->create_publisher(publisher_qos);
     writer_ = publisher->create_datawriter(t, qos);
     EXPECT_NE(writer_, nullptr);
   }
@@ -225,14 +227,14 @@ TEST_F(WireHardeningTest, MalformedStatusRepliesAndControlRepliesDoNotStopAClien
   Bytes bad_control = CdrBytes<msg::ModelControlReplyPubSubType>(control);
   bad_control.resize(6);  // the encapsulation and half of client_id's length
 
-  RawWriter status_writer(topics.status, msg::ServerStatusPubSubType().getName(), wire::StatusWriterQos(nullptr));
-  RawWriter reply_writer(topics.denoise_reply, msg::DenoiseReplyPubSubType().getName(), wire::ReplyWriterQos(nullptr));
+  RawWriter status_writer(topics.status, msg::ServerStatusPubSubType().getName(), wire::StatusWriterQos(nullptr),
+                          "adpro_test", "", /*keyed=*/true);
   RawWriter control_writer(topics.model_reply, msg::ModelControlReplyPubSubType().getName(),
                            wire::ReplyWriterQos(nullptr));
-  ASSERT_TRUE(status_writer.WaitForReader() && reply_writer.WaitForReader() && control_writer.WaitForReader());
+  ASSERT_TRUE(status_writer.WaitForReader() && control_writer.WaitForReader());
   // A volatile reader drops what a writer sent before the reader had matched it, so each
   // sample is written until the client counts it.
-  // Status samples are deserialized when the caller reads them: ReadStatus finds none.
+  // Status samples are deserialized as they arrive: ReadStatus finds none.
   msg::ServerStatus read;
   std::uint64_t before = client->malformed_samples();
   EXPECT_TRUE(WaitUntil([&] {
@@ -240,6 +242,14 @@ TEST_F(WireHardeningTest, MalformedStatusRepliesAndControlRepliesDoNotStopAClien
     EXPECT_FALSE(got) << "a malformed status reached the caller";
     return client->malformed_samples() > before;
   }));
+  // A well-formed status of the forged instance: the client makes its reply reader, in the
+  // instance's partition, where the forged reply writer is.
+  EXPECT_TRUE(WaitUntil([&] {
+    return status_writer.Write(CdrBytes<msg::ServerStatusPubSubType>(status)) && client->Instances().size() == 1;
+  }));
+  RawWriter reply_writer(topics.denoise_reply, msg::DenoiseReplyPubSubType().getName(), wire::ReplyWriterQos(nullptr),
+                         "adpro_test", "forged");
+  ASSERT_TRUE(reply_writer.WaitForReader());
   // Replies are deserialized by the client's listener as they arrive.
   for (auto [writer, bytes] : {std::pair{&reply_writer, &bad_reply}, std::pair{&control_writer, &bad_control}}) {
     before = client->malformed_samples();

@@ -60,10 +60,11 @@ inline const std::vector<std::pair<const char*, BoolOptionSetter>>& BoolOptions(
 // Publishes std::vector<std::uint8_t> samples as they are, under `type_name`.
 class RawBytesType : public eprosima::fastdds::dds::TopicDataType {
  public:
-  explicit RawBytesType(const std::string& type_name) {
+  // `keyed`: for a keyed type's topic (ServerStatus): every sample is one fixed instance.
+  explicit RawBytesType(const std::string& type_name, bool keyed = false) {
     setName(type_name.c_str());
     m_typeSize = 1u << 16;
-    m_isGetKeyDefined = false;
+    m_isGetKeyDefined = keyed;
   }
   bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
     const auto& bytes = *static_cast<std::vector<std::uint8_t>*>(data);
@@ -81,7 +82,11 @@ class RawBytesType : public eprosima::fastdds::dds::TopicDataType {
   }
   void* createData() override { return new std::vector<std::uint8_t>(); }
   void deleteData(void* data) override { delete static_cast<std::vector<std::uint8_t>*>(data); }
-  bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
+  bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t* handle, bool) override {
+    if (!m_isGetKeyDefined) return false;
+    for (std::size_t i = 0; i < 16; ++i) handle->value[i] = static_cast<std::uint8_t>(i + 1);
+    return true;
+  }
 };
 
 }  // namespace adpro::testing

@@ -7,6 +7,13 @@
 //   client->DenoiseAsync(request, 2s, [](CallResult r) {}); // callback
 //   std::future<CallResult> f = client->DenoiseFuture(request, 2s);
 //
+// A fleet (docs/fleet.md): the client learns the servers of the service from their status
+// (one DDS instance per server), and sends each call to one ready instance, in that
+// instance's DDS partition: the one with less outstanding work of two drawn at random.
+// When an instance is lost (its status writer's liveliness lapses, or it leaves), every
+// call pending on it ends within 1.5 s with kServerLost, or, with
+// CallOptions::retry_on_server_lost, is sent once more to another instance.
+//
 // Correlation: the request carries the client's reply reader GUID in related_sample_identity
 // (rmw_fastrtps's pattern) and client_id + request_id in the payload; a reply is matched by
 // the payload's ids, so replies addressed to other clients never reach this one's calls.
@@ -17,6 +24,7 @@
 #include <future>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "adpro/msg/adpro.h"
 #include "adpro/wire/dds_security.h"
@@ -39,9 +47,19 @@ struct ClientOptions {
   // The operations this client will call; the DDS writers and readers of the others are not
   // created (a robot's controller needs no model control, and under DDS Security asking for
   // what the permissions do not grant makes Fast DDS log an error per refused entity).
-  bool denoise = true;
+  bool denoise = true;   // needs the status reader too: the fleet is learned from status
   bool status = true;
   bool model_control = true;
+  // Send every call to this instance only (a server's server_id); empty: any of the fleet.
+  std::string instance;
+};
+
+struct CallOptions {
+  std::chrono::milliseconds timeout{10'000};
+  // When the instance a call went to is lost before it answered, send the call once more to
+  // another ready instance (a new request id: a late reply of the first can never be taken
+  // for the second's). The caller still gets exactly one result.
+  bool retry_on_server_lost = false;
 };
 
 // What a client may do; under DDS Security its permissions may refuse some (Client::Refused).
@@ -54,6 +72,7 @@ enum class CallCode {
   kTransport,   // the DDS write failed
   kClosed,      // the client is shutting down
   kNotPermitted,  // DDS Security: this identity's permissions do not grant the topics
+  kServerLost,   // the instance it was sent to was lost before it answered (message names it)
 };
 const char* CallCodeName(CallCode code);
 
@@ -62,6 +81,18 @@ struct CallResult {
   std::string message;
   msg::DenoiseReply reply;  // valid when code == kOk
   double latency_ms = 0;    // send to reply, measured here
+  std::string instance;     // the instance that answered (or was lost); empty if none was chosen
+  int attempts = 0;         // instances the call was sent to (2 after a retry)
+};
+
+// One server of the fleet as this client sees it.
+struct InstanceView {
+  std::string name;
+  bool alive = false;       // its status writer is alive
+  bool ready = false;       // it said ready in its last status
+  bool matched = false;     // this client's request writer and reply reader for it matched
+  std::size_t outstanding = 0;  // this client's calls on it
+  msg::ServerStatus status;     // its last status
 };
 
 struct ControlResult {
@@ -85,9 +116,12 @@ class Client {
   // permissions lack, naming the topic and the file). Such calls end with kNotPermitted.
   const std::string& Refused(Operation op) const;
 
-  // True once both the request writer and the reply reader have matched a server.
+  // True once an instance is ready and this client's request writer and reply reader for it
+  // have matched.
   bool WaitForServer(std::chrono::milliseconds timeout);
   bool ServerMatched() const;
+  // Every instance this client has heard of, by name.
+  std::vector<InstanceView> Instances() const;
 
   // Sets client_id and a fresh request_id on `request`. A call made before a server matched
   // is sent as soon as one does, or ends with kNoServer at its timeout.
@@ -97,6 +131,9 @@ class Client {
   void DenoiseAsync(msg::DenoiseRequest request, std::chrono::milliseconds timeout,
                     std::function<void(CallResult)> done);
   std::future<CallResult> DenoiseFuture(msg::DenoiseRequest request, std::chrono::milliseconds timeout);
+  CallResult Denoise(msg::DenoiseRequest request, const CallOptions& options);
+  void DenoiseAsync(msg::DenoiseRequest request, const CallOptions& options, std::function<void(CallResult)> done);
+  std::future<CallResult> DenoiseFuture(msg::DenoiseRequest request, const CallOptions& options);
 
   // The latest ServerStatus of any server on the service (TRANSIENT_LOCAL: a fresh client
   // gets the last one published), waiting up to `timeout` for one to arrive.
@@ -107,6 +144,10 @@ class Client {
   // failed the RTPS check: dropped, counted here (wire/malformed_input.h).
   std::uint64_t malformed_samples() const;
   std::uint64_t malformed_datagrams() const;
+  // Replies taken from the network, and those of them addressed to other clients (every
+  // client of an instance receives all its replies: docs/fleet.md, "Reply traffic").
+  std::uint64_t replies_received() const;
+  std::uint64_t foreign_replies() const;
 
   // Model control (hot swap): list versions, load and serve one (0 = the newest), roll back.
   // Waits for a server's model-control topics to match within the timeout.

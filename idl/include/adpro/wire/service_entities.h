@@ -34,6 +34,11 @@ ServiceTopics TopicsFor(const std::string& service);
 // vendors refuse topic names with '-' and others (Cyclone DDS does).
 std::string ServiceNameError(const std::string& service);
 
+// Empty when `instance` is a valid instance name (a server's name in a fleet, and the DDS
+// partition its requests and replies travel in), else why not: 1-64 letters, digits, '_',
+// '-' and '.' (no partition wildcards).
+std::string InstanceNameError(const std::string& instance);
+
 // Each QoS comes from the loaded XML profiles when they define it (data_writer / data_reader
 // profiles named below, as deploy/fastdds/*.xml do), else from these coded values:
 // Requests and replies ("adpro_request_reply_writer" / "adpro_request_reply_reader"):
@@ -51,7 +56,16 @@ eprosima::fastdds::dds::DataReaderQos RequestReplyReaderQos(const eprosima::fast
 eprosima::fastdds::dds::DataWriterQos ReplyWriterQos(const eprosima::fastdds::dds::Publisher* publisher);
 constexpr int kReplyWriterDepth = 1024;
 // Status ("adpro_status_writer" / "adpro_status_reader"): RELIABLE, TRANSIENT_LOCAL,
-// KEEP_LAST 1, so that a late reader gets the latest.
+// KEEP_LAST 1 per instance (server), so that a late reader gets each server's latest.
+// AUTOMATIC liveliness: the writer offers a lease of kStatusLeaseOffered and asserts it
+// every kStatusAnnouncement; a reader declares a writer lost kStatusLeaseRequested after its
+// last assertion (Fast DDS tracks a remote writer with the reader's lease). A client learns
+// that a server died from this, within 1.5 s, instead of the participant's lease (seconds
+// to minutes).
+constexpr std::chrono::milliseconds kStatusLeaseOffered{1000};
+constexpr std::chrono::milliseconds kStatusAnnouncement{250};
+constexpr std::chrono::milliseconds kStatusLeaseRequested{1500};
+constexpr int kMaxFleetInstances = 1024;  // status instances a reader keeps
 eprosima::fastdds::dds::DataWriterQos StatusWriterQos(const eprosima::fastdds::dds::Publisher* publisher);
 eprosima::fastdds::dds::DataReaderQos StatusReaderQos(const eprosima::fastdds::dds::Subscriber* subscriber);
 
