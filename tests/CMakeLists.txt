@@ -148,3 +148,8 @@ target_compile_definitions(server_config_test PRIVATE ADPRO_DEPLOY_DIR="${PROJEC
 adpro_add_test(fuzz_regression_test
   SOURCES fuzz_regressions/pcd_io_fuzz_test.cc
   LIBS adpro::core)
+adpro_add_server_test(server_fleet_test server/fleet_test.cc LIBS adpro_client_tools)
+adpro_add_test(client_instance_choice_test
+  SOURCES client/instance_choice_test.cc
+  LIBS adpro::client)
+target_include_directories(client_instance_choice_test PRIVATE ${PROJECT_SOURCE_DIR}/client/src)

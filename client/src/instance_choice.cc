@@ -15,8 +15,8 @@ int ChooseInstance(const std::vector<InstanceLoad>& instances, const std::string
   const std::size_t a = pick(*rng);
   std::size_t b = pick(*rng);
   while (b == a) b = pick(*rng);
-  // Work per core; cross-multiplied to stay in integers.
-  const auto work = [&](int i) { return instances[i].outstanding + instances[i].reported; };
+  // This client's outstanding calls per core; cross-multiplied to stay in integers.
+  const auto work = [&](int i) { return instances[i].outstanding; };
   const auto cores = [&](int i) { return static_cast<std::size_t>(std::max<std::uint32_t>(1, instances[i].threads)); };
   const int x = eligible[a], y = eligible[b];
   const std::size_t wx = work(x) * cores(y), wy = work(y) * cores(x);

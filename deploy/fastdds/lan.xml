@@ -105,8 +105,10 @@
     </data_reader>
     <!-- Status: one instance per server (keyed by its name), the latest of each kept. Its
          writer's liveliness is how clients learn within 1.5 s that a server died
-         (docs/fleet.md): offered lease 1 s, asserted every 250 ms; the reader's lease (1.5 s)
-         is the time from the last assertion to "lost", and must be >= the writer's. -->
+         (docs/fleet.md): offered lease 1 s, asserted by the server every 250 ms; the reader's
+         lease (1.5 s) is the time from the last assertion to "lost", and must be >= the
+         writer's. MANUAL_BY_TOPIC, not AUTOMATIC: Fast DDS 2.9.1 lets any live AUTOMATIC
+         writer keep a dead one alive (service_entities.h). -->
     <data_writer profile_name="adpro_status_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
@@ -121,7 +123,7 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <liveliness>
-          <kind>AUTOMATIC</kind>
+          <kind>MANUAL_BY_TOPIC</kind>
           <lease_duration><sec>1</sec><nanosec>0</nanosec></lease_duration>
           <announcement_period><sec>0</sec><nanosec>250000000</nanosec></announcement_period>
         </liveliness>
@@ -141,7 +143,7 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <liveliness>
-          <kind>AUTOMATIC</kind>
+          <kind>MANUAL_BY_TOPIC</kind>
           <lease_duration><sec>1</sec><nanosec>500000000</nanosec></lease_duration>
         </liveliness>
       </qos>

@@ -92,7 +92,7 @@ void StatusCommon(Qos& qos) {
   qos.resource_limits().max_samples = kMaxFleetInstances;
   qos.resource_limits().max_samples_per_instance = 1;
   qos.resource_limits().allocated_samples = 4;
-  qos.liveliness().kind = dds::AUTOMATIC_LIVELINESS_QOS;
+  qos.liveliness().kind = dds::MANUAL_BY_TOPIC_LIVELINESS_QOS;
 }
 
 // Puts a GuardTransport in front of every UDPv4 transport: UDP is where anyone on the network

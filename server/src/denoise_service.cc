@@ -313,10 +313,18 @@ void DenoiseService::PublishStatus(bool ready) {
 }
 
 void DenoiseService::StatusLoop() {
-  const auto period = std::chrono::duration<double, std::milli>(config_.dds.status_period_ms);
+  const auto period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double, std::milli>(config_.dds.status_period_ms));
+  auto next_status = Clock::now() + period;
   std::unique_lock<std::mutex> lock(status_mutex_);
   for (;;) {
-    if (status_cv_.wait_for(lock, period, [&] { return stop_status_; })) return;
+    const auto next_assertion = Clock::now() + wire::kStatusAnnouncement;
+    if (status_cv_.wait_until(lock, std::min(next_status, next_assertion), [&] { return stop_status_; })) return;
+    // The status writer's liveliness (MANUAL_BY_TOPIC): how clients learn within 1.5 s that
+    // this server is gone.
+    status_writer_->assert_liveliness();
+    if (Clock::now() < next_status) continue;
+    next_status += period;
     // Under the lock: Unready's ready = false must never be followed by a stale true.
     PublishStatus(ready_);
   }

@@ -78,19 +78,25 @@ inline ToolRun RunTool(const std::vector<std::string>& argv) {
 class ServerProcess {
  public:
   // `engine_yaml`: extra lines of the engine section, e.g. "  max_batch_size: 1\n".
+  // `instance`: the server_id (a fleet's instances each have their own, and their own folder).
+  // `participant_profile`: empty = adpro_test for the test profiles, adpro_same_host otherwise.
   ServerProcess(const std::string& service, const std::string& engine_yaml = "", const std::string& extra_yaml = "",
-                const std::string& profiles = "")
-      : service_(service) {
-    dir_ = std::filesystem::temp_directory_path() / ("adpro_" + service);
+                const std::string& profiles = "", const std::string& instance = "test-server",
+                const std::string& participant_profile = "")
+      : service_(service), instance_(instance) {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("adpro_" + service + (instance == "test-server" ? std::string() : "_" + instance));
     std::filesystem::create_directories(dir_);
     config_ = (dir_ / "server.yaml").string();
     log_ = (dir_ / "server.log").string();
-    std::ofstream(config_) << "server_id: test-server\n"
+    const std::string profile =
+        !participant_profile.empty() ? participant_profile : (profiles.empty() ? "adpro_test" : "adpro_same_host");
+    std::ofstream(config_) << "server_id: " << instance << "\n"
                            << "log_level: info\n"
                            << "drain_timeout_ms: 5000\n"
                            << "dds:\n  domain_id: " << TestDomain() << "\n  service: " << service
                            << "\n  profiles_file: " << (profiles.empty() ? TestProfiles() : profiles)
-                           << "\n  participant_profile: " << (profiles.empty() ? "adpro_test" : "adpro_same_host")
+                           << "\n  participant_profile: " << profile
                            << "\n  status_period_ms: 200\n"
                            << "model:\n  repository: " << ADPRO_MODELS_DIR << "\n  name: adp-reference\n"
                            << "engine:\n" << (engine_yaml.empty() ? "  max_batch_size: 32\n" : engine_yaml)
@@ -137,11 +143,13 @@ class ServerProcess {
     return std::string(std::istreambuf_iterator<char>(in), {});
   }
   const std::string& service() const { return service_; }
-  const std::string& config_path() const { return config_; }
+  const std::string& instance() const { return instance_; }
   pid_t pid() const { return pid_; }
+  const std::string& config_path() const { return config_; }
 
  private:
   std::string service_;
+  std::string instance_;
   std::filesystem::path dir_;
   std::string config_, log_;
   pid_t pid_ = -1;

@@ -57,11 +57,14 @@ eprosima::fastdds::dds::DataWriterQos ReplyWriterQos(const eprosima::fastdds::dd
 constexpr int kReplyWriterDepth = 1024;
 // Status ("adpro_status_writer" / "adpro_status_reader"): RELIABLE, TRANSIENT_LOCAL,
 // KEEP_LAST 1 per instance (server), so that a late reader gets each server's latest.
-// AUTOMATIC liveliness: the writer offers a lease of kStatusLeaseOffered and asserts it
-// every kStatusAnnouncement; a reader declares a writer lost kStatusLeaseRequested after its
-// last assertion (Fast DDS tracks a remote writer with the reader's lease). A client learns
-// that a server died from this, within 1.5 s, instead of the participant's lease (seconds
-// to minutes).
+// MANUAL_BY_TOPIC liveliness: the writer offers a lease of kStatusLeaseOffered and the
+// server asserts it every kStatusAnnouncement (DataWriter::assert_liveliness); a reader
+// declares a writer lost kStatusLeaseRequested after its last assertion (Fast DDS tracks a
+// remote writer with the reader's lease). A client learns that a server died from this,
+// within 1.5 s, instead of the participant's lease (seconds to minutes). Not AUTOMATIC: in
+// Fast DDS 2.9.1 any live AUTOMATIC writer keeps every other writer of that kind alive in
+// the reader's participant (fixed upstream in 2.10+, PR #4501), so with two servers a
+// killed one was only noticed at its participant's lease (measured: 3 s, the tests' lease).
 constexpr std::chrono::milliseconds kStatusLeaseOffered{1000};
 constexpr std::chrono::milliseconds kStatusAnnouncement{250};
 constexpr std::chrono::milliseconds kStatusLeaseRequested{1500};
