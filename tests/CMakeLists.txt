@@ -153,3 +153,4 @@ adpro_add_test(client_instance_choice_test
   SOURCES client/instance_choice_test.cc
   LIBS adpro::client)
 target_include_directories(client_instance_choice_test PRIVATE ${PROJECT_SOURCE_DIR}/client/src)
+adpro_add_server_test(server_fleet_netns_test server/fleet_netns_test.cc LIBS adpro::client nlohmann_json::nlohmann_json)

@@ -1,8 +1,10 @@
 // A fleet (docs/fleet.md): several adpro-server processes, each its own instance, and clients
 // in this process that spread their calls over them and survive an instance's death.
 #include <signal.h>
+#include <sys/wait.h>
 
 #include <atomic>
+#include <fstream>
 #include <future>
 #include <chrono>
 #include <map>
@@ -294,6 +296,83 @@ TEST_F(FleetTest, SigtermOfAnInstanceUnderLoadFailsNoCall) {
   }
   const std::string log = Server("gamma").Log();
   EXPECT_NE(log.find("ready = false published"), std::string::npos) << log;
+}
+
+}  // namespace
+}  // namespace adpro::testing
+
+namespace adpro::testing {
+namespace {
+
+// The shipped Discovery Server profile, pointed at a discovery server of this test's own on
+// loopback (its port from the pid) and kept on loopback.
+std::string DiscoveryProfileCopy(int port) {
+  std::ifstream in(std::string(ADPRO_DEPLOY_DIR) + "/fastdds/discovery_server.xml");
+  std::string xml((std::istreambuf_iterator<char>(in)), {});
+  const auto replace = [&](const std::string& from, const std::string& to) {
+    const auto at = xml.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) xml.replace(at, from.size(), to);
+  };
+  replace("<port>11811</port>", "<port>" + std::to_string(port) + "</port>");
+  replace("<type>UDPv4</type>", "<type>UDPv4</type><interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>");
+  const std::string path = ::testing::TempDir() + "/adpro_discovery_" + std::to_string(getpid()) + ".xml";
+  std::ofstream(path) << xml;
+  return path;
+}
+
+TEST_F(FleetTest, ThroughADiscoveryServerTheFleetServesAndAKilledInstanceIsLost) {
+  const int port = 21000 + static_cast<int>(getpid() % 20000);
+  const std::string profiles = DiscoveryProfileCopy(port);
+  const std::string discovery_log = ::testing::TempDir() + "/adpro_discovery_" + std::to_string(getpid()) + ".log";
+  const pid_t discovery =
+      Spawn({"/usr/bin/fastdds", "discovery", "-i", "0", "-l", "127.0.0.1", "-p", std::to_string(port)}, discovery_log);
+  ASSERT_GT(discovery, 0);
+  struct Reap {
+    pid_t pid;
+    ~Reap() {
+      ::kill(pid, SIGTERM);
+      waitpid(pid, nullptr, 0);
+    }
+  } reap{discovery};
+
+  service_ = TestService("fleet_discovery");
+  for (const std::string name : {"alpha", "beta"}) {
+    servers_.push_back(std::make_unique<ServerProcess>(service_, kEngine, "", profiles, name, "adpro_discovery_client"));
+    ASSERT_TRUE(servers_.back()->Start());
+  }
+  std::vector<std::unique_ptr<Client>> clients;
+  for (int i = 0; i < 2; ++i) {
+    client::ClientOptions o = TestClientOptions(service_, "robot" + std::to_string(i));
+    o.profiles_file = profiles;
+    o.participant_profile = "adpro_discovery_client";
+    std::string error;
+    clients.push_back(Client::Create(o, &error));
+    ASSERT_TRUE(clients.back()) << error;
+  }
+  for (auto& c : clients) ASSERT_TRUE(WaitForInstances(*c, 2)) << Logs();
+  LoadRun run({clients[0].get(), clients[1].get()}, 2, /*inc=*/true, {false, true});
+  run.Start();
+  const auto started = Clock::now();
+  while ((run.OkFrom("alpha", started) < 3 || run.OkFrom("beta", started) < 3) && Clock::now() - started < 60s) {
+    std::this_thread::sleep_for(20ms);
+  }
+  ASSERT_GE(run.OkFrom("beta", started), 3) << Logs();
+  ASSERT_GE(run.OkFrom("alpha", started), 3) << Logs();
+  Server("beta").Kill(SIGKILL);
+  const auto killed = Clock::now();
+  std::this_thread::sleep_for(2500ms);
+  run.Stop();
+  EXPECT_GE(run.OkFrom("alpha", killed + 2s), 1) << "alpha stopped serving";
+  for (const auto& o : run.Outcomes()) {
+    ASSERT_EQ(o->callbacks.load(), 1);
+    if (o->result.code == CallCode::kServerLost) {
+      EXPECT_EQ(o->result.instance, "beta");
+      EXPECT_LE(o->done - killed, 2s) << o->result.message;
+      continue;
+    }
+    EXPECT_EQ(o->result.code, CallCode::kOk) << client::CallCodeName(o->result.code) << ": " << o->result.message;
+  }
 }
 
 }  // namespace

@@ -111,9 +111,11 @@ class ServerProcess {
     }
   }
 
-  // `extra_args` follow --config, e.g. {"--security", folder}.
-  bool Start(const std::vector<std::string>& extra_args = {}) {
-    std::vector<std::string> argv = {ADPRO_SERVER_EXE, "--config", config_};
+  // `extra_args` follow --config, e.g. {"--security", folder}; `launcher` comes before the
+  // server, e.g. {"/usr/sbin/ip", "netns", "exec", ns} (which execs it: the pid stays the server's).
+  bool Start(const std::vector<std::string>& extra_args = {}, const std::vector<std::string>& launcher = {}) {
+    std::vector<std::string> argv = launcher;
+    argv.insert(argv.end(), {ADPRO_SERVER_EXE, "--config", config_});
     argv.insert(argv.end(), extra_args.begin(), extra_args.end());
     pid_ = Spawn(argv, log_);
     return pid_ > 0;
