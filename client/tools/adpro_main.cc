@@ -175,7 +175,7 @@ int Denoise(const Connection& c, const std::string& gripper_path, const std::str
 }
 
 int Load(const Connection& c, LoadOptions options, const RequestSettings& settings, int episodes, int copies,
-         const std::string& json_path, const std::string& csv_path) {
+         const std::string& json_path, const std::string& csv_path, const std::string& calls_csv_path) {
   auto made = MakeEpisodes(task::Split::kTest, copies, static_cast<std::size_t>(episodes));
   if (!made.ok()) return std::fprintf(stderr, "adpro: %s\n", made.status().message().c_str()), 2;
   std::vector<msg::DenoiseRequest> payloads;
@@ -211,6 +211,10 @@ int Load(const Connection& c, LoadOptions options, const RequestSettings& settin
   if (!csv_path.empty()) {
     std::ofstream out(csv_path);
     WriteLoadCsv(results, out);
+  }
+  if (!calls_csv_path.empty()) {
+    std::ofstream out(calls_csv_path);
+    WriteCallsCsv(results, out);
   }
   bool accounted = true;
   for (const auto& r : results) {
@@ -270,6 +274,8 @@ int main(int argc, char** argv) {
   load->add_option("--copies", copies, "twins per episode: 1 or 2")->capture_default_str()->check(CLI::Range(1, 2));
   load->add_option("--json", json_path, "write the results as JSON");
   load->add_option("--csv", csv_path, "write the results as CSV");
+  std::string calls_csv_path;
+  load->add_option("--calls-csv", calls_csv_path, "write every call of the windows as CSV (time, code, instance)");
   load->add_flag("!--no-progress", load_options.progress, "no live progress line");
   load->add_flag("--retry-on-server-lost", load_options.retry_on_server_lost,
                  "a call whose instance is lost is sent once more to another");
@@ -303,5 +309,5 @@ int main(int argc, char** argv) {
   if (instances->parsed()) return PrintInstances(connection);
   if (denoise->parsed()) return Denoise(connection, gripper, scene, embedding, pose, width, settings);
   if (load_options.concurrency.empty() && load_options.rates.empty()) load_options.concurrency = {1, 2, 4, 8, 16, 32, 64};
-  return Load(connection, load_options, settings, episodes, copies, json_path, csv_path);
+  return Load(connection, load_options, settings, episodes, copies, json_path, csv_path, calls_csv_path);
 }

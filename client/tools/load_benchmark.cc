@@ -28,6 +28,7 @@ struct Sample {
   std::uint64_t version = 0;
   std::string instance;
   int attempts = 0;
+  std::int64_t done_unix_ns = 0;
 };
 
 
@@ -41,6 +42,9 @@ class Recorder {
     s.latency_ms = r.latency_ms;
     s.instance = r.instance;
     s.attempts = r.attempts;
+    s.done_unix_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                         std::chrono::system_clock::now().time_since_epoch())
+                         .count();
     if (r.code == CallCode::kOk) {
       s.status = r.reply.status();
       const auto& t = r.reply.timing_ms();
@@ -71,6 +75,7 @@ class Recorder {
     std::vector<double> latency, overhead, server[5];
     double batch_sum = 0;
     for (const Sample& s : samples_) {
+      out.calls.push_back({s.done_unix_ns, s.latency_ms, s.code, s.instance, s.attempts});
       if (s.code == CallCode::kTimeout) { ++out.timed_out; continue; }
       if (s.code == CallCode::kServerLost) { ++out.server_lost; continue; }
       if (s.code != CallCode::kOk) { ++out.not_sent; continue; }
@@ -235,6 +240,16 @@ nlohmann::json LoadResultsJson(const std::vector<LevelResult>& results) {
                        }()}});
   }
   return levels;
+}
+
+void WriteCallsCsv(const std::vector<LevelResult>& results, std::ostream& out) {
+  out << "mode,load,done_unix_ns,latency_ms,code,instance,attempts\n";
+  for (const auto& r : results) {
+    for (const auto& c : r.calls) {
+      out << r.mode << "," << r.load << "," << c.done_unix_ns << "," << c.latency_ms << "," << CallCodeName(c.code) << ","
+          << c.instance << "," << c.attempts << "\n";
+    }
+  }
 }
 
 void WriteLoadCsv(const std::vector<LevelResult>& results, std::ostream& out) {

@@ -28,6 +28,16 @@ struct LoadOptions {
   bool retry_on_server_lost = false; // CallOptions::retry_on_server_lost for every call
 };
 
+// One call of a level's window, for what the aggregates hide (bench/fleet.sh: the time from
+// a kill to the last call it ended).
+struct CallRecord {
+  std::int64_t done_unix_ns = 0;     // when its outcome arrived (system clock)
+  double latency_ms = 0;
+  CallCode code = CallCode::kOk;
+  std::string instance;
+  int attempts = 0;
+};
+
 struct LevelResult {
   std::string mode;                  // "closed" or "open"
   double load = 0;                   // concurrency, or rate in requests per second
@@ -44,6 +54,7 @@ struct LevelResult {
   double mean_batch = 0;
   std::map<std::uint64_t, std::uint64_t> ok_by_version;  // OK replies per model version
   std::map<std::string, std::uint64_t> ok_by_instance;   // OK replies per server instance
+  std::vector<CallRecord> calls;
 };
 
 std::vector<LevelResult> RunLoad(Client& client, const std::vector<msg::DenoiseRequest>& payloads,
@@ -51,6 +62,8 @@ std::vector<LevelResult> RunLoad(Client& client, const std::vector<msg::DenoiseR
 
 nlohmann::json LoadResultsJson(const std::vector<LevelResult>& results);
 void WriteLoadCsv(const std::vector<LevelResult>& results, std::ostream& out);
+// One row per call of every level: mode, load, done_unix_ns, latency_ms, code, instance, attempts.
+void WriteCallsCsv(const std::vector<LevelResult>& results, std::ostream& out);
 void PrintLoadTable(const std::vector<LevelResult>& results, std::ostream& out);
 
 }  // namespace adpro::client
