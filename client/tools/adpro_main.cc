@@ -99,28 +99,29 @@ std::unique_ptr<Client> Connect(const Connection& c, Operation op) {
   return client;
 }
 
-int PrintStatus(const Connection& c) {
+// A status-only client that has received one status (or nullptr, said on stderr).
+std::unique_ptr<Client> ConnectForStatus(const Connection& c, msg::ServerStatus* status) {
   auto client = Connect(c, Operation::kStatus);
-  if (!client) return 1;
-  msg::ServerStatus status;
-  if (!client->ReadStatus(&status, std::chrono::milliseconds(c.wait_ms))) {
+  if (!client) return nullptr;
+  if (!client->ReadStatus(status, std::chrono::milliseconds(c.wait_ms))) {
     std::fprintf(stderr, "adpro: no status from any server of service '%s' on domain %d within %d ms\n",
                  c.options.service.c_str(), c.options.domain_id, c.wait_ms);
-    return 1;
+    return nullptr;
   }
+  return client;
+}
+
+int PrintStatus(const Connection& c) {
+  msg::ServerStatus status;
+  if (!ConnectForStatus(c, &status)) return 1;
   std::printf("%s\n", StatusJson(status).dump(2).c_str());
   return 0;
 }
 
 int PrintInstances(const Connection& c) {
-  auto client = Connect(c, Operation::kStatus);
-  if (!client) return 1;
   msg::ServerStatus status;
-  if (!client->ReadStatus(&status, std::chrono::milliseconds(c.wait_ms))) {
-    std::fprintf(stderr, "adpro: no status from any server of service '%s' on domain %d within %d ms\n",
-                 c.options.service.c_str(), c.options.domain_id, c.wait_ms);
-    return 1;
-  }
+  auto client = ConnectForStatus(c, &status);
+  if (!client) return 1;
   // The others' statuses arrive with the first (TRANSIENT_LOCAL), or within a status period.
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   std::printf("%s\n", InstancesJson(client->Instances()).dump(2).c_str());

@@ -119,6 +119,16 @@ class FleetTest : public ::testing::Test {
     EXPECT_TRUE(c) << error;
     return c;
   }
+  // `n` clients robot0.. that each see `instances` ready instances (fewer clients: one did not).
+  std::vector<std::unique_ptr<Client>> ConnectAll(int n, std::size_t instances) {
+    std::vector<std::unique_ptr<Client>> clients;
+    for (int i = 0; i < n; ++i) {
+      auto c = Connect("robot" + std::to_string(i));
+      if (!c || !WaitForInstances(*c, instances)) break;
+      clients.push_back(std::move(c));
+    }
+    return clients;
+  }
   // Until `client` sees `n` ready instances with its writer and reader matched.
   static bool WaitForInstances(Client& client, std::size_t n, std::chrono::milliseconds bound = 60s) {
     const auto until = Clock::now() + bound;
@@ -162,12 +172,8 @@ class FleetTest : public ::testing::Test {
 
 TEST_F(FleetTest, ThreeInstancesSixteenClientsEveryCallAnsweredOnceAndTheLoadSpread) {
   StartFleet("fleet_spread", {"alpha", "beta", "gamma"});
-  std::vector<std::unique_ptr<Client>> clients;
-  for (int i = 0; i < 16; ++i) {
-    clients.push_back(Connect("robot" + std::to_string(i)));
-    ASSERT_TRUE(clients.back());
-  }
-  for (auto& c : clients) ASSERT_TRUE(WaitForInstances(*c, 3)) << Logs();
+  std::vector<std::unique_ptr<Client>> clients = ConnectAll(16, 3);
+  ASSERT_EQ(clients.size(), 16u) << Logs();
 
   constexpr int kCallsPerClient = 12;
   std::vector<std::shared_ptr<Outcome>> outcomes;
@@ -217,12 +223,8 @@ TEST_F(FleetTest, ThreeInstancesSixteenClientsEveryCallAnsweredOnceAndTheLoadSpr
 // serving; the instance restarted under its name is used again.
 TEST_F(FleetTest, KillNineOfAnInstanceEndsItsCallsWithinTwoSecondsAndARestartIsUsedAgain) {
   StartFleet("fleet_kill", {"alpha", "beta", "gamma"});
-  std::vector<std::unique_ptr<Client>> clients;
-  for (int i = 0; i < 4; ++i) {
-    clients.push_back(Connect("robot" + std::to_string(i)));
-    ASSERT_TRUE(clients.back());
-  }
-  for (auto& c : clients) ASSERT_TRUE(WaitForInstances(*c, 3)) << Logs();
+  std::vector<std::unique_ptr<Client>> clients = ConnectAll(4, 3);
+  ASSERT_EQ(clients.size(), 4u) << Logs();
   const std::vector<bool> retry = {false, false, true, true};
   LoadRun run({clients[0].get(), clients[1].get(), clients[2].get(), clients[3].get()}, 2, /*inc=*/true, retry);
   run.Start();
@@ -271,12 +273,8 @@ TEST_F(FleetTest, KillNineOfAnInstanceEndsItsCallsWithinTwoSecondsAndARestartIsU
 // clients move away: not one call fails.
 TEST_F(FleetTest, SigtermOfAnInstanceUnderLoadFailsNoCall) {
   StartFleet("fleet_sigterm", {"alpha", "beta", "gamma"});
-  std::vector<std::unique_ptr<Client>> clients;
-  for (int i = 0; i < 4; ++i) {
-    clients.push_back(Connect("robot" + std::to_string(i)));
-    ASSERT_TRUE(clients.back());
-  }
-  for (auto& c : clients) ASSERT_TRUE(WaitForInstances(*c, 3)) << Logs();
+  std::vector<std::unique_ptr<Client>> clients = ConnectAll(4, 3);
+  ASSERT_EQ(clients.size(), 4u) << Logs();
   LoadRun run({clients[0].get(), clients[1].get(), clients[2].get(), clients[3].get()}, 2, /*inc=*/true,
               {false, false, false, false});
   run.Start();
