@@ -588,9 +588,14 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
             ? nullptr
             : subscriber->create_datareader(reply_topic_, wire::RequestReplyReaderQos(default_subscriber_), this,
                                             dds::StatusMask::data_available() << dds::StatusMask::subscription_matched());
+    // KEEP_LAST (the reply writers' QoS), not KEEP_ALL: after a kill -9 and a restart under
+    // the same name, the dead instance's reader stays matched until its participant's lease
+    // ends and never acknowledges; under KEEP_ALL it filled the history and every write
+    // failed at once (bench/fleet.sh: 2 million kTransport in 150 s). A live reader loses a
+    // request only if more than 1024 of this client's requests to it are unacknowledged.
     dds::DataWriter* writer = publisher == nullptr || reader == nullptr
                                   ? nullptr
-                                  : publisher->create_datawriter(request_topic_, wire::RequestReplyWriterQos(publisher),
+                                  : publisher->create_datawriter(request_topic_, wire::ReplyWriterQos(publisher),
                                                                  this, dds::StatusMask::publication_matched());
     std::lock_guard<std::mutex> lock(mutex_);
     if (reader != nullptr) instance->reader_guid = reader->guid();

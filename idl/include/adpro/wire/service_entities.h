@@ -53,6 +53,8 @@ eprosima::fastdds::dds::DataReaderQos RequestReplyReaderQos(const eprosima::fast
 // fills the shared history until writes to live clients block and fail. KEEP_LAST lets the
 // oldest reply go instead; a live reader only loses a reply if it falls more than 1024
 // replies behind (over 3 s at the server's full rate), while a dead one costs nothing.
+// A client's per-instance request writers use it too (a killed instance's reader stays
+// matched after the instance restarted).
 eprosima::fastdds::dds::DataWriterQos ReplyWriterQos(const eprosima::fastdds::dds::Publisher* publisher);
 constexpr int kReplyWriterDepth = 1024;
 // Status ("adpro_status_writer" / "adpro_status_reader"): RELIABLE, TRANSIENT_LOCAL,
