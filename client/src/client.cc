@@ -9,6 +9,7 @@
 #include <map>
 #include <mutex>
 #include <random>
+#include <set>
 #include <thread>
 
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -74,6 +75,10 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
     GUID_t reader_guid;
     bool entities_asked = false;
     int writer_matches = 0, reader_matches = 0;
+    // The remote endpoints matched now. After a kill -9 and a restart under the same name the
+    // dead server's endpoints stay matched until its participant's lease ends: a call may only
+    // go to the instance once the endpoints of the participant that sent its status matched.
+    std::set<GUID_t> matched_readers, matched_writers;
     bool alive = false;            // its status writer is alive
     GUID_t status_writer;          // the writer of its last status
     msg::ServerStatus status;
@@ -298,8 +303,14 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
   }
   bool EligibleLocked(const Instance& i) const {
     // The matches can be counted (in the listener) before MakeEntities stored the entities.
-    return i.alive && i.status.ready() && i.writer != nullptr && i.reader != nullptr && i.writer_matches > 0 &&
-           i.reader_matches > 0;
+    if (!(i.alive && i.status.ready() && i.writer != nullptr && i.reader != nullptr)) return false;
+    const auto same_participant = [&](const std::set<GUID_t>& endpoints) {
+      for (const GUID_t& g : endpoints) {
+        if (g.guidPrefix == i.status_writer.guidPrefix) return true;
+      }
+      return false;
+    };
+    return same_participant(i.matched_readers) && same_participant(i.matched_writers);
   }
 
   // DataReaderListener: replies, status, model-control replies.
@@ -442,8 +453,12 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
       cv_.notify_all();
       return;
     }
+    const GUID_t writer = eprosima::fastrtps::rtps::iHandle2GUID(status.last_publication_handle);
     for (auto& [name, instance] : instances_) {
-      if (instance->subscriber == reader->get_subscriber()) instance->reader_matches = status.current_count;
+      if (instance->subscriber != reader->get_subscriber()) continue;
+      instance->reader_matches = status.current_count;
+      if (status.current_count_change > 0) instance->matched_writers.insert(writer);
+      if (status.current_count_change < 0) instance->matched_writers.erase(writer);
     }
     cv_.notify_all();
   }
@@ -455,8 +470,12 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
       cv_.notify_all();
       return;
     }
+    const GUID_t reader = eprosima::fastrtps::rtps::iHandle2GUID(status.last_subscription_handle);
     for (auto& [name, instance] : instances_) {
-      if (instance->publisher == writer->get_publisher()) instance->writer_matches = status.current_count;
+      if (instance->publisher != writer->get_publisher()) continue;
+      instance->writer_matches = status.current_count;
+      if (status.current_count_change > 0) instance->matched_readers.insert(reader);
+      if (status.current_count_change < 0) instance->matched_readers.erase(reader);
     }
     cv_.notify_all();
   }
@@ -481,8 +500,7 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
     std::lock_guard<std::mutex> lock(mutex_);
     std::vector<InstanceView> out;
     for (const auto& [name, i] : instances_) {
-      out.push_back({name, i->alive, i->status.ready(), i->writer_matches > 0 && i->reader_matches > 0, i->outstanding,
-                     i->status});
+      out.push_back({name, i->alive, i->status.ready(), EligibleLocked(*i), i->outstanding, i->status});
     }
     return out;
   }

@@ -90,7 +90,8 @@ struct InstanceView {
   std::string name;
   bool alive = false;       // its status writer is alive
   bool ready = false;       // it said ready in its last status
-  bool matched = false;     // this client's request writer and reply reader for it matched
+  bool matched = false;     // calls may go to it now: alive, ready, and this client's request
+                            // writer and reply reader matched the endpoints of its live process
   std::size_t outstanding = 0;  // this client's calls on it
   msg::ServerStatus status;     // its last status
 };
