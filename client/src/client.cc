@@ -74,7 +74,7 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
     dds::DataReader* reader = nullptr;
     GUID_t reader_guid;
     bool entities_asked = false;
-    int writer_matches = 0, reader_matches = 0;
+    std::string entities_error;    // why its writer and reader could not be made
     // The remote endpoints matched now. After a kill -9 and a restart under the same name the
     // dead server's endpoints stay matched until its participant's lease ends: a call may only
     // go to the instance once the endpoints of the participant that sent its status matched.
@@ -86,7 +86,7 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
   };
   struct Pending {
     std::function<void(CallResult)> done;
-    Clock::time_point called, sent, deadline;
+    Clock::time_point called, deadline;
     Instance* instance = nullptr;
     bool retry = false;
     int attempts = 1;
@@ -104,7 +104,8 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
   };
   struct Outgoing {
     Instance* instance;
-    std::shared_ptr<msg::DenoiseRequest> request;
+    unsigned long long request_id;
+    std::shared_ptr<msg::DenoiseRequest> request;  // not changed once out: a retry copies it
   };
 
   ~Impl() override { Close(); }
@@ -138,15 +139,16 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
     // Replies and status come from the network: a malformed one is dropped and counted,
     // never the end of the robot's controller.
     const std::uint32_t max_bytes = options.max_sample_bytes;
-    request_type_ = wire::RegisterCheckedType<msg::DenoiseRequestPubSubType>(participant_, malformed_, max_bytes);
-    reply_type_ = wire::RegisterCheckedType<msg::DenoiseReplyPubSubType>(participant_, malformed_, max_bytes);
+    const std::string request_type =
+        wire::RegisterCheckedType<msg::DenoiseRequestPubSubType>(participant_, malformed_, max_bytes);
+    const std::string reply_type = wire::RegisterCheckedType<msg::DenoiseReplyPubSubType>(participant_, malformed_, max_bytes);
     const std::string status_type =
         wire::RegisterCheckedType<msg::ServerStatusPubSubType>(participant_, malformed_, max_bytes);
     const std::string control_request_type =
         wire::RegisterCheckedType<msg::ModelControlRequestPubSubType>(participant_, malformed_, max_bytes);
     const std::string control_reply_type =
         wire::RegisterCheckedType<msg::ModelControlReplyPubSubType>(participant_, malformed_, max_bytes);
-    if (request_type_.empty() || reply_type_.empty() || status_type.empty() || control_request_type.empty() ||
+    if (request_type.empty() || reply_type.empty() || status_type.empty() || control_request_type.empty() ||
         control_reply_type.empty()) {
       *error = "dds: cannot register the adpro types";
       return false;
@@ -185,8 +187,8 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
     dds::StatusMask reader_mask = dds::StatusMask::data_available() << dds::StatusMask::subscription_matched();
     if (options.denoise) {
       // The per-instance topics; their writers and readers come with each instance.
-      request_topic_ = participant_->create_topic(names.denoise_request, request_type_, dds::TOPIC_QOS_DEFAULT);
-      reply_topic_ = participant_->create_topic(names.denoise_reply, reply_type_, dds::TOPIC_QOS_DEFAULT);
+      request_topic_ = participant_->create_topic(names.denoise_request, request_type, dds::TOPIC_QOS_DEFAULT);
+      reply_topic_ = participant_->create_topic(names.denoise_reply, reply_type, dds::TOPIC_QOS_DEFAULT);
       if (request_topic_ == nullptr) {
         Refuse(&refused_denoise_, wire::PermissionHint(options.security, "publish", names.denoise_request));
       }
@@ -315,7 +317,7 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
 
   // DataReaderListener: replies, status, model-control replies.
   void on_data_available(dds::DataReader* reader) override {
-    if (reader == status_reader_ || IsStatus(reader)) return OnStatus(reader);
+    if (IsStatus(reader)) return OnStatus(reader);
     if (IsControl(reader)) return OnControlReply(reader);
     msg::DenoiseReply reply;
     dds::SampleInfo info;
@@ -356,23 +358,21 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
     dds::SampleInfo info;
     while (reader->take_next_sample(&status, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;  // unregistered or disposed: liveliness and unmatching say more
-      if (wire::InstanceNameError(status.server_id()).empty()) {
-        std::lock_guard<std::mutex> lock(mutex_);
+      std::lock_guard<std::mutex> lock(mutex_);
+      // Any participant may publish a status: an instance name that is not one, or one more
+      // than a fleet may have, makes no entities here (each instance costs a writer and a
+      // reader).
+      const bool known = instances_.count(status.server_id()) > 0;
+      if (wire::InstanceNameError(status.server_id()).empty() &&
+          (known || instances_.size() < static_cast<std::size_t>(wire::kMaxFleetInstances))) {
         Instance* instance = FindOrAddLocked(status.server_id());
         instance->status = status;
         instance->status_writer = eprosima::fastrtps::rtps::iHandle2GUID(info.publication_handle);
         instance->alive = true;
-        if (!instance->entities_asked && refused_denoise_.empty() &&
-            (pinned_instance_.empty() || pinned_instance_ == instance->name)) {
-          cv_.notify_all();  // the timer thread makes its entities
-        }
       }
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        latest_status_ = std::move(status);
-        ++status_seq_;
-        cv_.notify_all();
-      }
+      latest_status_ = std::move(status);
+      ++status_seq_;
+      cv_.notify_all();  // ReadStatus, and the timer thread makes a new instance's entities
       status = msg::ServerStatus();
     }
   }
@@ -408,12 +408,15 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
         it = pending_.erase(it);
         --instance->outstanding;
         if (p.retry && p.attempts == 1) {
-          unsent_.push_front(Unsent{p.request, std::move(p.done), p.called, p.deadline, true, 1, name});
+          // A copy: the first attempt's Write may still be reading the request, and the retry
+          // gets a new request id.
+          unsent_.push_front(Unsent{std::make_shared<msg::DenoiseRequest>(*p.request), std::move(p.done), p.called,
+                                    p.deadline, true, 1, name});
         } else {
           lost.push_back(std::move(p));
         }
       }
-      resend = TakeSendableLocked(Clock::now());
+      resend = TakeSendableLocked();
     }
     for (auto& o : resend) Write(o);
     for (auto& p : lost) {
@@ -453,12 +456,10 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
       cv_.notify_all();
       return;
     }
-    const GUID_t writer = eprosima::fastrtps::rtps::iHandle2GUID(status.last_publication_handle);
     for (auto& [name, instance] : instances_) {
-      if (instance->subscriber != reader->get_subscriber()) continue;
-      instance->reader_matches = status.current_count;
-      if (status.current_count_change > 0) instance->matched_writers.insert(writer);
-      if (status.current_count_change < 0) instance->matched_writers.erase(writer);
+      if (instance->subscriber == reader->get_subscriber()) {
+        TrackMatch(&instance->matched_writers, status.current_count_change, status.last_publication_handle);
+      }
     }
     cv_.notify_all();
   }
@@ -470,14 +471,17 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
       cv_.notify_all();
       return;
     }
-    const GUID_t reader = eprosima::fastrtps::rtps::iHandle2GUID(status.last_subscription_handle);
     for (auto& [name, instance] : instances_) {
-      if (instance->publisher != writer->get_publisher()) continue;
-      instance->writer_matches = status.current_count;
-      if (status.current_count_change > 0) instance->matched_readers.insert(reader);
-      if (status.current_count_change < 0) instance->matched_readers.erase(reader);
+      if (instance->publisher == writer->get_publisher()) {
+        TrackMatch(&instance->matched_readers, status.current_count_change, status.last_subscription_handle);
+      }
     }
     cv_.notify_all();
+  }
+  static void TrackMatch(std::set<GUID_t>* matched, int change, const dds::InstanceHandle_t& remote) {
+    const GUID_t guid = eprosima::fastrtps::rtps::iHandle2GUID(remote);
+    if (change > 0) matched->insert(guid);
+    if (change < 0) matched->erase(guid);
   }
 
   bool AnyEligibleLocked() const {
@@ -511,8 +515,7 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
     std::vector<Instance*> by_index;
     for (auto& [name, i] : instances_) {
       const bool eligible = EligibleLocked(*i) && (pinned_instance_.empty() || pinned_instance_ == name);
-      loads.push_back({name, eligible, i->outstanding, i->status.queue_depth() + i->status.in_flight(),
-                       i->status.threads()});
+      loads.push_back({name, eligible, i->outstanding, i->status.threads()});
       by_index.push_back(i.get());
     }
     const int chosen = ChooseInstance(loads, exclude, &rng_);
@@ -539,7 +542,7 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
       // Behind calls still waiting, so that calls leave in the order made.
       unsent_.push_back(Unsent{std::make_shared<msg::DenoiseRequest>(std::move(request)), std::move(done), now, deadline,
                                options.retry_on_server_lost, 0, ""});
-      out = TakeSendableLocked(now);
+      out = TakeSendableLocked();
       if (out.empty()) cv_.notify_all();
     }
     for (auto& o : out) Write(o);
@@ -547,7 +550,7 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
 
   // Moves the calls at the front of unsent_ that an instance can take now into pending_, in
   // call order, each with a fresh request id; the caller writes them after unlocking.
-  std::vector<Outgoing> TakeSendableLocked(Clock::time_point now) {
+  std::vector<Outgoing> TakeSendableLocked() {
     std::vector<Outgoing> out;
     while (!unsent_.empty()) {
       Unsent& u = unsent_.front();
@@ -555,10 +558,10 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
       if (instance == nullptr) break;
       const unsigned long long id = ++next_request_id_;
       u.request->request_id(id);
-      Pending p{std::move(u.done), u.called, now, u.deadline, instance, u.retry, u.attempts + 1,
+      Pending p{std::move(u.done), u.called, u.deadline, instance, u.retry, u.attempts + 1,
                 u.retry ? u.request : nullptr};
       ++instance->outstanding;
-      out.push_back({instance, std::move(u.request)});
+      out.push_back({instance, id, std::move(u.request)});
       pending_.emplace(id, std::move(p));
       unsent_.pop_front();
     }
@@ -573,7 +576,7 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
     Pending p;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      auto it = pending_.find(o.request->request_id());
+      auto it = pending_.find(o.request_id);
       if (it == pending_.end()) return;  // already timed out, lost or closed
       p = std::move(it->second);
       pending_.erase(it);
@@ -620,10 +623,9 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
     instance->reader = reader;
     instance->writer = writer;
     if (writer == nullptr) {
-      entity_errors_ += "instance '" + instance->name + "': cannot create its request writer and reply reader (" +
-                        wire::PermissionHint(security_, "publish and subscribe in partition " + instance->name,
-                                             names_.denoise_request) +
-                        ")";
+      instance->entities_error = "instance '" + instance->name + "': its request writer and reply reader could not be made " +
+                                 wire::PermissionHint(security_, "publish and subscribe in partition " + instance->name,
+                                                      names_.denoise_request);
     }
   }
 
@@ -665,8 +667,14 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
           ++it;
         }
       }
-      std::vector<Outgoing> to_send = TakeSendableLocked(now);
+      std::vector<Outgoing> to_send = TakeSendableLocked();
       if (expired.empty() && no_server.empty() && to_send.empty()) continue;
+      std::string entities_errors;  // why an instance that was heard of could not be used
+      if (!no_server.empty()) {
+        for (const auto& [name, instance] : instances_) {
+          if (!instance->entities_error.empty()) entities_errors += "; " + instance->entities_error;
+        }
+      }
       lock.unlock();
       for (auto& o : to_send) Write(o);
       for (auto& u : no_server) {
@@ -680,7 +688,7 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
                       std::to_string(ms) + " ms";
         } else {
           r.code = CallCode::kNoServer;
-          r.message = "no adpro server matched within " + std::to_string(ms) + " ms";
+          r.message = "no adpro server matched within " + std::to_string(ms) + " ms" + entities_errors;
         }
         u.done(std::move(r));
       }
@@ -770,7 +778,6 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
   wire::SecurityFiles security_;
   std::shared_ptr<wire::MalformedInput> malformed_ = std::make_shared<wire::MalformedInput>();
   wire::ServiceTopics names_;
-  std::string request_type_, reply_type_;
   dds::DomainParticipant* participant_ = nullptr;
   dds::Subscriber* default_subscriber_ = nullptr;
   dds::Topic* request_topic_ = nullptr;
@@ -784,7 +791,6 @@ class Client::Impl : public dds::DataReaderListener, public dds::DataWriterListe
   mutable std::mutex mutex_;  // guards below
   std::condition_variable cv_;
   std::map<std::string, std::unique_ptr<Instance>> instances_;  // never erased: pointers stay valid
-  std::string entity_errors_;
   std::mt19937_64 rng_;
   std::map<unsigned long long, Pending> pending_;
   std::deque<Unsent> unsent_;

@@ -48,6 +48,42 @@
         </propertiesPolicy>
       </rtps>
     </participant>
+    <!-- Discovery Server (docs/fleet.md): for large fleets and networks without multicast,
+         every participant is a discovery CLIENT of one Fast DDS Discovery Server and learns
+         the others from it instead of announcing itself to all; data still flows directly,
+         over the UDP transport above. Start the server where every participant reaches it,
+         and put its address here (127.0.0.1:11811 serves one host):
+           fastdds discovery -i 0 -l 0.0.0.0 -p 11811
+         The prefix is the one `fastdds discovery -i 0` takes (server id 0). Use
+         participant_profile: adpro_discovery_client (server YAML) or --profile
+         adpro_discovery_client (tools) with this file. -->
+    <participant profile_name="adpro_discovery_client">
+      <rtps>
+        <sendSocketBufferSize>4194304</sendSocketBufferSize>
+        <listenSocketBufferSize>4194304</listenSocketBufferSize>
+        <builtin>
+          <discovery_config>
+            <discoveryProtocol>CLIENT</discoveryProtocol>
+            <discoveryServersList>
+              <RemoteServer prefix="44.53.00.5f.45.50.52.4f.53.49.4d.41">
+                <metatrafficUnicastLocatorList>
+                  <locator>
+                    <udpv4>
+                      <address>127.0.0.1</address>
+                      <port>11811</port>
+                    </udpv4>
+                  </locator>
+                </metatrafficUnicastLocatorList>
+              </RemoteServer>
+            </discoveryServersList>
+          </discovery_config>
+        </builtin>
+        <userTransports>
+          <transport_id>adpro_lan_udp</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
     <!-- The topics' QoS (read by adpro's server and client; FASTDDS.md: what worked). -->
     <data_writer profile_name="adpro_request_reply_writer">
       <!-- KEEP_ALL within bounds: KEEP_LAST would replace unacknowledged samples in a burst. -->

@@ -81,7 +81,7 @@ class DenoiseService::ReplyWriterListener : public dds::DataWriterListener {
 };
 
 DenoiseService::DenoiseService(const ServerConfig& config, InferenceEngine* engine, ModelRegistry* registry)
-    : config_(config), engine_(engine), registry_(registry) {}
+    : config_(config), engine_options_(config.engine.Resolved()), engine_(engine), registry_(registry) {}
 
 StatusOr<std::unique_ptr<DenoiseService>> DenoiseService::Create(const ServerConfig& config, InferenceEngine* engine,
                                                                  ModelRegistry* registry) {
@@ -302,10 +302,9 @@ void DenoiseService::PublishStatus(bool ready) {
   status.latency_ms().p90(static_cast<float>(p.p90));
   status.latency_ms().p95(static_cast<float>(p.p95));
   status.latency_ms().p99(static_cast<float>(p.p99));
-  const EngineOptions engine = config_.engine.Resolved();
-  status.max_batch_size(static_cast<unsigned>(engine.max_batch_size));
-  status.max_queue_size(static_cast<unsigned>(engine.max_queue_size));
-  status.threads(static_cast<unsigned>(engine.threads));
+  status.max_batch_size(static_cast<unsigned>(engine_options_.max_batch_size));
+  status.max_queue_size(static_cast<unsigned>(engine_options_.max_queue_size));
+  status.threads(static_cast<unsigned>(engine_options_.threads));
   status.draining(draining_);
   status.stamp_ns(static_cast<unsigned long long>(
       std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count()));

@@ -86,6 +86,7 @@ class DenoiseService {
   void PublishStatus(bool ready);
 
   const ServerConfig config_;
+  const EngineOptions engine_options_;  // resolved (threads counted): the status's capacity hints
   InferenceEngine* engine_;
   ModelRegistry* registry_;
   ServiceCounters counters_;

@@ -302,10 +302,10 @@ TEST_F(FleetTest, SigtermOfAnInstanceUnderLoadFailsNoCall) {
 namespace adpro::testing {
 namespace {
 
-// The shipped Discovery Server profile, pointed at a discovery server of this test's own on
-// loopback (its port from the pid) and kept on loopback.
+// The shipped Discovery Server profile (lan.xml, adpro_discovery_client), pointed at a
+// discovery server of this test's own on loopback (its port from the pid) and kept on loopback.
 std::string DiscoveryProfileCopy(int port) {
-  std::ifstream in(std::string(ADPRO_DEPLOY_DIR) + "/fastdds/discovery_server.xml");
+  std::ifstream in(std::string(ADPRO_DEPLOY_DIR) + "/fastdds/lan.xml");
   std::string xml((std::istreambuf_iterator<char>(in)), {});
   const auto replace = [&](const std::string& from, const std::string& to) {
     const auto at = xml.find(from);

@@ -80,7 +80,7 @@ struct CallResult {
   CallCode code = CallCode::kOk;
   std::string message;
   msg::DenoiseReply reply;  // valid when code == kOk
-  double latency_ms = 0;    // send to reply, measured here
+  double latency_ms = 0;    // from the call to its result, measured here (a retry included)
   std::string instance;     // the instance that answered (or was lost); empty if none was chosen
   int attempts = 0;         // instances the call was sent to (2 after a retry)
 };
