@@ -190,7 +190,7 @@ int Run(int argc, char** argv) {
       models.RescanAsync();
       continue;
     }
-    spdlog::info("{}: ready = false published; admitting for {} ms more, then draining (up to {} ms)",
+    spdlog::info("{}: publishing ready = false, admitting for {} ms more, then draining (up to {} ms)",
                  signal_number == SIGINT ? "SIGINT" : "SIGTERM", config->drain_notice_ms, config->drain_timeout_ms);
     break;
   }

@@ -293,7 +293,7 @@ TEST_F(FleetTest, SigtermOfAnInstanceUnderLoadFailsNoCall) {
     EXPECT_EQ(o->result.reply.status(), msg::STATUS_OK) << o->result.reply.message() << "\n" << Server("gamma").Log();
   }
   const std::string log = Server("gamma").Log();
-  EXPECT_NE(log.find("ready = false published"), std::string::npos) << log;
+  EXPECT_NE(log.find("publishing ready = false"), std::string::npos) << log;
 }
 
 }  // namespace
