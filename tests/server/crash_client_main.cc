@@ -45,8 +45,15 @@ int Load(adpro::client::Client& client, const adpro::task::Episode& episode) {
       s.seed = seed++;
       adpro::client::ApplySettings(s, &r);
       ++in_flight;
-      client.DenoiseAsync(std::move(r), std::chrono::seconds(30), [&](CallResult) {
-        ++replies;
+      client.DenoiseAsync(std::move(r), std::chrono::seconds(30), [&](CallResult result) {
+        // Only replies count: a call that ended otherwise is said (the test reads this log).
+        if (result.code == adpro::client::CallCode::kOk) {
+          ++replies;
+        } else {
+          std::printf("call ended without a reply: %s %s\n", adpro::client::CallCodeName(result.code),
+                      result.message.c_str());
+          std::fflush(stdout);
+        }
         --in_flight;
       });
     }

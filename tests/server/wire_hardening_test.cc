@@ -340,17 +340,20 @@ TEST_F(WireHardeningTest, AClientKilledMidRunCostsTheNextClientNothing) {
 
   // Every request the server took is accounted for: answered, dropped or undelivered. The
   // status is a snapshot taken once a period, so a request counted received just before it
-  // may be counted dropped just after: wait for an idle status that balances (a request
-  // lost for good never does, and the wait fails).
+  // may be counted dropped just after, and a snapshot between two of the survivor's calls is
+  // idle and balanced too, a period before its last calls (seen in CI: 435 of 440): wait for
+  // an idle status that balances and holds all of them (a request lost for good never
+  // does, and the wait fails). They are the dead client's 40 answered requests and the
+  // survivor's 400; of the 8 it had in flight when it died, those still inside its process
+  // when SIGKILL came never left it.
   msg::ServerStatus s;
+  std::ifstream doomed_log(log);
   EXPECT_TRUE(WaitUntil([&] {
     return survivor->ReadStatus(&s, 1s) && s.in_flight() == 0 && s.queue_depth() == 0 &&
-           Accounted(s.counters()) == s.counters().received();
+           Accounted(s.counters()) == s.counters().received() && s.counters().received() >= 440u;
   })) << "ok " << s.counters().ok() << ", dropped " << s.counters().dropped() << ", undelivered "
-      << s.counters().undelivered() << ", received " << s.counters().received();
-  // The dead client's 40 answered requests and the survivor's 400; of the 8 it had in flight
-  // when it died, those still inside its process when SIGKILL came never left it.
-  EXPECT_GE(s.counters().received(), 440u);
+      << s.counters().undelivered() << ", received " << s.counters().received() << "; the dead client said:\n"
+      << std::string(std::istreambuf_iterator<char>(doomed_log), {});
   EXPECT_EQ(server.Kill(SIGTERM), 0);
   EXPECT_NE(server.Log().find(" received: "), std::string::npos) << server.Log();
 }
