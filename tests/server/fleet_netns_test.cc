@@ -25,7 +25,6 @@ namespace {
 using namespace std::chrono_literals;
 
 constexpr const char* kIp = "/usr/sbin/ip";
-constexpr const char* kEngine = "  max_batch_size: 32\n  max_queue_size: 256\n  threads: 1\n";
 
 // Three namespaces: a and b for the servers, c for the clients, on a bridge in c.
 class Namespaces {
@@ -75,8 +74,8 @@ class FleetNetnsTest : public ::testing::Test {
     if (!namespaces_->ok()) GTEST_SKIP() << "could not make network namespaces here: not run";
     service_ = TestService("fleet_netns");
     for (std::size_t i = 0; i < 2; ++i) {
-      servers_.push_back(
-          std::make_unique<ServerProcess>(service_, kEngine, "", LanProfiles(), i == 0 ? "alpha" : "beta", "adpro_lan"));
+      servers_.push_back(std::make_unique<ServerProcess>(service_, kFleetEngineYaml, "", LanProfiles(),
+                                                         i == 0 ? "alpha" : "beta", "adpro_lan"));
       ASSERT_TRUE(servers_.back()->Start({}, namespaces_->Exec(i)));
     }
   }

@@ -30,10 +30,6 @@ using client::Client;
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 
-// One server core each: three instances and the test's clients share two cores. A queue for
-// every call a test has outstanding at once.
-constexpr const char* kEngine = "  max_batch_size: 32\n  max_queue_size: 256\n  threads: 1\n";
-
 // The outcome of one call, and how many times its callback ran (must be once).
 struct Outcome {
   std::atomic<int> callbacks{0};
@@ -109,7 +105,7 @@ class FleetTest : public ::testing::Test {
   void StartFleet(const std::string& test, std::vector<std::string> names) {
     service_ = TestService(test);
     for (const auto& name : names) {
-      servers_.push_back(std::make_unique<ServerProcess>(service_, kEngine, "", "", name));
+      servers_.push_back(std::make_unique<ServerProcess>(service_, kFleetEngineYaml, "", "", name));
       ASSERT_TRUE(servers_.back()->Start());
     }
   }
@@ -336,7 +332,8 @@ TEST_F(FleetTest, ThroughADiscoveryServerTheFleetServesAndAKilledInstanceIsLost)
 
   service_ = TestService("fleet_discovery");
   for (const std::string name : {"alpha", "beta"}) {
-    servers_.push_back(std::make_unique<ServerProcess>(service_, kEngine, "", profiles, name, "adpro_discovery_client"));
+    servers_.push_back(
+        std::make_unique<ServerProcess>(service_, kFleetEngineYaml, "", profiles, name, "adpro_discovery_client"));
     ASSERT_TRUE(servers_.back()->Start());
   }
   std::vector<std::unique_ptr<Client>> clients;

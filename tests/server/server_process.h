@@ -75,6 +75,10 @@ inline ToolRun RunTool(const std::vector<std::string>& argv) {
   return r;
 }
 
+// The engine section of a fleet test's instances: one core each (several instances and the
+// test's clients share two cores), and a queue for every call a test has outstanding at once.
+constexpr const char* kFleetEngineYaml = "  max_batch_size: 32\n  max_queue_size: 256\n  threads: 1\n";
+
 class ServerProcess {
  public:
   // `engine_yaml`: extra lines of the engine section, e.g. "  max_batch_size: 1\n".
