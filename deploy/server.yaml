@@ -29,6 +29,10 @@ model:
   # A new version must appear under its final name complete: write <name>/.<v>.tmp, then
   # rename it to <name>/<v> (docs/server.md, "Hot swap").
 
+metrics:                      # Prometheus /metrics over HTTP (docs/operations.md)
+  port: 0                     # 0 = off; e.g. 9464 (or --metrics-port)
+  address: 127.0.0.1          # no authentication: loopback unless a Prometheus elsewhere scrapes it
+
 engine:
   max_batch_size: 32
   max_queue_delay_ms: 1.0

@@ -5,9 +5,18 @@ add_library(adpro_server_lib STATIC
   src/wire_conversion.cc
   src/denoise_service.cc
   src/matched_readers.cc
-  src/model_control_service.cc)
+  src/model_control_service.cc
+  src/server_metrics.cc
+  src/systemd_notifier.cc)
 target_include_directories(adpro_server_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(adpro_server_lib PUBLIC adpro::serving adpro::wire PRIVATE yaml-cpp)
+# Operations (docs/operations.md): Prometheus metrics over prometheus-cpp's civetweb
+# exposer, and sd_notify from libsystemd (Debian: prometheus-cpp-dev, libsystemd-dev).
+find_package(prometheus-cpp REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+target_link_libraries(adpro_server_lib
+  PUBLIC adpro::serving adpro::wire
+  PRIVATE yaml-cpp prometheus-cpp::pull PkgConfig::LIBSYSTEMD)
 adpro_set_warnings(adpro_server_lib)
 
 add_executable(adpro-server src/main.cc)

@@ -139,6 +139,11 @@ adpro_add_server_test(server_model_swap_test server/model_swap_test.cc
 adpro_add_server_test(server_security_test server/security_test.cc LIBS adpro_client_tools nlohmann_json::nlohmann_json)
 adpro_add_server_test(client_adpro_cli_test client/adpro_cli_test.cc LIBS adpro::client nlohmann_json::nlohmann_json)
 
+# Operations (docs/operations.md): the Prometheus endpoint scraped with curl, and the
+# systemd notify protocol with the test as the service manager.
+adpro_add_server_test(server_metrics_test server/server_metrics_test.cc LIBS adpro_client_tools)
+adpro_add_server_test(server_systemd_notifier_test server/systemd_notifier_test.cc LIBS adpro::client)
+
 adpro_add_test(server_config_test
   SOURCES server/server_config_test.cc
   LIBS adpro_server_lib)

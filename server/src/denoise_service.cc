@@ -80,12 +80,17 @@ class DenoiseService::ReplyWriterListener : public dds::DataWriterListener {
   DenoiseService* service_;
 };
 
-DenoiseService::DenoiseService(const ServerConfig& config, InferenceEngine* engine, ModelRegistry* registry)
-    : config_(config), engine_options_(config.engine.Resolved()), engine_(engine), registry_(registry) {}
+DenoiseService::DenoiseService(const ServerConfig& config, InferenceEngine* engine, ModelRegistry* registry,
+                               ResultObserver on_result)
+    : config_(config),
+      engine_options_(config.engine.Resolved()),
+      engine_(engine),
+      registry_(registry),
+      on_result_(std::move(on_result)) {}
 
 StatusOr<std::unique_ptr<DenoiseService>> DenoiseService::Create(const ServerConfig& config, InferenceEngine* engine,
-                                                                 ModelRegistry* registry) {
-  std::unique_ptr<DenoiseService> service(new DenoiseService(config, engine, registry));
+                                                                 ModelRegistry* registry, ResultObserver on_result) {
+  std::unique_ptr<DenoiseService> service(new DenoiseService(config, engine, registry, std::move(on_result)));
   if (Status s = service->CreateEntities(); !s.ok()) return s;
   service->reply_thread_ = std::thread([s = service.get()] {
     pthread_setname_np(pthread_self(), "adpro-replies");
@@ -203,6 +208,7 @@ void DenoiseService::OnRequest(msg::DenoiseRequest request, const dds::SampleInf
       return;
     }
     if (result.status.ok()) latency_.Add(result.timing.total_ms);
+    if (on_result_) on_result_(result);
     envelope.reply = ReplyFromResult(ids, result);
     EnqueueReply(std::move(envelope));
   });

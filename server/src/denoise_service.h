@@ -12,6 +12,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -46,8 +47,10 @@ class DenoiseService {
   // Creates the participant and every entity except the request reader (Start adds it, so
   // that no request arrives before the server can serve it). `engine` and `registry` must
   // outlive the service.
+  // `on_result`, when given, sees every engine result before its reply is queued (metrics).
+  using ResultObserver = std::function<void(const ServeResult&)>;
   static StatusOr<std::unique_ptr<DenoiseService>> Create(const ServerConfig& config, InferenceEngine* engine,
-                                                          ModelRegistry* registry);
+                                                          ModelRegistry* registry, ResultObserver on_result = nullptr);
   ~DenoiseService();
 
   // Opens the request topic and starts publishing ready = true.
@@ -63,6 +66,8 @@ class DenoiseService {
   // Malformed samples and datagrams of the whole participant (both services count here).
   const std::shared_ptr<wire::MalformedInput>& malformed() const { return malformed_; }
   eprosima::fastdds::dds::DomainParticipant* participant() const { return participant_; }
+  bool ready() const { return ready_; }
+  std::size_t matched_clients() const { return matched_readers_.size(); }  // reply readers matched now
 
  private:
   class RequestListener;
@@ -75,7 +80,8 @@ class DenoiseService {
     std::chrono::steady_clock::time_point give_up;
   };
 
-  DenoiseService(const ServerConfig& config, InferenceEngine* engine, ModelRegistry* registry);
+  DenoiseService(const ServerConfig& config, InferenceEngine* engine, ModelRegistry* registry,
+                 ResultObserver on_result);
   Status CreateEntities();
   void OnRequest(msg::DenoiseRequest request, const eprosima::fastdds::dds::SampleInfo& info);
   void EnqueueReply(OutgoingReply reply);
@@ -89,6 +95,7 @@ class DenoiseService {
   const EngineOptions engine_options_;  // resolved (threads counted): the status's capacity hints
   InferenceEngine* engine_;
   ModelRegistry* registry_;
+  const ResultObserver on_result_;
   ServiceCounters counters_;
   LatencyWindow latency_;
   std::shared_ptr<wire::MalformedInput> malformed_ = std::make_shared<wire::MalformedInput>();

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include <CLI/CLI.hpp>
+#include <spdlog/fmt/fmt.h>
 #include <spdlog/spdlog.h>
 
 #include "adpro/logging.h"
@@ -19,6 +20,8 @@
 #include "adpro/wire/service_entities.h"
 #include "denoise_service.h"
 #include "model_control_service.h"
+#include "server_metrics.h"
+#include "systemd_notifier.h"
 
 namespace {
 
@@ -89,6 +92,9 @@ int Run(int argc, char** argv) {
   int threads = -1;
   app.add_option("--threads", threads, "cores the engine spends (overrides engine.threads; 0 = the usable CPUs)")
       ->check(CLI::Range(0, 256));
+  int metrics_port = -1;
+  app.add_option("--metrics-port", metrics_port, "serve Prometheus metrics on this port (overrides metrics.port; 0 = off)")
+      ->check(CLI::Range(0, 65535));
   CLI11_PARSE(app, argc, argv);
 
   // Signals go to sigtimedwait below, never to a random thread.
@@ -117,6 +123,7 @@ int Run(int argc, char** argv) {
   if (max_batch > 0) config->engine.max_batch_size = max_batch;
   if (threads >= 0) config->engine.threads = threads;
   if (echo_only) config->dds.echo_only = true;
+  if (metrics_port >= 0) config->metrics.port = metrics_port;
   if (!security.empty()) config->dds.security = wire::SecurityFilesInFolder(security);
   if (config->dds.security.enabled()) {
     // Before the model loads: a server with broken credentials must say so at once, and
@@ -145,12 +152,34 @@ int Run(int argc, char** argv) {
     return 1;
   }
 
+  server::SystemdNotifier systemd;
+  std::unique_ptr<server::ServerMetrics> metrics;
+  if (config->metrics.enabled()) {
+    auto created = server::ServerMetrics::Create(config->metrics, config->server_id);
+    if (!created.ok()) {
+      spdlog::error("{}", created.status().message());
+      return 2;
+    }
+    metrics = std::move(*created);
+    config->engine.on_step = [m = metrics.get()](std::size_t batch) { m->ObserveStep(batch); };
+    spdlog::info("metrics: http://{}:{}/metrics", config->metrics.address, metrics->port());
+  }
+  if (systemd.watchdog_enabled()) {
+    // From the batcher's own loop: a wedged step stops the pings, and systemd restarts us.
+    config->engine.heartbeat = [&systemd] { systemd.Watchdog(); };
+    config->engine.heartbeat_period = systemd.watchdog_interval() / 2;
+    spdlog::info("systemd: watchdog on, a ping at least every {} ms",
+                 std::chrono::duration_cast<std::chrono::milliseconds>(systemd.watchdog_interval()).count());
+  }
+
   auto engine = InferenceEngine::Create(config->engine, &registry);
   if (!engine.ok()) {
     spdlog::error("engine: {}", engine.status().message());
     return 2;
   }
-  auto dds_service = server::DenoiseService::Create(*config, engine->get(), &registry);
+  server::DenoiseService::ResultObserver observe;
+  if (metrics) observe = [m = metrics.get()](const ServeResult& r) { m->ObserveResult(r); };
+  auto dds_service = server::DenoiseService::Create(*config, engine->get(), &registry, std::move(observe));
   if (!dds_service.ok()) {
     spdlog::error("{}", dds_service.status().message());
     return 1;
@@ -171,12 +200,27 @@ int Run(int argc, char** argv) {
     spdlog::error("{}", s.message());
     return 1;
   }
+  if (metrics) {
+    server::MetricsSources sources;
+    sources.counters = &(*dds_service)->counters();
+    sources.malformed = (*dds_service)->malformed().get();
+    sources.engine = engine->get();
+    sources.registry = &registry;
+    sources.models = &models;
+    sources.model_name = config->model.name;
+    sources.matched_clients = [s = dds_service->get()] { return s->matched_clients(); };
+    sources.ready = [s = dds_service->get()] { return s->ready(); };
+    metrics->Serve(std::move(sources));
+  }
   const EngineOptions engine_threads = config->engine.Resolved();
   spdlog::info("adpro-server {} ready: service '{}' on domain {}, max batch {}, queue {}, {} cores ({} registration "
                "workers, {} step threads)",
                config->server_id, config->dds.service, config->dds.domain_id, config->engine.max_batch_size,
                config->engine.max_queue_size, engine_threads.threads, engine_threads.registration_workers,
                engine_threads.step_threads);
+  const auto serving = registry.Serving(config->model.name);
+  systemd.Ready(fmt::format("serving {} version {} as {} on domain {}", config->model.name,
+                            serving ? serving->version : 0, config->server_id, config->dds.domain_id));
 
   for (;;) {
     const timespec period{1, 0};
@@ -187,6 +231,7 @@ int Run(int argc, char** argv) {
     }
     if (signal_number == SIGHUP) {
       spdlog::info("SIGHUP: rescanning the model repository {}", config->model.repository);
+      systemd.Status("rescanning the model repository on SIGHUP");
       models.RescanAsync();
       continue;
     }
@@ -196,10 +241,13 @@ int Run(int argc, char** argv) {
   }
   // Not ready first, still serving: clients move their next calls to other instances while
   // what already reached this one is answered (docs/fleet.md, "Graceful stop").
+  systemd.Stopping("draining");
   (*dds_service)->Unready();
   std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(config->drain_notice_ms));
   (*control)->Stop();
   (*dds_service)->Stop(std::chrono::milliseconds(static_cast<long>(config->drain_timeout_ms)));
+  // Its scrapes read the services: it stops before they are destroyed.
+  metrics.reset();
   const auto& c = (*dds_service)->counters();
   spdlog::info("model swaps: {}, refused versions: {}", models.swaps(), models.refusals());
   const auto& malformed = *(*dds_service)->malformed();

@@ -22,6 +22,11 @@ bool MatchedReaders::Contains(const eprosima::fastrtps::rtps::GUID_t& reader) co
   return readers_.count(reader) > 0;
 }
 
+std::size_t MatchedReaders::size() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return readers_.size();
+}
+
 bool MatchedReaders::WaitFor(const eprosima::fastrtps::rtps::GUID_t& reader,
                              std::chrono::steady_clock::time_point until) {
   std::unique_lock<std::mutex> lock(mutex_);

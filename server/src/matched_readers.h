@@ -26,6 +26,7 @@ class MatchedReaders {
   // From the writer's on_publication_matched; nothing when the count did not change.
   std::optional<ReaderMatchChange> Update(const eprosima::fastdds::dds::PublicationMatchedStatus& status);
   bool Contains(const eprosima::fastrtps::rtps::GUID_t& reader) const;
+  std::size_t size() const;
   // Waits until `reader` matched (true), or Close() or `until` came first (false).
   bool WaitFor(const eprosima::fastrtps::rtps::GUID_t& reader, std::chrono::steady_clock::time_point until);
   // Wakes every waiter; later waits return at once.

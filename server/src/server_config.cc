@@ -94,6 +94,11 @@ StatusOr<ServerConfig> ParseServerConfigUnchecked(const std::string& yaml_text, 
   ADPRO_TRY(engine.CheckUnknown());
 
   ADPRO_TRY(ReadPolicySection(top.Child("policy"), &c.policy));
+
+  YamlSection metrics(top.Child("metrics"), "metrics.");
+  ADPRO_TRY(metrics.Get("port", &c.metrics.port));
+  ADPRO_TRY(metrics.Get("address", &c.metrics.address));
+  ADPRO_TRY(metrics.CheckUnknown());
   ADPRO_TRY(top.CheckUnknown());
 
   if (c.model.repository.empty()) return InvalidArgument("model.repository: required");
@@ -124,6 +129,10 @@ StatusOr<ServerConfig> ParseServerConfigUnchecked(const std::string& yaml_text, 
   if (!(c.drain_timeout_ms >= 0 && c.drain_timeout_ms <= 600000)) {
     return InvalidArgument("drain_timeout_ms: must be in [0, 600000]");
   }
+  if (c.metrics.port < 0 || c.metrics.port > 65535) {
+    return InvalidArgument("metrics.port: " + std::to_string(c.metrics.port) + " is outside [0, 65535] (0 = off)");
+  }
+  if (c.metrics.enabled() && c.metrics.address.empty()) return InvalidArgument("metrics.address: required");
   if (Status s = c.engine.Validate(); !s.ok()) return InvalidArgument("engine." + s.message());
   if (Status s = c.policy.Validate(1000); !s.ok()) return InvalidArgument("policy: " + s.message());
   c.dds.profiles_file = Resolve(c.dds.profiles_file, base_dir);

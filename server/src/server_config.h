@@ -47,6 +47,15 @@ struct ModelConfig {
   double poll_interval_s = 0;         // > 0: look for new versions this often
 };
 
+// Prometheus metrics (docs/operations.md): served over HTTP at http://address:port/metrics.
+struct MetricsConfig {
+  int port = 0;                      // 0: no metrics endpoint
+  // Where it listens. Loopback by default: the endpoint has no authentication, and it names
+  // the model and the instance; "0.0.0.0" for a Prometheus on another host.
+  std::string address = "127.0.0.1";
+  bool enabled() const { return port > 0; }
+};
+
 struct ServerConfig {
   // The instance name (docs/fleet.md): 1-64 letters, digits, '_', '-', '.'; empty =
   // <hostname>-<pid>. Requests addressed to this name are this server's.
@@ -55,6 +64,7 @@ struct ServerConfig {
   ModelConfig model;
   EngineOptions engine;
   PolicyOptions policy;               // defaults for what a request leaves at 0
+  MetricsConfig metrics;
   // SIGINT/SIGTERM: the server first publishes ready = false and goes on admitting for
   // drain_notice_ms, so that clients move their new calls elsewhere; then it stops
   // admitting and in-flight work may finish for drain_timeout_ms.

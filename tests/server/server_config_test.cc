@@ -87,5 +87,25 @@ TEST(ServerConfigTest, AWrongTypeOrAnUnknownPolicyKeyNamesTheKey) {
       << unknown.status().message();
 }
 
+TEST(ServerConfigTest, MetricsAreOffByDefaultAndAPortOutOfRangeNamesTheField) {
+  const auto shipped = ReadServerConfig(std::string(ADPRO_DEPLOY_DIR) + "/server.yaml");
+  ASSERT_TRUE(shipped.ok());
+  EXPECT_FALSE(shipped->metrics.enabled());
+  EXPECT_EQ(shipped->metrics.address, "127.0.0.1");
+  const std::string base = "model:\n  repository: /models\n";
+  const auto on = ParseServerConfig(base + "metrics:\n  port: 9464\n  address: 0.0.0.0\n", "/");
+  ASSERT_TRUE(on.ok()) << on.status().ToString();
+  EXPECT_TRUE(on->metrics.enabled());
+  EXPECT_EQ(on->metrics.port, 9464);
+  EXPECT_EQ(on->metrics.address, "0.0.0.0");
+  const auto bad = ParseServerConfig(base + "metrics:\n  port: 70000\n", "/");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("metrics.port: 70000 is outside [0, 65535]"), std::string::npos)
+      << bad.status().message();
+  const auto typo = ParseServerConfig(base + "metrics:\n  prot: 9464\n", "/");
+  ASSERT_FALSE(typo.ok());
+  EXPECT_NE(typo.status().message().find("metrics.prot"), std::string::npos) << typo.status().message();
+}
+
 }  // namespace
 }  // namespace adpro::server

@@ -48,6 +48,9 @@ StatusOr<std::unique_ptr<InferenceEngine>> InferenceEngine::Create(const EngineO
   batching.max_queue_size = options.max_queue_size;
   batching.prepare_workers = options.registration_workers;
   batching.clock = options.clock;
+  batching.on_step = options.on_step;
+  batching.heartbeat = options.heartbeat;
+  batching.heartbeat_period = options.heartbeat_period;
   auto batcher = StepBatcher::Create(batching, engine->executor_.get());
   if (!batcher.ok()) return batcher.status();
   engine->batcher_ = std::move(*batcher);

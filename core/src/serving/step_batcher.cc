@@ -41,6 +41,7 @@ Status StepBatcherOptions::Validate() const {
   if (max_queue_size < 1) return InvalidArgument("max_queue_size must be >= 1");
   if (prepare_workers < 1 || prepare_workers > 64) return InvalidArgument("prepare_workers must be in [1, 64]");
   if (cancel_memory.count() < 0) return InvalidArgument("cancel_memory must be >= 0");
+  if (heartbeat && heartbeat_period <= Clock::Duration::zero()) return InvalidArgument("heartbeat_period must be > 0");
   return Status::Ok();
 }
 
@@ -338,6 +339,13 @@ void StepBatcher::StepActive(std::vector<std::unique_ptr<StepItem>>& active) {
   for (auto& item : active) items.push_back(item.get());
   std::vector<Status> statuses;
   RunIsolated(/*start=*/false, items, &statuses);
+  if (options_.on_step) {
+    const Status s = Guarded("the step observer", [&] {
+      options_.on_step(items.size());
+      return Status::Ok();
+    });
+    if (!s.ok()) spdlog::warn("batcher: {}", s.message());
+  }
   // Whether each item is done, outside the lock (it is the executor's code).
   std::vector<int> done(active.size(), 0);
   for (std::size_t i = 0; i < active.size(); ++i) {
@@ -368,11 +376,27 @@ void StepBatcher::StepActive(std::vector<std::unique_ptr<StepItem>>& active) {
   EndAll(ending);
 }
 
+Clock::TimePoint StepBatcher::Beat() {
+  if (!options_.heartbeat) return Clock::TimePoint::max();
+  const auto now = clock_->Now();
+  if (last_beat_ == Clock::TimePoint{} || now - last_beat_ >= options_.heartbeat_period) {
+    const Status s = Guarded("the heartbeat", [&] {
+      options_.heartbeat();
+      return Status::Ok();
+    });
+    if (!s.ok()) spdlog::warn("batcher: {}", s.message());
+    last_beat_ = now;
+  }
+  return last_beat_ + options_.heartbeat_period;
+}
+
 void StepBatcher::BatcherLoop() {
   std::vector<std::unique_ptr<StepItem>> active;
   const auto queue_delay = std::chrono::duration_cast<Clock::Duration>(
       std::chrono::duration<double, std::milli>(options_.max_queue_delay_ms));
   for (;;) {
+    // An idle batcher wakes for its next heartbeat too.
+    const Clock::TimePoint next_beat = Beat();
     std::vector<Ending> ending;
     std::vector<std::unique_ptr<StepItem>> joining;
     {
@@ -385,13 +409,13 @@ void StepBatcher::BatcherLoop() {
         const std::uint64_t seen = queue_generation_;
         if (ready_.empty()) {
           if (stopped_) return;  // stopped_ implies aborting_: pending_ was emptied above
-          clock_->WaitUntil(lock, batcher_cv_, EarliestQueuedDeadlineLocked(),
+          clock_->WaitUntil(lock, batcher_cv_, std::min(EarliestQueuedDeadlineLocked(), next_beat),
                             [&] { return queue_generation_ != seen || stopped_; });
           continue;
         }
         const auto start_at = ready_.front()->prepared_at_ + queue_delay;
         if (ready_.size() < options_.max_batch_size && !draining_ && now < start_at) {
-          clock_->WaitUntil(lock, batcher_cv_, std::min(start_at, EarliestQueuedDeadlineLocked()),
+          clock_->WaitUntil(lock, batcher_cv_, std::min({start_at, EarliestQueuedDeadlineLocked(), next_beat}),
                             [&] { return queue_generation_ != seen || draining_; });
           continue;
         }

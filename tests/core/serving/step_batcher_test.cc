@@ -683,5 +683,81 @@ TEST_F(StepBatcherTest, TimingsAreMeasuredOnTheInjectedClock) {
   EXPECT_DOUBLE_EQ(o.timing.total_ms, 10.0);
 }
 
+// The heartbeat's count, for a test to wait on (it runs on the batcher thread).
+class Beats {
+ public:
+  void Beat() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++count_;
+    cv_.notify_all();
+  }
+  void AwaitAtLeast(int n) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    cv_.wait(lock, [&] { return count_ >= n; });
+  }
+  int count() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return count_;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  int count_ = 0;
+};
+
+TEST_F(StepBatcherTest, AnIdleBatcherBeatsOncePerHeartbeatPeriodOnTheClock) {
+  Beats beats;
+  StepBatcherOptions options = NoDelay();
+  options.heartbeat = [&] { beats.Beat(); };
+  options.heartbeat_period = Ms(100);
+  StartBatcher(options);
+  beats.AwaitAtLeast(1);             // at once
+  clock_->AwaitWaiter(t0_ + Ms(100));  // idle, but it wakes for the next beat
+  EXPECT_EQ(beats.count(), 1);
+  clock_->Advance(Ms(100));
+  beats.AwaitAtLeast(2);
+  clock_->AwaitWaiter(t0_ + Ms(200));
+  EXPECT_EQ(beats.count(), 2);
+}
+
+TEST_F(StepBatcherTest, AHangingStepStopsTheHeartbeatUntilItReturns) {
+  Beats beats;
+  StepBatcherOptions options = NoDelay();
+  options.heartbeat = [&] { beats.Beat(); };
+  options.heartbeat_period = Ms(100);
+  StartBatcher(options);
+  beats.AwaitAtLeast(1);
+  executor_.Gate();
+  const int a = Submit(1);
+  executor_.AwaitStepCalls(1);  // the batcher thread is inside Step now, held by the gate
+  const int before = beats.count();
+  clock_->Advance(Ms(1000));    // ten periods pass while the step hangs: no beat
+  EXPECT_EQ(beats.count(), before);
+  executor_.AllowSteps(1);
+  EXPECT_TRUE(executor_.Await(a).status.ok());
+  beats.AwaitAtLeast(before + 1);  // the loop turns again: it beats at once
+}
+
+TEST_F(StepBatcherTest, TheStepObserverSeesEveryStepsBatchSize) {
+  std::mutex mutex;
+  std::vector<std::size_t> observed;
+  StepBatcherOptions options;
+  options.max_queue_delay_ms = 1000;
+  options.max_batch_size = 2;
+  options.on_step = [&](std::size_t n) {
+    std::lock_guard<std::mutex> lock(mutex);
+    observed.push_back(n);
+  };
+  StartBatcher(options);
+  const int a = Submit(3), b = Submit(1);
+  for (int id : {a, b}) EXPECT_TRUE(executor_.Await(id).status.ok());
+  std::vector<std::size_t> stepped;
+  for (const auto& step : executor_.step_calls()) stepped.push_back(step.size());
+  std::lock_guard<std::mutex> lock(mutex);
+  EXPECT_EQ(observed, stepped);
+  EXPECT_EQ(observed, (std::vector<std::size_t>{2, 1, 1}));
+}
+
 }  // namespace
 }  // namespace adpro

@@ -68,6 +68,11 @@ struct EngineOptions {
   // steady clock. Tests inject a FakeClock (clock.h). With another clock than the steady
   // one, leave ServeRequest::received at its default.
   std::shared_ptr<Clock> clock;
+  // The batcher's observers (step_batcher.h): the batch size of every predictor step, and a
+  // heartbeat at least once per heartbeat_period while the batcher's loop turns.
+  std::function<void(std::size_t batch_size)> on_step;
+  std::function<void()> heartbeat;
+  std::chrono::steady_clock::duration heartbeat_period = std::chrono::seconds(1);
   Status Validate() const;
   // The same with threads, registration_workers and step_threads resolved (none is 0).
   EngineOptions Resolved() const;

@@ -31,6 +31,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -126,6 +127,14 @@ struct StepBatcherOptions {
   // vanished client past the queues (in Prepare, in the batch) are ended too.
   std::chrono::milliseconds cancel_memory{std::chrono::minutes(5)};
   std::shared_ptr<Clock> clock;  // null: DefaultClock()
+  // Observers, called on the batcher thread; they must be cheap and never block.
+  // `on_step`: after every Step call, with the number of items it stepped (a batch-size
+  // histogram). `heartbeat`: at least once per `heartbeat_period` of the clock while the
+  // batcher's loop turns, idle or busy, and never while a Start or Step call hangs: the
+  // liveness a watchdog wants (a wedged engine stops beating).
+  std::function<void(std::size_t batch_size)> on_step;
+  std::function<void()> heartbeat;
+  Clock::Duration heartbeat_period = std::chrono::seconds(1);
   Status Validate() const;
 };
 
@@ -182,11 +191,14 @@ class StepBatcher {
   void RetireActive(std::vector<std::unique_ptr<StepItem>>& active);
   // Runs Start or Step on `items`; when the batched call throws, once per item alone.
   void RunIsolated(bool start, const std::vector<StepItem*>& items, std::vector<Status>* statuses);
+  // Calls the heartbeat when its period has passed; returns when the next one is due.
+  Clock::TimePoint Beat();
 
   const StepBatcherOptions options_;
   StepExecutor* const executor_;
   const std::shared_ptr<Clock> clock_;
   std::uint64_t clock_listener_ = 0;
+  Clock::TimePoint last_beat_{};  // the batcher thread's own
 
   mutable std::mutex mutex_;  // guards everything below
   // Workers wait on worker_cv_; the batcher thread on batcher_cv_; Shutdown on drained_cv_.
