@@ -42,6 +42,9 @@ add_subdirectory(server)
 add_subdirectory(client)
 add_subdirectory(tools)
 
+# cmake --install and the Debian packages (cpack -G DEB).
+include(AdproInstall)
+
 if(ADPRO_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

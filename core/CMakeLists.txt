@@ -1,5 +1,5 @@
 # adpro_core: the DDS-free library. Split by what each part links:
-#   adpro_core          status, logging, geometry, clouds (Eigen, spdlog; PCL only in pcd_io.cc)
+#   adpro_core          status, logging, geometry, clouds (Eigen, spdlog; PCL only in pcd_io.cc, ply_io.cc)
 #   adpro_registration  FPFH + FGR + Ceres refinement (PCL, Ceres)
 add_library(adpro_core
   src/status.cc
@@ -14,6 +14,7 @@ add_library(adpro_core
   src/cloud/cloud_validation.cc
   src/cloud/subsample.cc
   src/cloud/pcd_io.cc
+  src/cloud/ply_io.cc
   src/cloud/voxel_grid.cc
   src/cloud/kdtree.cc
   src/diffusion/noise_schedule.cc

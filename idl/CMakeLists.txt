@@ -21,7 +21,10 @@ add_custom_command(
 add_library(adpro_idl ${idl_sources} ${idl_headers})
 add_library(adpro::idl ALIAS adpro_idl)
 # Consumers include "adpro/msg/adpro.h" and "adpro/msg/adproPubSubTypes.h".
-target_include_directories(adpro_idl SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
+# Installed, imported includes are system ones anyway (and a SYSTEM install path would be
+# exported relative).
+target_include_directories(adpro_idl SYSTEM PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
+target_include_directories(adpro_idl PUBLIC $<INSTALL_INTERFACE:include>)
 target_include_directories(adpro_idl PRIVATE ${idl_out})
 target_link_libraries(adpro_idl PUBLIC fastcdr fastrtps)
 set_target_properties(adpro_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
@@ -34,7 +37,8 @@ add_library(adpro_wire
   src/guard_transport.cc
   src/dds_security.cc)
 add_library(adpro::wire ALIAS adpro_wire)
-target_include_directories(adpro_wire PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(adpro_wire PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 find_package(OpenSSL REQUIRED)
 target_link_libraries(adpro_wire PUBLIC adpro::idl spdlog::spdlog PRIVATE OpenSSL::Crypto)
 adpro_set_warnings(adpro_wire)

@@ -33,7 +33,10 @@ adpro_add_test(core_cloud_test
     core/cloud/subsample_test.cc
     core/cloud/kdtree_test.cc
     core/cloud/pcd_io_test.cc
-  LIBS adpro::core)
+    core/cloud/ply_io_test.cc
+  LIBS adpro::core ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES})
+# ply_io_test reads the files back with PCL's own reader, as another program would.
+target_include_directories(core_cloud_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 
 adpro_add_test(idl_serialization_test
   SOURCES idl/serialization_test.cc
@@ -137,7 +140,10 @@ adpro_add_server_test(server_wire_hardening_test server/wire_hardening_test.cc L
 adpro_add_server_test(server_model_swap_test server/model_swap_test.cc
   LIBS adpro_client_tools nlohmann_json::nlohmann_json)
 adpro_add_server_test(server_security_test server/security_test.cc LIBS adpro_client_tools nlohmann_json::nlohmann_json)
-adpro_add_server_test(client_adpro_cli_test client/adpro_cli_test.cc LIBS adpro::client nlohmann_json::nlohmann_json)
+adpro_add_server_test(client_adpro_cli_test client/adpro_cli_test.cc
+  LIBS adpro::client nlohmann_json::nlohmann_json ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES})
+# It reads the scene pictures of --save-scene back with PCL's own reader.
+target_include_directories(client_adpro_cli_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 
 # Operations (docs/operations.md): the Prometheus endpoint scraped with curl, and the
 # systemd notify protocol with the test as the service manager.
@@ -158,4 +164,22 @@ adpro_add_test(client_instance_choice_test
   SOURCES client/instance_choice_test.cc
   LIBS adpro::client)
 target_include_directories(client_instance_choice_test PRIVATE ${PROJECT_SOURCE_DIR}/client/src)
+adpro_add_test(client_scene_picture_test
+  SOURCES client/scene_picture_test.cc
+  LIBS adpro_client_tools)
 adpro_add_server_test(server_fleet_netns_test server/fleet_netns_test.cc LIBS adpro::client nlohmann_json::nlohmann_json)
+
+# The installed package (cmake/AdproInstall.cmake): cmake --install into a temporary prefix, a
+# controller project built on it alone with find_package(adpro_client), one request answered
+# by the installed adpro-server with its installed server.yaml. Domain 227: outside
+# TestDomain()'s 1-200 and every other test's. The controller is built like this tree
+# (generator, compiler, sanitizers: the static libraries need the same runtime).
+set(adpro_controller_args -G ${CMAKE_GENERATOR} -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER})
+if(ADPRO_SANITIZE)
+  list(APPEND adpro_controller_args -DCMAKE_CXX_FLAGS=-fsanitize=address,undefined
+    -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=address,undefined)
+endif()
+add_test(NAME deploy_installed_package_test
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/installed_package_test.sh ${PROJECT_BINARY_DIR} 227
+    ${adpro_controller_args})
+set_tests_properties(deploy_installed_package_test PROPERTIES TIMEOUT 600 ENVIRONMENT CMAKE=${CMAKE_COMMAND})

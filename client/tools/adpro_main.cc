@@ -2,9 +2,11 @@
 //   adpro status                         the latest ServerStatus, as JSON
 //   adpro instances                      every server instance of the fleet, as JSON
 //   adpro denoise --gripper G.pcd --scene S.pcd --embedding E.json --pose x y z qx qy qz qw
+//                 [--save-scene out.ply]   (scene, gripper now and at the action: docs/pictures.md)
 //   adpro load --concurrency 1,8,32 --rate 20 --duration 10 --json out.json   (benchmark B4)
 //   adpro models list | load NAME VERSION | rollback NAME                      (hot swap)
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -18,6 +20,7 @@
 #include "episode_request.h"
 #include "load_benchmark.h"
 #include "reply_json.h"
+#include "scene_picture.h"
 
 namespace {
 
@@ -141,7 +144,7 @@ StatusOr<std::vector<float>> ReadEmbedding(const std::string& path) {
 
 int Denoise(const Connection& c, const std::string& gripper_path, const std::string& scene_path,
             const std::string& embedding_path, const std::vector<double>& pose, float width,
-            const RequestSettings& settings) {
+            const RequestSettings& settings, const std::string& save_scene_path) {
   auto gripper = ReadPcd(gripper_path);
   if (!gripper.ok()) return std::fprintf(stderr, "adpro: --gripper: %s\n", gripper.status().message().c_str()), 2;
   auto scene = ReadPcd(scene_path);
@@ -157,6 +160,11 @@ int Denoise(const Connection& c, const std::string& gripper_path, const std::str
   request.gripper_pose().orientation_xyzw({pose[3], pose[4], pose[5], pose[6]});
   request.gripper_width(width);
   if (auto s = ApplySettings(settings, &request); !s.ok()) return std::fprintf(stderr, "adpro: %s\n", s.message().c_str()), 2;
+  // A picture that cannot be written is known before the request is sent.
+  if (const std::filesystem::path folder = std::filesystem::path(save_scene_path).parent_path();
+      !save_scene_path.empty() && !folder.empty() && !std::filesystem::is_directory(folder)) {
+    return std::fprintf(stderr, "adpro: --save-scene: no folder %s\n", folder.c_str()), 2;
+  }
   auto client = Connect(c, Operation::kDenoise);
   if (!client) return 1;
   if (!client->WaitForServer(std::chrono::milliseconds(c.wait_ms))) {
@@ -172,7 +180,16 @@ int Denoise(const Connection& c, const std::string& gripper_path, const std::str
   nlohmann::json out = ReplyJson(r.reply);
   out["latency_ms"] = r.latency_ms;
   std::printf("%s\n", out.dump(2).c_str());
-  return r.reply.status() == msg::STATUS_OK ? 0 : 3;
+  if (r.reply.status() != msg::STATUS_OK) return 3;
+  if (!save_scene_path.empty()) {
+    std::fflush(stdout);  // the reply first, then any complaint about the picture
+    auto current = PoseFromWire({pose[0], pose[1], pose[2]}, {pose[3], pose[4], pose[5], pose[6]}, "--pose");
+    auto action = TargetActionPose(r.reply);
+    Status saved = !current.ok() ? current.status() : !action.ok() ? action.status() : Status::Ok();
+    if (saved.ok()) saved = SaveScenePicture(save_scene_path, {scene->cloud, gripper->cloud, *current, *action});
+    if (!saved.ok()) return std::fprintf(stderr, "adpro: --save-scene: %s\n", saved.message().c_str()), 1;
+  }
+  return 0;
 }
 
 int Load(const Connection& c, LoadOptions options, const RequestSettings& settings, int episodes, int copies,
@@ -260,6 +277,9 @@ int main(int argc, char** argv) {
   denoise->add_option("--embedding", embedding, "instruction embedding: a JSON array of floats")->required();
   denoise->add_option("--pose", pose, "current gripper pose: x y z qx qy qz qw")->required()->expected(7);
   denoise->add_option("--width", width, "current gripper width, meters")->capture_default_str();
+  std::string save_scene;
+  denoise->add_option("--save-scene", save_scene,
+                      "also write a PLY picture: scene grey, gripper now blue, at the (last) action green");
   AddRequestOptions(denoise, &settings);
 
   CLI::App* load = app.add_subcommand("load", "benchmark B4: closed and open loop load");
@@ -308,7 +328,7 @@ int main(int argc, char** argv) {
   }
   if (status->parsed()) return PrintStatus(connection);
   if (instances->parsed()) return PrintInstances(connection);
-  if (denoise->parsed()) return Denoise(connection, gripper, scene, embedding, pose, width, settings);
+  if (denoise->parsed()) return Denoise(connection, gripper, scene, embedding, pose, width, settings, save_scene);
   if (load_options.concurrency.empty() && load_options.rates.empty()) load_options.concurrency = {1, 2, 4, 8, 16, 32, 64};
   return Load(connection, load_options, settings, episodes, copies, json_path, csv_path, calls_csv_path);
 }

@@ -31,6 +31,18 @@
       </rtps>
     </participant>
     <!-- The same with DDS Security (docs/security.md). -->
+    <!-- Same host, processes of different users (adpro-server under systemd runs as its own
+         user): Fast DDS 2.9.1 creates its shared-memory segments 0644, so a process cannot
+         write into another user's, and the data of a shared-memory participant never reaches
+         a peer of another user. UDP on loopback only: any local user, nobody off the host. -->
+    <participant profile_name="adpro_same_host_udp">
+      <rtps>
+        <userTransports>
+          <transport_id>adpro_udp_loopback</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
     <participant profile_name="adpro_same_host_secure">
       <rtps>
         <userTransports>

@@ -92,6 +92,9 @@ int Run(int argc, char** argv) {
   int threads = -1;
   app.add_option("--threads", threads, "cores the engine spends (overrides engine.threads; 0 = the usable CPUs)")
       ->check(CLI::Range(0, 256));
+  std::string profiles_file, participant_profile;
+  app.add_option("--profiles", profiles_file, "Fast DDS XML profiles file (overrides dds.profiles_file)");
+  app.add_option("--profile", participant_profile, "participant profile in it (overrides dds.participant_profile)");
   int metrics_port = -1;
   app.add_option("--metrics-port", metrics_port, "serve Prometheus metrics on this port (overrides metrics.port; 0 = off)")
       ->check(CLI::Range(0, 65535));
@@ -124,6 +127,8 @@ int Run(int argc, char** argv) {
   if (threads >= 0) config->engine.threads = threads;
   if (echo_only) config->dds.echo_only = true;
   if (metrics_port >= 0) config->metrics.port = metrics_port;
+  if (!profiles_file.empty()) config->dds.profiles_file = profiles_file;
+  if (!participant_profile.empty()) config->dds.participant_profile = participant_profile;
   if (!security.empty()) config->dds.security = wire::SecurityFilesInFolder(security);
   if (config->dds.security.enabled()) {
     // Before the model loads: a server with broken credentials must say so at once, and

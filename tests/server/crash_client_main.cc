@@ -24,7 +24,10 @@ int Burst(adpro::client::Client& client, const adpro::task::Episode& episode) {
     adpro::client::RequestSettings s;
     s.steps = 40;  // with INC: registration, then 40 steps each
     s.seed = static_cast<std::uint64_t>(i + 1);
-    adpro::client::ApplySettings(s, &r);
+    if (const adpro::Status applied = adpro::client::ApplySettings(s, &r); !applied.ok()) {
+      std::fprintf(stderr, "crash client: %s\n", applied.message().c_str());
+      return 2;
+    }
     client.DenoiseAsync(std::move(r), std::chrono::seconds(30), [](CallResult) {});
   }
   usleep(30'000);  // the requests are on the wire and being worked on
@@ -43,7 +46,10 @@ int Load(adpro::client::Client& client, const adpro::task::Episode& episode) {
       s.use_inc = false;
       s.steps = 10;
       s.seed = seed++;
-      adpro::client::ApplySettings(s, &r);
+      if (const adpro::Status applied = adpro::client::ApplySettings(s, &r); !applied.ok()) {
+        std::fprintf(stderr, "crash client: %s\n", applied.message().c_str());
+        return 2;
+      }
       ++in_flight;
       client.DenoiseAsync(std::move(r), std::chrono::seconds(30), [&](CallResult result) {
         // Only replies count: a call that ended otherwise is said (the test reads this log).
