@@ -97,6 +97,9 @@ set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 
 set(CPACK_DEBIAN_SERVER_PACKAGE_NAME adpro)
 set(CPACK_DEBIAN_SERVER_PACKAGE_SECTION science)
+# The unit's ExecReload (systemctl reload: SIGHUP, rescan the models) runs /bin/kill, which
+# Debian's minimal systems lack (procps ships it); dpkg-shlibdeps adds the libraries to it.
+set(CPACK_DEBIAN_SERVER_PACKAGE_DEPENDS "procps")
 # adpro-pki makes the DDS Security credentials with openssl.
 set(CPACK_DEBIAN_SERVER_PACKAGE_RECOMMENDS openssl)
 set(CPACK_COMPONENT_SERVER_DESCRIPTION

@@ -319,8 +319,10 @@ TEST_F(FleetTest, ThroughADiscoveryServerTheFleetServesAndAKilledInstanceIsLost)
   const int port = 21000 + static_cast<int>(getpid() % 20000);
   const std::string profiles = DiscoveryProfileCopy(port);
   const std::string discovery_log = ::testing::TempDir() + "/adpro_discovery_" + std::to_string(getpid()) + ".log";
-  const pid_t discovery =
-      Spawn({"/usr/bin/fastdds", "discovery", "-i", "0", "-l", "127.0.0.1", "-p", std::to_string(port)}, discovery_log);
+  // The server binary itself, not the `fastdds discovery` wrapper: that one is a Python
+  // script whose child outlives a SIGTERM to it (a discovery server left after every run).
+  const pid_t discovery = Spawn(
+      {"/usr/bin/fast-discovery-server", "-i", "0", "-l", "127.0.0.1", "-p", std::to_string(port)}, discovery_log);
   ASSERT_GT(discovery, 0);
   struct Reap {
     pid_t pid;
