@@ -148,7 +148,7 @@ target_include_directories(client_adpro_cli_test SYSTEM PRIVATE ${PCL_INCLUDE_DI
 # Operations (docs/operations.md): the Prometheus endpoint scraped with curl, and the
 # systemd notify protocol with the test as the service manager.
 adpro_add_server_test(server_metrics_test server/server_metrics_test.cc LIBS adpro_client_tools)
-adpro_add_server_test(server_systemd_notifier_test server/systemd_notifier_test.cc LIBS adpro::client)
+adpro_add_server_test(server_systemd_notifier_test server/systemd_notifier_test.cc LIBS adpro::client adpro_server_lib)
 
 adpro_add_test(server_config_test
   SOURCES server/server_config_test.cc

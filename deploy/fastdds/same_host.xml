@@ -30,7 +30,6 @@
         <useBuiltinTransports>false</useBuiltinTransports>
       </rtps>
     </participant>
-    <!-- The same with DDS Security (docs/security.md). -->
     <!-- Same host, processes of different users (adpro-server under systemd runs as its own
          user): Fast DDS 2.9.1 creates its shared-memory segments 0644, so a process cannot
          write into another user's, and the data of a shared-memory participant never reaches
@@ -43,6 +42,7 @@
         <useBuiltinTransports>false</useBuiltinTransports>
       </rtps>
     </participant>
+    <!-- adpro_same_host with DDS Security (docs/security.md). -->
     <participant profile_name="adpro_same_host_secure">
       <rtps>
         <userTransports>

@@ -127,6 +127,10 @@ int Run(int argc, char** argv) {
   if (threads >= 0) config->engine.threads = threads;
   if (echo_only) config->dds.echo_only = true;
   if (metrics_port >= 0) config->metrics.port = metrics_port;
+  if (config->metrics.enabled() && config->metrics.address.empty()) {
+    spdlog::error("metrics.address: required when metrics are on (--metrics-port {})", config->metrics.port);
+    return 2;
+  }
   if (!profiles_file.empty()) config->dds.profiles_file = profiles_file;
   if (!participant_profile.empty()) config->dds.participant_profile = participant_profile;
   if (!security.empty()) config->dds.security = wire::SecurityFilesInFolder(security);
@@ -170,11 +174,16 @@ int Run(int argc, char** argv) {
     spdlog::info("metrics: http://{}:{}/metrics", config->metrics.address, metrics->port());
   }
   if (systemd.watchdog_enabled()) {
-    // From the batcher's own loop: a wedged step stops the pings, and systemd restarts us.
-    config->engine.heartbeat = [&systemd] { systemd.Watchdog(); };
-    config->engine.heartbeat_period = systemd.watchdog_interval() / 2;
-    spdlog::info("systemd: watchdog on, a ping at least every {} ms",
-                 std::chrono::duration_cast<std::chrono::milliseconds>(systemd.watchdog_interval()).count());
+    // The batcher's loop beats: a step that hangs, or a registration running past the
+    // longest deadline, stops the pings, and systemd restarts the service.
+    config->engine.heartbeat = [&systemd] { systemd.Alive(); };
+    config->engine.heartbeat_period = systemd.alive_period();
+    config->engine.heartbeat_prepare_limit = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double, std::milli>(config->engine.max_deadline_ms));
+    spdlog::info("systemd: watchdog on: pings while the engine beats (every {} ms) and no registration runs "
+                 "longer than engine.max_deadline_ms ({} ms)",
+                 std::chrono::duration_cast<std::chrono::milliseconds>(systemd.alive_period()).count(),
+                 config->engine.max_deadline_ms);
   }
 
   auto engine = InferenceEngine::Create(config->engine, &registry);
@@ -201,10 +210,7 @@ int Run(int argc, char** argv) {
     (*dds_service)->Stop(std::chrono::milliseconds(0));
     return 1;
   }
-  if (Status s = (*dds_service)->Start(); !s.ok()) {
-    spdlog::error("{}", s.message());
-    return 1;
-  }
+  // Before the request topic opens: every request a client sends is in the histograms.
   if (metrics) {
     server::MetricsSources sources;
     sources.counters = &(*dds_service)->counters();
@@ -217,26 +223,39 @@ int Run(int argc, char** argv) {
     sources.ready = [s = dds_service->get()] { return s->ready(); };
     metrics->Serve(std::move(sources));
   }
+  if (Status s = (*dds_service)->Start(); !s.ok()) {
+    metrics.reset();  // its scrapes read the service
+    spdlog::error("{}", s.message());
+    return 1;
+  }
   const EngineOptions engine_threads = config->engine.Resolved();
   spdlog::info("adpro-server {} ready: service '{}' on domain {}, max batch {}, queue {}, {} cores ({} registration "
                "workers, {} step threads)",
                config->server_id, config->dds.service, config->dds.domain_id, config->engine.max_batch_size,
                config->engine.max_queue_size, engine_threads.threads, engine_threads.registration_workers,
                engine_threads.step_threads);
-  const auto serving = registry.Serving(config->model.name);
-  systemd.Ready(fmt::format("serving {} version {} as {} on domain {}", config->model.name,
-                            serving ? serving->version : 0, config->server_id, config->dds.domain_id));
+  // `systemctl status` follows hot swaps: the line is said again whenever it changes.
+  const auto serving_line = [&] {
+    const auto serving = registry.Serving(config->model.name);
+    return fmt::format("serving {} version {} as {} on domain {}", config->model.name, serving ? serving->version : 0,
+                       config->server_id, config->dds.domain_id);
+  };
+  std::string status_line = serving_line();
+  systemd.Ready(status_line);
 
   for (;;) {
     const timespec period{1, 0};
     const int signal_number = sigtimedwait(&signals, nullptr, &period);
+    if (std::string now = serving_line(); now != status_line) {
+      status_line = std::move(now);
+      systemd.Status(status_line);
+    }
     if (signal_number < 0) {
       ReturnFreeMemory();
       continue;
     }
     if (signal_number == SIGHUP) {
       spdlog::info("SIGHUP: rescanning the model repository {}", config->model.repository);
-      systemd.Status("rescanning the model repository on SIGHUP");
       models.RescanAsync();
       continue;
     }

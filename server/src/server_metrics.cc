@@ -51,14 +51,6 @@ MetricFamily Single(const char* name, const char* help, MetricType type, double 
   return f;
 }
 
-// Why INC did or did not set the start of a request (a bounded label, unlike inc_note).
-const char* IncOutcome(const ServeResult& r) {
-  if (r.inc_used) return "used";
-  if (r.registration_ran) return "low_fitness";
-  if (!r.inc_note.empty()) return "registration_failed";
-  return "not_requested";
-}
-
 }  // namespace
 
 struct ServerMetrics::Histograms {
@@ -92,8 +84,10 @@ struct ServerMetrics::Histograms {
                 .Help("Requests answered OK by how INC set their start: used, low_fitness, registration_failed, "
                       "not_requested")
                 .Register(registry)) {
-    for (const char* outcome : {"used", "low_fitness", "registration_failed", "not_requested"}) {
-      inc.Add({{"outcome", outcome}});  // every series from the start, so that rate() sees the first one
+    // Every series from the start, so that rate() sees the first one.
+    for (IncOutcome outcome : {IncOutcome::kUsed, IncOutcome::kLowFitness, IncOutcome::kRegistrationFailed,
+                               IncOutcome::kNotRequested}) {
+      inc.Add({{"outcome", IncOutcomeName(outcome)}});
     }
   }
   prometheus::Family<Histogram>& stage;
@@ -225,7 +219,7 @@ void ServerMetrics::ObserveResult(const ServeResult& result) {
   h.denoise.Observe(result.timing.denoise_ms / 1000);
   h.total.Observe(result.timing.total_ms / 1000);
   if (result.registration_ran) h.fitness.Observe(result.registration.fitness);
-  h.inc.Add({{"outcome", IncOutcome(result)}}).Increment();
+  h.inc.Add({{"outcome", IncOutcomeName(result.inc_outcome)}}).Increment();
 }
 
 void ServerMetrics::ObserveStep(std::size_t batch_size) {

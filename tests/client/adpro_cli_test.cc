@@ -43,6 +43,10 @@ class AdproCliTest : public ::testing::Test {
     server_.reset();
     fs::remove_all(dir_);
   }
+  // A failed suite set-up fails each test instead of leaving it a null server.
+  void SetUp() override {
+    if (!server_) GTEST_FAIL() << "the suite's set-up failed (episode dump or server start)";
+  }
 
   // `adpro denoise` of the dumped episode, with its current pose, against the suite's server.
   static std::vector<std::string> DenoiseCommand() {

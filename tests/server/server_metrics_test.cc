@@ -10,6 +10,7 @@
 #include <regex>
 #include <sstream>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -64,11 +65,47 @@ double Must(const std::string& text, const std::string& series) {
 
 std::string MetricsYaml(int port) { return "metrics:\n  port: " + std::to_string(port) + "\n"; }
 
+// A server with metrics on a port free a moment ago; another process may take it before the
+// server binds it (ctest -j), so a start that could not listen is retried on a new port.
+struct MetricsServer {
+  std::unique_ptr<ServerProcess> process;
+  int port = -1;
+};
+MetricsServer StartMetricsServer(const std::string& service) {
+  MetricsServer s;
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    s.port = FreeLoopbackPort();
+    s.process = std::make_unique<ServerProcess>(service, "", MetricsYaml(s.port));
+    if (!s.process->Start()) break;
+    // Up and listening, or gone because the port was taken.
+    while (s.process->Running() && s.process->Log().find("metrics: http://") == std::string::npos) {
+      std::this_thread::sleep_for(10ms);
+    }
+    if (s.process->Running()) return s;
+    if (s.process->Log().find("metrics: cannot listen") == std::string::npos) break;  // another failure
+  }
+  ADD_FAILURE() << "no metrics server: " << (s.process ? s.process->Log() : std::string());
+  return s;
+}
+
+// Scrapes until `ready` holds for the text (a reply may reach the client a moment before the
+// server's counter of written replies moves), or 10 s passed; returns the last text.
+template <typename Ready>
+std::string ScrapeWhen(int port, Ready ready) {
+  const auto until = std::chrono::steady_clock::now() + 10s;
+  std::string text = Scrape(port);
+  while (!ready(text) && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(50ms);
+    text = Scrape(port);
+  }
+  return text;
+}
+
 TEST(ServerMetricsTest, CountsEveryRequestAndObservesEveryStep) {
-  const int port = FreeLoopbackPort();
-  ASSERT_GT(port, 0);
-  ServerProcess server(TestService("metrics"), "", MetricsYaml(port));
-  ASSERT_TRUE(server.Start());
+  MetricsServer started = StartMetricsServer(TestService("metrics"));
+  ASSERT_TRUE(started.process && started.process->Running());
+  ServerProcess& server = *started.process;
+  const int port = started.port;
   std::string error;
   auto client = client::Client::Create(TestClientOptions(server.service()), &error);
   ASSERT_TRUE(client) << error;
@@ -94,7 +131,10 @@ TEST(ServerMetricsTest, CountsEveryRequestAndObservesEveryStep) {
   ASSERT_EQ(refused.code, client::CallCode::kOk);
   ASSERT_EQ(refused.reply.status(), msg::STATUS_INVALID_ARGUMENT);
 
-  const std::string text = Scrape(port);
+  const std::string text = ScrapeWhen(port, [](const std::string& t) {
+    return Sample(t, "adpro_requests_total{status=\"ok\"}") == 3.0 &&
+           Sample(t, "adpro_requests_total{status=\"invalid_argument\"}") == 1.0;
+  });
   EXPECT_EQ(Must(text, "adpro_requests_received_total"), 4);
   EXPECT_EQ(Must(text, "adpro_requests_total{status=\"ok\"}"), 3);
   EXPECT_EQ(Must(text, "adpro_requests_total{status=\"invalid_argument\"}"), 1);

@@ -12,12 +12,14 @@
 #include <filesystem>
 #include <fstream>
 #include <optional>
+#include <thread>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "server_process.h"
+#include "systemd_notifier.h"
 
 namespace adpro::testing {
 namespace {
@@ -74,11 +76,13 @@ class NotifySocket {
   bool bound_ = false;
 };
 
-// Starts `server` with the service manager's environment (only the child sees it).
-bool StartManaged(ServerProcess& server, const NotifySocket& socket, const std::string& watchdog_usec) {
+// Starts `server` with the service manager's environment (set while no other thread of
+// the test runs, and taken away again: only the child keeps it).
+bool StartManaged(ServerProcess& server, const NotifySocket& socket, const std::string& watchdog_usec,
+                  const std::vector<std::string>& args = {}) {
   setenv("NOTIFY_SOCKET", socket.path().c_str(), 1);
   setenv("WATCHDOG_USEC", watchdog_usec.c_str(), 1);
-  const bool started = server.Start();
+  const bool started = server.Start(args);
   unsetenv("NOTIFY_SOCKET");
   unsetenv("WATCHDOG_USEC");
   return started;
@@ -126,22 +130,48 @@ TEST(SystemdNotifierTest, ReadyAfterWarmUpWatchdogWhileServingStoppingOnSigterm)
 TEST(SystemdNotifierTest, AServerThatCannotServeNeverSaysReady) {
   NotifySocket socket;
   ASSERT_TRUE(socket.bound());
-  // The model section names a model the repository does not hold: the server exits.
-  ServerProcess server(TestService("systemd_bad"), "", "");
-  std::string yaml;
-  {
-    std::ifstream in(server.config_path());
-    yaml.assign(std::istreambuf_iterator<char>(in), {});
-  }
-  const std::string from = "name: adp-reference";
-  ASSERT_NE(yaml.find(from), std::string::npos);
-  yaml.replace(yaml.find(from), from.size(), "name: no-such-model");
-  std::ofstream(server.config_path()) << yaml;
-  ASSERT_TRUE(StartManaged(server, socket, "2000000"));
-  EXPECT_NE(server.Wait(), 0) << server.Log();
+  // The model loads and the watchdog starts; then the DDS participant cannot be made (no
+  // such profile): the server exits before its warm-up, and must never have said READY=1.
+  ServerProcess server(TestService("systemd_bad"));
+  ASSERT_TRUE(StartManaged(server, socket, "2000000", {"--profile", "no_such_profile"}));
+  EXPECT_EQ(server.Wait(), 1) << server.Log();
+  EXPECT_NE(server.Log().find("no participant profile 'no_such_profile'"), std::string::npos) << server.Log();
+  EXPECT_NE(server.Log().find("systemd: watchdog on"), std::string::npos) << server.Log();
   std::vector<std::string> seen;
   while (auto message = socket.Receive(0ms)) seen.push_back(*message);
   for (const auto& message : seen) EXPECT_FALSE(NotifySocket::HasLine(message, "READY=1")) << message;
+}
+
+// The watchdog's rule on its own, in this process: pings while the engine says it is alive,
+// none once it has been silent for half of WatchdogSec.
+TEST(SystemdNotifierTest, PingsOnlyWhileTheEngineBeats) {
+  NotifySocket socket;
+  ASSERT_TRUE(socket.bound());
+  setenv("NOTIFY_SOCKET", socket.path().c_str(), 1);
+  setenv("WATCHDOG_USEC", "400000", 1);  // WatchdogSec=0.4: a tick every 100 ms
+  // sd_notify reads $NOTIFY_SOCKET at every call: it stays set until the notifier is gone.
+  auto notifier = std::make_unique<server::SystemdNotifier>();
+  ASSERT_TRUE(notifier->watchdog_enabled());
+  EXPECT_EQ(notifier->alive_period(), std::chrono::microseconds(50000));
+
+  EXPECT_FALSE(socket.Receive(500ms)) << "a ping before the engine ever beat";
+  std::vector<std::string> seen;
+  const auto until = std::chrono::steady_clock::now() + 10s;
+  while (std::chrono::steady_clock::now() < until && seen.empty()) {
+    notifier->Alive();
+    if (auto message = socket.Receive(20ms)) seen.push_back(*message);
+  }
+  ASSERT_EQ(seen.size(), 1u);
+  EXPECT_EQ(seen[0], "WATCHDOG=1");
+
+  // Silent: after half a period no ping may come (each tick sees a stale beat).
+  std::this_thread::sleep_for(400ms);
+  while (socket.Receive(0ms)) {
+  }
+  EXPECT_FALSE(socket.Receive(500ms)) << "a ping while the engine is silent";
+  notifier.reset();  // joins its thread
+  unsetenv("NOTIFY_SOCKET");
+  unsetenv("WATCHDOG_USEC");
 }
 
 }  // namespace

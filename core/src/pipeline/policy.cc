@@ -59,6 +59,16 @@ Status ValidatePolicyInput(const PolicyInput& input, const PolicyOptions& option
   return Status::Ok();
 }
 
+const char* IncOutcomeName(IncOutcome outcome) {
+  switch (outcome) {
+    case IncOutcome::kUsed: return "used";
+    case IncOutcome::kLowFitness: return "low_fitness";
+    case IncOutcome::kRegistrationFailed: return "registration_failed";
+    case IncOutcome::kNotRequested: break;
+  }
+  return "not_requested";
+}
+
 StatusOr<PreparedRequest> PrepareRequest(const PolicyInput& input, const PolicyOptions& options,
                                          const PredictorConfig& config, const NoiseSchedule& schedule,
                                          FeatureCache* cache, const StatusOr<RegistrationResult>* precomputed) {
@@ -89,11 +99,13 @@ StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, cons
         precomputed != nullptr ? *precomputed : RegisterForInc(input, options, cache);
     out.registration_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     if (!result.ok()) {
+      out.inc_outcome = IncOutcome::kRegistrationFailed;
       out.inc_note = "registration failed (" + result.status().message() + "): full-noise start";
     } else {
       out.registration_ran = true;
       out.registration = *result;
       if (result->fitness < options.inc_min_fitness) {
+        out.inc_outcome = IncOutcome::kLowFitness;
         out.inc_note = "registration fitness " + std::to_string(result->fitness) + " below " +
                        std::to_string(options.inc_min_fitness) + ": full-noise start";
       } else {
@@ -110,6 +122,7 @@ StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, cons
         const int first_t = SamplerTimesteps(schedule.steps(), out.sampler).front();
         out.x_start = schedule.AddNoise(a_init, noise, first_t);
         out.inc_used = true;
+        out.inc_outcome = IncOutcome::kUsed;
       }
     }
   }

@@ -230,6 +230,7 @@ void AdpExecutor::Finish(StepItem& item, Status status) {
     result.registration_ran = w.prepared->registration_ran;
     result.registration = w.prepared->registration;
     result.inc_used = w.prepared->inc_used;
+    result.inc_outcome = w.prepared->inc_outcome;
     result.inc_note = w.prepared->inc_note;
   }
   if (w.job) {

@@ -51,6 +51,7 @@ StatusOr<std::unique_ptr<InferenceEngine>> InferenceEngine::Create(const EngineO
   batching.on_step = options.on_step;
   batching.heartbeat = options.heartbeat;
   batching.heartbeat_period = options.heartbeat_period;
+  batching.heartbeat_prepare_limit = options.heartbeat_prepare_limit;
   auto batcher = StepBatcher::Create(batching, engine->executor_.get());
   if (!batcher.ok()) return batcher.status();
   engine->batcher_ = std::move(*batcher);

@@ -42,6 +42,7 @@ Status StepBatcherOptions::Validate() const {
   if (prepare_workers < 1 || prepare_workers > 64) return InvalidArgument("prepare_workers must be in [1, 64]");
   if (cancel_memory.count() < 0) return InvalidArgument("cancel_memory must be >= 0");
   if (heartbeat && heartbeat_period <= Clock::Duration::zero()) return InvalidArgument("heartbeat_period must be > 0");
+  if (heartbeat_prepare_limit < Clock::Duration::zero()) return InvalidArgument("heartbeat_prepare_limit must be >= 0");
   return Status::Ok();
 }
 
@@ -190,6 +191,7 @@ void StepBatcher::WorkerLoop() {
       if (aborting_) early = ShutDownBeforeItRan();
       else if (CancelledLocked(*item, prepare_start)) early = Cancelled();
       else if (prepare_start >= item->deadline) early = Status(StatusCode::kDeadlineExceeded, "deadline passed while queued");
+      if (early.ok()) preparing_.insert(prepare_start);
     }
     item->timing.queue_ms = Ms(prepare_start - item->received);
     if (!early.ok()) {
@@ -197,6 +199,10 @@ void StepBatcher::WorkerLoop() {
       continue;
     }
     Status prepared = Guarded("preparing the request", [&] { return executor_->Prepare(*item); });
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      preparing_.erase(preparing_.find(prepare_start));
+    }
     const auto now = clock_->Now();
     item->prepared_at_ = now;
     item->timing.prepare_ms = Ms(now - prepare_start);
@@ -379,15 +385,25 @@ void StepBatcher::StepActive(std::vector<std::unique_ptr<StepItem>>& active) {
 Clock::TimePoint StepBatcher::Beat() {
   if (!options_.heartbeat) return Clock::TimePoint::max();
   const auto now = clock_->Now();
-  if (last_beat_ == Clock::TimePoint{} || now - last_beat_ >= options_.heartbeat_period) {
+  if (now < next_beat_) return next_beat_;
+  bool healthy = true;
+  if (options_.heartbeat_prepare_limit > Clock::Duration::zero()) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    healthy = preparing_.empty() || now - *preparing_.begin() <= options_.heartbeat_prepare_limit;
+  }
+  if (healthy) {
     const Status s = Guarded("the heartbeat", [&] {
       options_.heartbeat();
       return Status::Ok();
     });
     if (!s.ok()) spdlog::warn("batcher: {}", s.message());
-    last_beat_ = now;
+  } else {
+    spdlog::error("batcher: a request has been in registration for more than {} ms: no heartbeat",
+                  std::chrono::duration_cast<std::chrono::milliseconds>(options_.heartbeat_prepare_limit).count());
   }
-  return last_beat_ + options_.heartbeat_period;
+  // From after the callback: a slow one never makes the next beat due at once.
+  next_beat_ = clock_->Now() + options_.heartbeat_period;
+  return next_beat_;
 }
 
 void StepBatcher::BatcherLoop() {

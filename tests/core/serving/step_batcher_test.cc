@@ -739,6 +739,31 @@ TEST_F(StepBatcherTest, AHangingStepStopsTheHeartbeatUntilItReturns) {
   beats.AwaitAtLeast(before + 1);  // the loop turns again: it beats at once
 }
 
+TEST_F(StepBatcherTest, APrepareRunningPastItsLimitStopsTheHeartbeatUntilItReturns) {
+  Beats beats;
+  StepBatcherOptions options = NoDelay();
+  options.heartbeat = [&] { beats.Beat(); };
+  options.heartbeat_period = Ms(100);
+  options.heartbeat_prepare_limit = Ms(500);
+  StartBatcher(options);
+  beats.AwaitAtLeast(1);
+  auto item = Item(1);
+  item->block_prepare = true;  // a registration that hangs
+  const int a = Submit(std::move(item));
+  executor_.AwaitPrepareEntered(a);
+  clock_->Advance(Ms(400));  // within the limit: the idle batcher still beats
+  beats.AwaitAtLeast(2);
+  clock_->AwaitWaiter(t0_ + Ms(500));
+  const int before = beats.count();
+  clock_->Advance(Ms(200));  // 600 ms in Prepare: past the limit
+  clock_->AwaitWaiter(t0_ + Ms(700));  // the batcher looked, and waits for the next check
+  EXPECT_EQ(beats.count(), before);
+  executor_.ReleasePrepare(a);
+  EXPECT_TRUE(executor_.Await(a).status.ok());
+  clock_->Advance(Ms(200));
+  beats.AwaitAtLeast(before + 1);  // healthy again
+}
+
 TEST_F(StepBatcherTest, TheStepObserverSeesEveryStepsBatchSize) {
   std::mutex mutex;
   std::vector<std::size_t> observed;

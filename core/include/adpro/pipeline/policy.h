@@ -49,6 +49,15 @@ struct PolicyInput {
   double gripper_width_m = 0.0;
 };
 
+// How INC set a request's start (the bounded reason behind inc_note).
+enum class IncOutcome {
+  kNotRequested,        // use_inc off: full-noise start
+  kUsed,                // the registered pose, noised to the start step
+  kLowFitness,          // the registration answered below inc_min_fitness: full-noise start
+  kRegistrationFailed,  // the registration gave no answer: full-noise start
+};
+const char* IncOutcomeName(IncOutcome outcome);  // "not_requested", "used", "low_fitness", "registration_failed"
+
 struct PreparedRequest {
   PointCloud scene_input;        // what the network sees (seeded subsample)
   PointCloud gripper_input;
@@ -56,6 +65,7 @@ struct PreparedRequest {
   bool registration_ran = false;
   RegistrationResult registration;
   bool inc_used = false;
+  IncOutcome inc_outcome = IncOutcome::kNotRequested;
   std::string inc_note;          // why INC was not used, when it was asked for
   SamplerOptions sampler;        // with the start step INC chose
   std::vector<float> x_start;

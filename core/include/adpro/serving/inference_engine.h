@@ -69,10 +69,12 @@ struct EngineOptions {
   // one, leave ServeRequest::received at its default.
   std::shared_ptr<Clock> clock;
   // The batcher's observers (step_batcher.h): the batch size of every predictor step, and a
-  // heartbeat at least once per heartbeat_period while the batcher's loop turns.
+  // heartbeat about once per heartbeat_period while the batcher's loop turns and no
+  // registration has run for longer than heartbeat_prepare_limit (zero: not checked).
   std::function<void(std::size_t batch_size)> on_step;
   std::function<void()> heartbeat;
   std::chrono::steady_clock::duration heartbeat_period = std::chrono::seconds(1);
+  std::chrono::steady_clock::duration heartbeat_prepare_limit = std::chrono::steady_clock::duration::zero();
   Status Validate() const;
   // The same with threads, registration_workers and step_threads resolved (none is 0).
   EngineOptions Resolved() const;
@@ -104,6 +106,7 @@ struct ServeResult {
   bool registration_ran = false;
   RegistrationResult registration;
   bool inc_used = false;
+  IncOutcome inc_outcome = IncOutcome::kNotRequested;
   std::string inc_note;
   std::string model_name;
   std::uint64_t model_version = 0;

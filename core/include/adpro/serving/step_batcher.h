@@ -35,6 +35,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -129,12 +130,14 @@ struct StepBatcherOptions {
   std::shared_ptr<Clock> clock;  // null: DefaultClock()
   // Observers, called on the batcher thread; they must be cheap and never block.
   // `on_step`: after every Step call, with the number of items it stepped (a batch-size
-  // histogram). `heartbeat`: at least once per `heartbeat_period` of the clock while the
-  // batcher's loop turns, idle or busy, and never while a Start or Step call hangs: the
-  // liveness a watchdog wants (a wedged engine stops beating).
+  // histogram). `heartbeat`: about once per `heartbeat_period` of the clock while the engine
+  // is healthy: the batcher's loop turns (idle or busy), and no Prepare has been running for
+  // longer than `heartbeat_prepare_limit` (zero: not checked). A Start or Step that hangs,
+  // or a worker stuck in Prepare, stops the beats: the liveness a watchdog wants.
   std::function<void(std::size_t batch_size)> on_step;
   std::function<void()> heartbeat;
   Clock::Duration heartbeat_period = std::chrono::seconds(1);
+  Clock::Duration heartbeat_prepare_limit = Clock::Duration::zero();
   Status Validate() const;
 };
 
@@ -191,14 +194,15 @@ class StepBatcher {
   void RetireActive(std::vector<std::unique_ptr<StepItem>>& active);
   // Runs Start or Step on `items`; when the batched call throws, once per item alone.
   void RunIsolated(bool start, const std::vector<StepItem*>& items, std::vector<Status>* statuses);
-  // Calls the heartbeat when its period has passed; returns when the next one is due.
+  // Calls the heartbeat when its period has passed and the engine is healthy; returns when
+  // the next one is due.
   Clock::TimePoint Beat();
 
   const StepBatcherOptions options_;
   StepExecutor* const executor_;
   const std::shared_ptr<Clock> clock_;
   std::uint64_t clock_listener_ = 0;
-  Clock::TimePoint last_beat_{};  // the batcher thread's own
+  Clock::TimePoint next_beat_{};  // the batcher thread's own
 
   mutable std::mutex mutex_;  // guards everything below
   // Workers wait on worker_cv_; the batcher thread on batcher_cv_; Shutdown on drained_cv_.
@@ -213,6 +217,7 @@ class StepBatcher {
   bool aborting_ = false;  // the drain bound ran out: end everything now
   bool stopped_ = false;   // threads exit once their queues are empty
   std::map<std::string, Clock::TimePoint> cancelled_clients_;  // key -> when cancelled
+  std::multiset<Clock::TimePoint> preparing_;  // when each Prepare running now began
   std::vector<std::thread> workers_;
   std::thread batcher_;
 };
