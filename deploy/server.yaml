@@ -47,7 +47,7 @@ policy:                       # what a request leaves to the server
   steps: 10                   # DDPM steps when the request says 0 (ADP's 10)
   inc_start_step: 10          # M: INC starts at timestep M - 1 (10 with the self-filter below, docs/policy.md)
   inc_min_fitness: 0.3        # below: full-noise start, said in the reply
-  guidance_rate: 0.5          # DSG's mix, tuned on validation seeds (docs/policy.md)
+  guidance_rate: 0.6          # DSG's mix, tuned on validation seeds (docs/policy.md, "Tuned ablations")
   guidance_points: 512       # gripper points the Chamfer guidance moves (validation: as 1024, half the cost)
   registration_points: 4096
   # Registration radii for tabletop objects of 5-12 cm (0 = derived from the clouds' spacing).

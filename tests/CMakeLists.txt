@@ -78,6 +78,16 @@ adpro_add_test(tools_register_cli_test
 target_compile_definitions(tools_register_cli_test PRIVATE ADPRO_REGISTER_EXE="$<TARGET_FILE:adpro-register>")
 add_dependencies(tools_register_cli_test adpro-register)
 
+# adpro-eval's own tests: ServerProcess's RunTool, the server's config helpers for the policy.
+adpro_add_test(tools_eval_cli_test
+  SOURCES tools/eval_cli_test.cc
+  LIBS adpro::pipeline adpro::client nlohmann_json::nlohmann_json)
+target_include_directories(tools_eval_cli_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/server)
+target_compile_definitions(tools_eval_cli_test PRIVATE ADPRO_EVAL_EXE="$<TARGET_FILE:adpro-eval>"
+  ADPRO_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy" ADPRO_TEST_SERVER_DIR="${CMAKE_CURRENT_SOURCE_DIR}/server"
+  ADPRO_SERVER_EXE="$<TARGET_FILE:adpro-server>" ADPRO_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+add_dependencies(tools_eval_cli_test adpro-eval)
+
 adpro_add_test(core_tensor_test
   SOURCES core/tensor/safetensors_test.cc
   LIBS adpro::safetensors)

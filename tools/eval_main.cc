@@ -11,7 +11,10 @@
 //
 // Configuration names: ddpm<N>, ddim<N> (vanilla, from pure noise), adp<N> (INC + OG +
 // SGC on DDPM) with optional suffixes -noinc, -noog, -nosgc, -paper, -dsg (the guided step),
-// and "registration" (the registered pose itself, no diffusion).
+// and "registration" (the registered pose itself, no diffusion). A configuration may set its
+// own knobs after colons, e.g. adp10-nosgc:step_size=10 or adp10-noog:inc_start=20:inc_min_fitness=0.5
+// (keys: step_size, guidance_rate, inc_start, inc_min_fitness), so that an ablation's knob
+// is swept on the same episodes and registrations as the method it is compared with.
 // Tune on --split validation; report on test.
 #include <algorithm>
 #include <chrono>
@@ -22,6 +25,7 @@
 #include <map>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -43,8 +47,38 @@ struct Configuration {
   bool registration_only = false;
 };
 
-adpro::StatusOr<Configuration> ParseConfiguration(const std::string& name, const adpro::PolicyOptions& base) {
-  Configuration c{name, base};
+// "key=value" of a configuration name, applied to its options.
+adpro::Status ApplyKnob(const std::string& name, const std::string& knob, adpro::PolicyOptions* options) {
+  const std::size_t eq = knob.find('=');
+  const std::string key = knob.substr(0, eq);
+  double value = 0;
+  try {
+    std::size_t used = 0;
+    if (eq == std::string::npos) throw std::invalid_argument("no value");
+    value = std::stod(knob.substr(eq + 1), &used);
+    if (used != knob.size() - eq - 1) throw std::invalid_argument("trailing characters");
+  } catch (const std::exception&) {
+    return adpro::InvalidArgument("configuration '" + name + "': knob '" + knob + "' is not key=number");
+  }
+  if (key == "step_size") options->guidance.step_size = value;
+  else if (key == "guidance_rate") options->guidance.guidance_rate = value;
+  else if (key == "inc_start") options->inc_start_step = static_cast<int>(value);
+  else if (key == "inc_min_fitness") options->inc_min_fitness = value;
+  else {
+    return adpro::InvalidArgument("configuration '" + name + "': unknown knob '" + key +
+                                  "' (step_size, guidance_rate, inc_start, inc_min_fitness)");
+  }
+  return adpro::Status::Ok();
+}
+
+adpro::StatusOr<Configuration> ParseConfiguration(const std::string& full_name, const adpro::PolicyOptions& base) {
+  Configuration c{full_name, base};
+  std::vector<std::string> knobs;
+  {
+    std::stringstream stream(full_name);
+    for (std::string part; std::getline(stream, part, ':');) knobs.push_back(part);
+  }
+  const std::string name = knobs.empty() ? "" : knobs.front();
   std::vector<std::string> parts;
   std::stringstream stream(name);
   for (std::string part; std::getline(stream, part, '-');) parts.push_back(part);
@@ -78,6 +112,9 @@ adpro::StatusOr<Configuration> ParseConfiguration(const std::string& name, const
     else if (s == "paper") c.options.guidance.step = adpro::GuidanceStep::kPaper;
     else if (s == "dsg") c.options.guidance.step = adpro::GuidanceStep::kDsg;
     else return adpro::InvalidArgument("configuration '" + name + "': unknown suffix '" + s + "'");
+  }
+  for (std::size_t i = 1; i < knobs.size(); ++i) {
+    if (adpro::Status s = ApplyKnob(full_name, knobs[i], &c.options); !s.ok()) return s;
   }
   return c;
 }
@@ -320,7 +357,11 @@ int main(int argc, char** argv) {
                       {"episodes", n}, {"success", static_cast<double>(successes) / n}, {"success_low", lo},
                       {"success_high", hi}, {"median_position_error_m", Median(pos)},
                       {"median_rotation_error_deg", Median(rot)}, {"median_time_ms", Median(time)},
-                      {"inc_used", static_cast<double>(inc) / n}});
+                      {"inc_used", static_cast<double>(inc) / n},
+                      // This configuration's own knobs (its name may set them: "adp10-nosgc:step_size=30").
+                      {"use_inc", c.options.use_inc}, {"use_og", c.options.use_og}, {"use_sgc", c.options.use_sgc},
+                      {"inc_start", c.options.inc_start_step}, {"inc_min_fitness", c.options.inc_min_fitness},
+                      {"guidance_rate", c.options.guidance.guidance_rate}, {"step_size", c.options.guidance.step_size}});
     }
   }
   std::printf("%s", md.str().c_str());

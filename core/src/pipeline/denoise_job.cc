@@ -42,7 +42,10 @@ DenoiseJob::DenoiseJob(const NoiseSchedule* schedule, const SamplerOptions& opti
 
 Status GuidanceOptions::Validate() const {
   if (!(guidance_rate >= 0.0 && guidance_rate <= 1.0)) return InvalidArgument("guidance_rate must be in [0, 1]");
-  if (!(step_size >= 0.0 && step_size <= 10.0)) return InvalidArgument("guidance step_size must be in [0, 10]");
+  // The additive step multiplies a Chamfer gradient of about 1e-3 (m²): steps of 10-100 are
+  // where "without SGC" moves the sample at all (docs/policy.md, "Tuned ablations"); the
+  // bound only keeps it finite.
+  if (!(step_size >= 0.0 && step_size <= 1000.0)) return InvalidArgument("guidance step_size must be in [0, 1000]");
   return Status::Ok();
 }
 
