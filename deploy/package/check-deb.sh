@@ -68,7 +68,8 @@ echo "== tests/deploy/installed_controller against /usr"
 cmake -S "$repo/tests/deploy/installed_controller" -B "$work/controller" -DCMAKE_BUILD_TYPE=Release \
   >"$work/configure.log" 2>&1 || { cat "$work/configure.log" >&2; fail "configure the controller"; }
 cmake --build "$work/controller" >"$work/build.log" 2>&1 || { cat "$work/build.log" >&2; fail "build the controller"; }
-"$work/controller/installed_controller" "${connection[@]}" --wait-s 60 || fail "installed_controller"
+"$work/controller/installed_controller" "$domain" "$service" /usr/share/adpro/fastdds/same_host.xml 60 ||
+  fail "installed_controller"
 
 kill -TERM "$server"
 server_status=0

@@ -72,8 +72,7 @@ done
 grep -q ' ready' "$work/server.log" || fail "adpro-server not ready within 300 s"
 
 controller_status=0
-"$work/controller/installed_controller" --domain "$domain" --service "$service" \
-  --profiles "$prefix/share/adpro/fastdds/same_host.xml" --wait-s 60 >"$work/controller.log" 2>&1 ||
+"$work/controller/installed_controller" "$domain" "$service" "$prefix/share/adpro/fastdds/same_host.xml" 60 >"$work/controller.log" 2>&1 ||
   controller_status=$?
 cat "$work/controller.log"
 ((controller_status == 0)) || fail "installed_controller exited $controller_status"

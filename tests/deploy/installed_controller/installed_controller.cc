@@ -1,6 +1,7 @@
 // The smallest robot controller on the installed libadpro_client: waits for a server, sends
 // one denoise request on a synthetic scene and says whether the reply is OK.
-//   installed_controller --domain N --service NAME [--profiles FILE] [--wait-s S]
+//   installed_controller DOMAIN SERVICE [PROFILES_FILE [WAIT_S]]
+// (positional: the example needs no option library beyond the client's own dependencies)
 // Exit status 0 and "installed_controller: OK" on stdout only for an OK reply with actions.
 #include <chrono>
 #include <cmath>
@@ -33,16 +34,15 @@ constexpr int kInstructionDim = 512;
 }  // namespace
 
 int main(int argc, char** argv) {
-  adpro::client::ClientOptions options;
-  int wait_s = 120;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string flag = argv[i];
-    if (flag == "--domain") options.domain_id = std::atoi(argv[i + 1]);
-    else if (flag == "--service") options.service = argv[i + 1];
-    else if (flag == "--profiles") options.profiles_file = argv[i + 1];
-    else if (flag == "--wait-s") wait_s = std::atoi(argv[i + 1]);
-    else return std::fprintf(stderr, "installed_controller: unknown option %s\n", argv[i]), 2;
+  if (argc < 3 || argc > 5) {
+    std::fprintf(stderr, "usage: installed_controller DOMAIN SERVICE [PROFILES_FILE [WAIT_S]]\n");
+    return 2;
   }
+  adpro::client::ClientOptions options;
+  options.domain_id = std::atoi(argv[1]);
+  options.service = argv[2];
+  if (argc > 3) options.profiles_file = argv[3];
+  const int wait_s = argc > 4 ? std::atoi(argv[4]) : 120;
   options.model_control = false;  // a controller only asks for actions
 
   std::string error;
