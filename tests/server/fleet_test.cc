@@ -79,7 +79,11 @@ class LoadRun {
       }
       std::promise<void> finished;
       auto future = finished.get_future();
-      clients_[c]->DenoiseAsync(TestRequest(i % 8, 100 + i, inc_), CallOptions{20s, retry_[c]},
+      // The server may take as long as the client waits (20 s): on a slow (sanitized) build
+      // with two fleet tests sharing the cores, a call is answered late, not DEADLINE_EXCEEDED.
+      msg::DenoiseRequest request = TestRequest(i % 8, 100 + i, inc_);
+      request.options().deadline_ms(20'000);
+      clients_[c]->DenoiseAsync(std::move(request), CallOptions{20s, retry_[c]},
                                 [outcome, &finished](CallResult r) {
                                   outcome->result = std::move(r);
                                   outcome->done = Clock::now();

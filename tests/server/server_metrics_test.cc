@@ -6,11 +6,12 @@
 #include <unistd.h>
 
 #include <fstream>
+#include <cctype>
 #include <optional>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -61,6 +62,18 @@ double Must(const std::string& text, const std::string& series) {
   const auto value = Sample(text, series);
   EXPECT_TRUE(value.has_value()) << "no sample " << series << " in:\n" << text;
   return value.value_or(-1);
+}
+
+// The words of `expr` that are adpro metric names: "adpro_" and what follows of [a-z_].
+std::vector<std::string> AdproNames(const std::string& expr) {
+  std::vector<std::string> names;
+  for (std::size_t at = expr.find("adpro_"); at != std::string::npos; at = expr.find("adpro_", at)) {
+    std::size_t end = at;
+    while (end < expr.size() && (std::islower(static_cast<unsigned char>(expr[end])) || expr[end] == '_')) ++end;
+    names.push_back(expr.substr(at, end - at));
+    at = end;
+  }
+  return names;
 }
 
 std::string MetricsYaml(int port) { return "metrics:\n  port: " + std::to_string(port) + "\n"; }
@@ -171,13 +184,12 @@ TEST(ServerMetricsTest, CountsEveryRequestAndObservesEveryStep) {
   // Every series the shipped Grafana dashboard queries is one this server exports.
   std::ifstream dashboard_file(std::string(ADPRO_DEPLOY_DIR) + "/grafana/adpro.json");
   const auto dashboard = nlohmann::json::parse(dashboard_file);
-  const std::regex metric_name("adpro_[a-z_]+");
   std::size_t queried = 0;
   for (const auto& panel : dashboard.at("panels")) {
     for (const auto& target : panel.at("targets")) {
       const std::string expr = target.at("expr");
-      for (std::sregex_iterator it(expr.begin(), expr.end(), metric_name), end; it != end; ++it) {
-        std::string name = it->str();
+      for (const std::string& found : AdproNames(expr)) {
+        std::string name = found;
         for (const char* suffix : {"_bucket", "_sum", "_count"}) {
           const std::string s(suffix);
           if (name.size() > s.size() && name.compare(name.size() - s.size(), s.size(), s) == 0 &&
