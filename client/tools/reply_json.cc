@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "adpro/geometry/rotation.h"
+
 namespace adpro::client {
 
 const char* WireStatusName(msg::StatusCode code) {
@@ -18,6 +20,11 @@ const char* WireStatusName(msg::StatusCode code) {
 
 nlohmann::json PoseJson(const msg::Pose& pose) {
   return {{"position", pose.position()}, {"orientation_xyzw", pose.orientation_xyzw()}};
+}
+
+nlohmann::json PoseJson(const Pose& pose) {
+  return {{"position", {pose.position.x(), pose.position.y(), pose.position.z()}},
+          {"orientation_xyzw", QuaternionToXyzw(pose.orientation)}};
 }
 
 nlohmann::json ReplyJson(const msg::DenoiseReply& r) {

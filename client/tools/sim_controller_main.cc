@@ -25,12 +25,6 @@ using namespace adpro::client;
 
 namespace {
 
-nlohmann::json PoseJson(const Pose& p) {
-  const Quaternion& q = p.orientation;
-  return {{"position", {p.position.x(), p.position.y(), p.position.z()}},
-          {"orientation_xyzw", {q.x(), q.y(), q.z(), q.w()}}};
-}
-
 // The sidecar of episode_<k>.ply: the episode, the outcome, and the poses a renderer marks
 // (bench/render_episode.py). The parts are listed in the file's order.
 nlohmann::json EpisodeJson(const task::Episode& e, std::uint64_t index, const std::string& split,

@@ -127,8 +127,8 @@ int Run(int argc, char** argv) {
   if (threads >= 0) config->engine.threads = threads;
   if (echo_only) config->dds.echo_only = true;
   if (metrics_port >= 0) config->metrics.port = metrics_port;
-  if (config->metrics.enabled() && config->metrics.address.empty()) {
-    spdlog::error("metrics.address: required when metrics are on (--metrics-port {})", config->metrics.port);
+  if (Status s = config->metrics.Validate(); !s.ok()) {
+    spdlog::error("{}", s.message());
     return 2;
   }
   if (!profiles_file.empty()) config->dds.profiles_file = profiles_file;

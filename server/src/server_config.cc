@@ -129,10 +129,7 @@ StatusOr<ServerConfig> ParseServerConfigUnchecked(const std::string& yaml_text, 
   if (!(c.drain_timeout_ms >= 0 && c.drain_timeout_ms <= 600000)) {
     return InvalidArgument("drain_timeout_ms: must be in [0, 600000]");
   }
-  if (c.metrics.port < 0 || c.metrics.port > 65535) {
-    return InvalidArgument("metrics.port: " + std::to_string(c.metrics.port) + " is outside [0, 65535] (0 = off)");
-  }
-  if (c.metrics.enabled() && c.metrics.address.empty()) return InvalidArgument("metrics.address: required");
+  if (Status s = c.metrics.Validate(); !s.ok()) return s;
   if (Status s = c.engine.Validate(); !s.ok()) return InvalidArgument("engine." + s.message());
   if (Status s = c.policy.Validate(1000); !s.ok()) return InvalidArgument("policy: " + s.message());
   c.dds.profiles_file = Resolve(c.dds.profiles_file, base_dir);
@@ -141,6 +138,14 @@ StatusOr<ServerConfig> ParseServerConfigUnchecked(const std::string& yaml_text, 
 }
 
 }  // namespace
+
+Status MetricsConfig::Validate() const {
+  if (port < 0 || port > 65535) {
+    return InvalidArgument("metrics.port: " + std::to_string(port) + " is outside [0, 65535] (0 = off)");
+  }
+  if (enabled() && address.empty()) return InvalidArgument("metrics.address: required when metrics.port is set");
+  return Status::Ok();
+}
 
 StatusOr<ServerConfig> ParseServerConfig(const std::string& yaml_text, const std::string& base_dir) {
   // yaml-cpp throws on more than reading values (a key that is itself a mapping, indexing a

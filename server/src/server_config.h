@@ -54,6 +54,8 @@ struct MetricsConfig {
   // the model and the instance; "0.0.0.0" for a Prometheus on another host.
   std::string address = "127.0.0.1";
   bool enabled() const { return port > 0; }
+  // kInvalidArgument naming the key and its limit (the YAML and --metrics-port alike).
+  Status Validate() const;
 };
 
 struct ServerConfig {

@@ -1,6 +1,7 @@
 #include "server_metrics.h"
 
 #include <exception>
+#include <iterator>
 #include <mutex>
 #include <utility>
 #include <vector>
@@ -51,6 +52,14 @@ MetricFamily Single(const char* name, const char* help, MetricType type, double 
   return f;
 }
 
+Histogram& SingleHistogram(prometheus::Registry& registry, const char* name, const char* help,
+                           const Histogram::BucketBoundaries& buckets) {
+  return prometheus::BuildHistogram().Name(name).Help(help).Register(registry).Add({}, buckets);
+}
+
+constexpr IncOutcome kIncOutcomes[] = {IncOutcome::kNotRequested, IncOutcome::kUsed, IncOutcome::kLowFitness,
+                                       IncOutcome::kRegistrationFailed};
+
 }  // namespace
 
 struct ServerMetrics::Histograms {
@@ -63,36 +72,26 @@ struct ServerMetrics::Histograms {
         registration(stage.Add({{"stage", "registration"}}, kSecondsBuckets)),
         encode(stage.Add({{"stage", "encode"}}, kSecondsBuckets)),
         denoise(stage.Add({{"stage", "denoise"}}, kSecondsBuckets)),
-        total(prometheus::BuildHistogram()
-                  .Name("adpro_request_duration_seconds")
-                  .Help("Time from a request's arrival to its answer, for requests answered OK")
-                  .Register(registry)
-                  .Add({}, kSecondsBuckets)),
-        batch(prometheus::BuildHistogram()
-                  .Name("adpro_batch_size")
-                  .Help("Requests in one predictor step")
-                  .Register(registry)
-                  .Add({}, kBatchBuckets)),
-        fitness(prometheus::BuildHistogram()
-                    .Name("adpro_registration_fitness")
-                    .Help("Fitness of the registration of requests that ran one (INC uses it at or above "
-                          "policy.inc_min_fitness)")
-                    .Register(registry)
-                    .Add({}, kFitnessBuckets)),
-        inc(prometheus::BuildCounter()
-                .Name("adpro_inc_total")
-                .Help("Requests answered OK by how INC set their start: used, low_fitness, registration_failed, "
-                      "not_requested")
-                .Register(registry)) {
-    // Every series from the start, so that rate() sees the first one.
-    for (IncOutcome outcome : {IncOutcome::kUsed, IncOutcome::kLowFitness, IncOutcome::kRegistrationFailed,
-                               IncOutcome::kNotRequested}) {
-      inc.Add({{"outcome", IncOutcomeName(outcome)}});
+        total(SingleHistogram(registry, "adpro_request_duration_seconds",
+                              "Time from a request's arrival to its answer, for requests answered OK", kSecondsBuckets)),
+        batch(SingleHistogram(registry, "adpro_batch_size", "Requests in one predictor step", kBatchBuckets)),
+        fitness(SingleHistogram(registry, "adpro_registration_fitness",
+                                "Fitness of the registration of requests that ran one (INC uses it at or above "
+                                "policy.inc_min_fitness)",
+                                kFitnessBuckets)) {
+    auto& family = prometheus::BuildCounter()
+                       .Name("adpro_inc_total")
+                       .Help("Requests answered OK by how INC set their start: used, low_fitness, "
+                             "registration_failed, not_requested")
+                       .Register(registry);
+    // Every series from the start (rate() sees the first one), found once, not per request.
+    for (IncOutcome outcome : kIncOutcomes) {
+      inc[static_cast<std::size_t>(outcome)] = &family.Add({{"outcome", IncOutcomeName(outcome)}});
     }
   }
   prometheus::Family<Histogram>& stage;
   Histogram &queue, &registration, &encode, &denoise, &total, &batch, &fitness;
-  prometheus::Family<prometheus::Counter>& inc;
+  prometheus::Counter* inc[std::size(kIncOutcomes)] = {};  // by IncOutcome
 };
 
 // The numbers the server keeps anyway, turned into metric families at each scrape.
@@ -219,7 +218,7 @@ void ServerMetrics::ObserveResult(const ServeResult& result) {
   h.denoise.Observe(result.timing.denoise_ms / 1000);
   h.total.Observe(result.timing.total_ms / 1000);
   if (result.registration_ran) h.fitness.Observe(result.registration.fitness);
-  h.inc.Add({{"outcome", IncOutcomeName(result.inc_outcome)}}).Increment();
+  h.inc[static_cast<std::size_t>(result.inc_outcome)]->Increment();
 }
 
 void ServerMetrics::ObserveStep(std::size_t batch_size) {
