@@ -49,7 +49,9 @@ policy:                       # what a request leaves to the server
   inc_min_fitness: 0.3        # below: full-noise start, said in the reply
   guidance_rate: 0.6          # DSG's mix, tuned on validation seeds (docs/policy.md, "Tuned ablations")
   guidance_points: 512       # gripper points the Chamfer guidance moves (validation: as 1024, half the cost)
-  registration_points: 4096
+  # Points kept per cloud (the paper's 4096). 3072: the same ADP-10 successes on 400
+  # validation episodes (221 against 222 of 400) in 87% of the time (docs/registration.md).
+  registration_points: 3072
   # Registration radii for tabletop objects of 5-12 cm (0 = derived from the clouds' spacing).
   registration_normal_radius_m: 0.012
   registration_feature_radius_m: 0.03
@@ -58,6 +60,9 @@ policy:                       # what a request leaves to the server
   # (docs/registration.md); 1 = FGR's answer only, the fastest.
   registration_retry_below_fitness: 0.7
   registration_max_attempts: 5
+  # When FGR's tuple test keeps too few matches, try those answers instead of failing:
+  # registration alone 50% -> 85.5% (copies 1) on validation (docs/registration.md).
+  registration_retry_when_fgr_fails: true
   # The gripper's own points (fingers, palm) are dropped before registration and guidance:
   # in the gripper frame, |y| >= opening / 2 - gripper_margin_m or z >= palm_underside_z_m - gripper_margin_m.
   gripper_self_filter: true

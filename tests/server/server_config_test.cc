@@ -47,6 +47,11 @@ TEST(ServerConfigTest, TheEvaluatorReadsTheSamePolicy) {
   EXPECT_EQ(a.registration.features.feature_radius_m, b.registration.features.feature_radius_m);
   EXPECT_EQ(a.registration.max_attempts, b.registration.max_attempts);
   EXPECT_EQ(a.registration.retry_below_fitness, b.registration.retry_below_fitness);
+  EXPECT_EQ(a.registration.retry_when_fgr_fails, b.registration.retry_when_fgr_fails);
+  EXPECT_EQ(a.registration.refinement.max_points, b.registration.refinement.max_points);
+  EXPECT_EQ(a.registration.refinement.outer_iterations, b.registration.refinement.outer_iterations);
+  EXPECT_EQ(a.registration.screen_points, b.registration.screen_points);
+  EXPECT_EQ(a.registration.screen_outer_iterations, b.registration.screen_outer_iterations);
   EXPECT_EQ(a.inc_self_filter.enabled, b.inc_self_filter.enabled);
   EXPECT_EQ(a.inc_self_filter.palm_underside_z_m, b.inc_self_filter.palm_underside_z_m);
   EXPECT_EQ(a.inc_self_filter.margin_m, b.inc_self_filter.margin_m);

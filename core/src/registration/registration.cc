@@ -215,21 +215,46 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
 
   const CloudFeatures& sf = **source_features;
   const CloudFeatures& tf = **target_features;
-  auto fgr = RegisterFgr(sf, tf, options.fgr);
-  if (!fgr.ok()) return fgr.status();
-  const std::vector<Correspondence> mutual_matches = std::move(fgr->mutual);
-  result.fgr = std::move(fgr).value();
-  result.time_ms.matching = result.fgr.matching_ms;
-  result.time_ms.fgr = result.fgr.optimization_ms;
-  result.target_T_source = result.fgr.target_T_source;
-  result.coarse_target_T_source = result.fgr.target_T_source;
-  result.attempts = 1;
-  result.answer_attempt = 1;
+  // FGR's matching and tuple test, then its optimization. When too few matches survive the
+  // tuple test, the mutual matches can still hold a compatible group that the tuple test's
+  // random triples missed (with 5% of them true, 1000 triples hold almost no all-true one),
+  // so with refinement and retries on, the compatible hypotheses are tried without FGR's
+  // answer instead of failing.
+  const auto matching_start = Clock::now();
+  std::vector<Correspondence> mutual_matches;
+  const std::vector<Correspondence> used = FgrCorrespondences(sf, tf, options.fgr, &mutual_matches);
+  result.time_ms.matching = MsSince(matching_start);
+  const bool fgr_matched = used.size() >= static_cast<std::size_t>(options.fgr.min_correspondences);
+  StatusOr<FgrResult> fgr = fgr_matched ? OptimizeFgr(sf.cloud, tf.cloud, used, options.fgr)
+                                        : StatusOr<FgrResult>(FailedPrecondition(
+                                              "fgr: too few correspondences: " + std::to_string(mutual_matches.size()) +
+                                              " mutual feature matches, " + std::to_string(used.size()) +
+                                              " after the tuple test (need " +
+                                              std::to_string(options.fgr.min_correspondences) + ")"));
+  const bool rescue = !fgr.ok() && fgr.status().code() == StatusCode::kFailedPrecondition && options.refine &&
+                      options.retry_when_fgr_fails && options.max_attempts > 1;
+  if (!fgr.ok() && !rescue) return fgr.status();
+  if (fgr.ok()) {
+    result.fgr = std::move(fgr).value();
+    result.fgr.mutual_matches = mutual_matches.size();
+    result.fgr.matching_ms = result.time_ms.matching;
+    result.time_ms.fgr = result.fgr.optimization_ms;
+    result.target_T_source = result.fgr.target_T_source;
+    result.coarse_target_T_source = result.fgr.target_T_source;
+    result.attempts = 1;
+    result.answer_attempt = 1;
+  } else {
+    result.fgr.mutual_matches = mutual_matches.size();
+    result.fgr.correspondences = used.size();
+    result.fgr.matching_ms = result.time_ms.matching;
+  }
 
   const auto refine_start = Clock::now();
   if (options.refine) {
     const RefinementTarget target_search(tf);  // shared by every refinement below
-    auto refined = RefineAlignment(sf, target_search, result.fgr.target_T_source, options.refinement);
+    StatusOr<RefineResult> refined = fgr.ok() ? RefineAlignment(sf, target_search, result.fgr.target_T_source,
+                                                                options.refinement)
+                                              : StatusOr<RefineResult>(fgr.status());
     const Status first_error = refined.ok() ? Status::Ok() : refined.status();
     bool have = refined.ok();
     if (have) {
@@ -238,11 +263,12 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
     }
     // FGR takes the largest consistent group of correspondences, which on near-symmetric
     // input can be a wrong one (a 180 degree flip); when its answer explains little of the
-    // source, try the distinct alternatives the compatible matches support, and take the
-    // best of them if it fits clearly better than FGR's.
+    // source (or there is none), try the distinct alternatives the compatible matches
+    // support, and take the best of them if it fits clearly better than FGR's.
     if (!have || result.refinement.fitness < options.retry_below_fitness) {
       CompatibleHypothesesOptions hypotheses = options.hypotheses;
-      hypotheses.max_hypotheses = options.max_attempts - 1;  // FGR's answer is the first attempt
+      // FGR's answer, when there is one, is the first attempt.
+      hypotheses.max_hypotheses = fgr.ok() ? options.max_attempts - 1 : options.max_attempts;
       // Each alternative is first refined cheaply (screen_points, screen_outer_iterations);
       // only the best of them gets the full refinement, from where the screening left it.
       RefineOptions screening = options.refinement;
@@ -250,15 +276,16 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
       screening.outer_iterations = options.screen_outer_iterations;
       const Eigen::Matrix4d& fgr_answer = have ? result.refinement.target_T_source : result.fgr.target_T_source;
       const std::vector<AlignmentHypothesis> alternatives =
-          options.max_attempts > 1 ? CompatibleHypotheses(sf, tf, mutual_matches, hypotheses, &fgr_answer)
-                                   : std::vector<AlignmentHypothesis>{};
+          options.max_attempts > 1
+              ? CompatibleHypotheses(sf, tf, mutual_matches, hypotheses, fgr.ok() ? &fgr_answer : nullptr)
+              : std::vector<AlignmentHypothesis>{};
       // The screenings are independent (single-threaded Ceres each), so they share the threads.
       std::vector<std::optional<StatusOr<RefineResult>>> screened(alternatives.size());
       internal::ParallelFor(alternatives.size(), threads, [&](std::size_t begin, std::size_t end) {
         for (std::size_t k = begin; k < end; ++k) {
           screened[k] = RefineAlignment(sf, target_search, alternatives[k].target_T_source, screening);
         }
-      }, /*min_per_thread=*/1);
+      }, /*block=*/1);
       std::optional<RefineResult> best_alternative;
       Eigen::Matrix4d best_alternative_start = Eigen::Matrix4d::Identity();
       int best_alternative_attempt = 0;
@@ -279,8 +306,10 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
           best_alternative.reset();
         }
       }
-      // The best alternative must beat FGR's answer by a margin (see retry_min_gain).
-      if (best_alternative && (!have || best_alternative->fitness > result.refinement.fitness + options.retry_min_gain)) {
+      // The best alternative must beat FGR's answer (or, without one, nothing) by a margin
+      // (see retry_min_gain).
+      const double to_beat = have ? result.refinement.fitness : 0.0;
+      if (best_alternative && best_alternative->fitness > to_beat + options.retry_min_gain) {
         result.refinement = *best_alternative;
         result.coarse_target_T_source = best_alternative_start;
         result.answer_attempt = best_alternative_attempt;

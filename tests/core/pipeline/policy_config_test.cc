@@ -27,6 +27,16 @@ TEST(PolicyConfigTest, AbsentKeysKeepTheirValueAndUnknownOnesAreRefused) {
   EXPECT_EQ(p.sampler.steps, 5);
   EXPECT_DOUBLE_EQ(p.registration.voxel_size_m, 0.004);
   EXPECT_EQ(p.guidance_points, 77u);
+  ASSERT_TRUE(ReadPolicySection(YAML::Load("registration_refine_points: 512\nregistration_refine_iterations: 6\n"
+                                           "registration_screen_points: 256\nregistration_screen_iterations: 4\n"
+                                           "registration_retry_when_fgr_fails: false\n"),
+                                &p)
+                  .ok());
+  EXPECT_EQ(p.registration.refinement.max_points, 512u);
+  EXPECT_EQ(p.registration.refinement.outer_iterations, 6);
+  EXPECT_EQ(p.registration.screen_points, 256u);
+  EXPECT_EQ(p.registration.screen_outer_iterations, 4);
+  EXPECT_FALSE(p.registration.retry_when_fgr_fails);
   const Status unknown = ReadPolicySection(YAML::Load("guidance_pionts: 3\n"), &p);
   EXPECT_EQ(unknown.code(), StatusCode::kInvalidArgument);
   EXPECT_NE(unknown.message().find("policy.guidance_pionts: unknown key"), std::string::npos) << unknown.message();

@@ -141,6 +141,41 @@ struct DegenerateCase {
   const char* message_part;
 };
 
+// A tuple test that keeps almost nothing (its distance ratio must be 0.9999): without the
+// rescue that is "too few correspondences"; with it the compatible matches still give the
+// transform, and the result says FGR's answer was not among the attempts.
+TEST(RegistrationTest, CompatibleMatchesRescueAFailedTupleTest) {
+  const Eigen::Matrix4d gt = test::MakeTransform(-1.4, {0.3, 1, -0.2}, {-0.2, 0.6, 0.1});
+  const PointCloud source = test::WithNoise(Cut(test::AsymmetricShape(8000, 2), {1, 0.3, 0}, 0.06f), 1e-3, 3);
+  const PointCloud target =
+      test::Transformed(test::WithNoise(Cut(test::AsymmetricShape(8000, 4), {-1, 0.2, 0}, 0.06f), 1e-3, 5), gt);
+  RegistrationOptions starved = TestOptions();
+  starved.fgr.tuple_scale = 0.9999;
+  starved.retry_when_fgr_fails = false;
+  const auto failed = RegisterClouds(source, target, starved);
+  ASSERT_FALSE(failed.ok());
+  EXPECT_EQ(failed.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(failed.status().message().find("too few correspondences"), std::string::npos) << failed.status().message();
+
+  starved.retry_when_fgr_fails = true;
+  const auto rescued = RegisterClouds(source, target, starved);
+  ASSERT_TRUE(rescued.ok()) << rescued.status().ToString();
+  EXPECT_LT(rescued->fgr.correspondences, static_cast<std::size_t>(starved.fgr.min_correspondences));
+  EXPECT_GT(rescued->fgr.mutual_matches, 0u);
+  EXPECT_GE(rescued->answer_attempt, 1);
+  EXPECT_LE(rescued->attempts, starved.max_attempts);
+  EXPECT_EQ(rescued->fgr_refined_fitness, 0.0);  // there was no FGR answer to refine
+  EXPECT_TRUE(rescued->refined);
+  EXPECT_LT(test::RotationErrorDeg(rescued->target_T_source, gt), 1.0);
+  EXPECT_GT(rescued->fitness, 0.5);
+
+  // Without retries there is nothing to rescue with.
+  starved.max_attempts = 1;
+  const auto single = RegisterClouds(source, target, starved);
+  ASSERT_FALSE(single.ok());
+  EXPECT_NE(single.status().message().find("too few correspondences"), std::string::npos);
+}
+
 TEST(RegistrationTest, DegenerateInputIsAnErrorWithAReason) {
   const PointCloud good = test::AsymmetricShape(2000, 12);
   PointCloud equal;
@@ -170,6 +205,7 @@ TEST(RegistrationTest, DegenerateInputIsAnErrorWithAReason) {
   for (int i = 0; i < 300; ++i) blob.points.emplace_back(UniformUnit(rng), UniformUnit(rng), UniformUnit(rng));
   RegistrationOptions strict = TestOptions();
   strict.fgr.min_correspondences = 100000;
+  strict.retry_when_fgr_fails = false;
   const auto r = RegisterClouds(blob, good, strict);
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.status().message().find("too few correspondences"), std::string::npos) << r.status().message();

@@ -54,6 +54,12 @@ struct RegistrationOptions {
   // more than this: on a box seen in part, sliding the view along a face can fit a little
   // better than the truth (B1: such switches gained 0.01-0.08, the rescued flips 0.12-0.72).
   double retry_min_gain = 0.1;
+  // When FGR's tuple test leaves too few correspondences, try the compatible hypotheses of
+  // the mutual matches anyway (with refine and max_attempts > 1): the tuple test's random
+  // triples hold almost no all-true one when ~5% of the matches are true, and a group of
+  // mutually compatible matches still stands out. The best one is returned when its refined
+  // fitness exceeds retry_min_gain; otherwise the tuple test's failure is.
+  bool retry_when_fgr_fails = true;
   // Alternatives are first refined on screen_points source points with
   // screen_outer_iterations outer iterations; only the best gets the full refinement
   // (B1: the retried pairs took 342 -> 258 ms at the median, the same successes; 512
