@@ -57,9 +57,13 @@ policy:                       # what a request leaves to the server
   registration_feature_radius_m: 0.03
   # Below this refined fitness, up to registration_max_attempts - 1 other answers (from
   # geometrically compatible feature matches) are refined too and the best fit wins
-  # (docs/registration.md); 1 = FGR's answer only, the fastest.
+  # (docs/registration.md); 1 = FGR's answer only, the fastest. 3 attempts and the final
+  # refinement on 512 points, 8 rounds: the same ADP-10 successes on validation as 5 and
+  # 2048 / 12 (221 of 400), in 75% of the time.
   registration_retry_below_fitness: 0.7
-  registration_max_attempts: 5
+  registration_max_attempts: 3
+  registration_refine_points: 512
+  registration_refine_iterations: 8
   # When FGR's tuple test keeps too few matches, try those answers instead of failing:
   # registration alone 50% -> 85.5% (copies 1) on validation (docs/registration.md).
   registration_retry_when_fgr_fails: true

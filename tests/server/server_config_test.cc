@@ -22,7 +22,9 @@ TEST(ServerConfigTest, TheShippedConfigParsesWithTheSelfFilterOn) {
   EXPECT_DOUBLE_EQ(c->policy.registration.features.normal_radius_m, 0.012);
   EXPECT_DOUBLE_EQ(c->policy.registration.features.feature_radius_m, 0.03);
   EXPECT_EQ(c->policy.inc_start_step, 10);
-  EXPECT_EQ(c->policy.registration.max_attempts, 5);
+  EXPECT_EQ(c->policy.registration.max_attempts, 3);
+  EXPECT_EQ(c->policy.registration.refinement.max_points, 512u);
+  EXPECT_EQ(c->policy.registration.num_points, 3072u);
   EXPECT_DOUBLE_EQ(c->policy.registration.retry_below_fitness, 0.7);
   EXPECT_TRUE(c->policy.Validate(100).ok());
 }
@@ -72,7 +74,7 @@ TEST(ServerConfigTest, EngineThreadsDefaultToTheUsableCpus) {
 TEST(ServerConfigTest, RegistrationAttemptsBeyondTheLimitNameTheFieldAndTheLimit) {
   std::ifstream in(std::string(ADPRO_DEPLOY_DIR) + "/server.yaml");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const std::string shipped = "registration_max_attempts: 5";
+  const std::string shipped = "registration_max_attempts: 3";
   const auto at = text.find(shipped);
   ASSERT_NE(at, std::string::npos);
   text.replace(at, shipped.size(), "registration_max_attempts: 40");

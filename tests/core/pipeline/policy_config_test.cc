@@ -16,7 +16,8 @@ TEST(PolicyConfigTest, ReadsTheServersDefaultPolicy) {
   EXPECT_TRUE(p->inc_self_filter.enabled);
   EXPECT_DOUBLE_EQ(p->registration.features.normal_radius_m, 0.012);
   EXPECT_DOUBLE_EQ(p->registration.features.feature_radius_m, 0.03);
-  EXPECT_EQ(p->registration.max_attempts, 5);
+  EXPECT_EQ(p->registration.max_attempts, 3);
+  EXPECT_TRUE(p->registration.retry_when_fgr_fails);
   EXPECT_TRUE(p->Validate(100).ok());
 }
 
