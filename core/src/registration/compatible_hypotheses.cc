@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <numeric>
 #include <random>
 #include <string>
@@ -13,6 +14,7 @@
 #include "adpro/geometry/rotation.h"
 #include "adpro/random.h"
 #include "alignment_score.h"
+#include "parallel_for.h"
 
 namespace adpro {
 namespace {
@@ -89,6 +91,7 @@ Status CompatibleHypothesesOptions::Validate() const {
   if (max_matches < 3) return InvalidArgument("hypotheses: max_matches must be >= 3");
   if (seeds < 1) return InvalidArgument("hypotheses: seeds must be >= 1");
   if (consensus_size < 2) return InvalidArgument("hypotheses: consensus_size must be >= 2");
+  if (threads < 0) return InvalidArgument("hypotheses: threads must be >= 0 (0 = all)");
   if (max_hypotheses < 1) return InvalidArgument("hypotheses: max_hypotheses must be >= 1");
   return Status::Ok();
 }
@@ -96,7 +99,8 @@ Status CompatibleHypothesesOptions::Validate() const {
 std::vector<AlignmentHypothesis> CompatibleHypotheses(const CloudFeatures& source, const CloudFeatures& target,
                                                       const std::vector<Correspondence>& all_matches,
                                                       const CompatibleHypothesesOptions& options,
-                                                      const Eigen::Matrix4d* known_answer) {
+                                                      const Eigen::Matrix4d* known_answer,
+                                                      const PointKdTree* target_tree) {
   std::vector<AlignmentHypothesis> out;
   if (!options.Validate().ok() || all_matches.size() < 3) return out;
   for (const Correspondence& c : all_matches) {
@@ -186,13 +190,20 @@ std::vector<AlignmentHypothesis> CompatibleHypotheses(const CloudFeatures& sourc
   // among the matches: the wrong group FGR took is usually the best supported one, while
   // the truth fits the clouds better (B1's flipped pairs: fitness 0.3-0.5 against 0.6-0.8).
   if (options.score_points > 0 && !candidates.empty()) {
-    const PointKdTree tree(target.cloud);
+    std::unique_ptr<PointKdTree> own_tree;
+    if (target_tree == nullptr) {
+      own_tree = std::make_unique<PointKdTree>(target.cloud);
+      target_tree = own_tree.get();
+    }
     const PointCloud probe = RandomSubsample(source.cloud, options.score_points, options.seed);
     const double inlier = options.inlier_voxels * voxel;
-    for (AlignmentHypothesis& h : candidates) {
-      double rmse = 0.0;
-      internal::ScoreWithTree(probe, tree, h.target_T_source, inlier, &h.coarse_fitness, &rmse);
-    }
+    internal::ParallelFor(candidates.size(), internal::ResolveThreadCount(options.threads), [&](std::size_t begin, std::size_t end) {
+      for (std::size_t k = begin; k < end; ++k) {
+        double rmse = 0.0;
+        internal::ScoreWithTree(probe, *target_tree, candidates[k].target_T_source, inlier,
+                                &candidates[k].coarse_fitness, &rmse);
+      }
+    }, /*block=*/4);
   }
   std::stable_sort(candidates.begin(), candidates.end(), [](const auto& a, const auto& b) {
     return a.coarse_fitness != b.coarse_fitness ? a.coarse_fitness > b.coarse_fitness

@@ -269,6 +269,7 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
       CompatibleHypothesesOptions hypotheses = options.hypotheses;
       // FGR's answer, when there is one, is the first attempt.
       hypotheses.max_hypotheses = fgr.ok() ? options.max_attempts - 1 : options.max_attempts;
+      hypotheses.threads = threads;
       // Each alternative is first refined cheaply (screen_points, screen_outer_iterations);
       // only the best of them gets the full refinement, from where the screening left it.
       RefineOptions screening = options.refinement;
@@ -277,7 +278,8 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
       const Eigen::Matrix4d& fgr_answer = have ? result.refinement.target_T_source : result.fgr.target_T_source;
       const std::vector<AlignmentHypothesis> alternatives =
           options.max_attempts > 1
-              ? CompatibleHypotheses(sf, tf, mutual_matches, hypotheses, fgr.ok() ? &fgr_answer : nullptr)
+              ? CompatibleHypotheses(sf, tf, mutual_matches, hypotheses, fgr.ok() ? &fgr_answer : nullptr,
+                                     &target_search.tree())
               : std::vector<AlignmentHypothesis>{};
       // The screenings are independent (single-threaded Ceres each), so they share the threads.
       std::vector<std::optional<StatusOr<RefineResult>>> screened(alternatives.size());

@@ -85,6 +85,17 @@ TEST(CompatibleHypothesesTest, SameInputSameAnswers) {
   ASSERT_FALSE(a.empty());
   for (std::size_t k = 0; k < a.size(); ++k) EXPECT_EQ(a[k].target_T_source, b[k].target_T_source);
   EXPECT_LT(test::RotationErrorDeg(a[0].target_T_source, s.gt), 2.0);
+  // Scoring on several threads, against a tree the caller built, changes nothing.
+  CompatibleHypothesesOptions threaded;
+  threaded.threads = 3;
+  const PointKdTree tree(s.target.cloud);
+  const auto c = CompatibleHypotheses(s.source, s.target, matches, threaded, nullptr, &tree);
+  ASSERT_EQ(a.size(), c.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    EXPECT_EQ(a[k].target_T_source, c[k].target_T_source);
+    EXPECT_EQ(a[k].coarse_fitness, c[k].coarse_fitness);
+    EXPECT_EQ(a[k].agreeing_matches, c[k].agreeing_matches);
+  }
 }
 
 TEST(CompatibleHypothesesTest, RanksByHowWellTheCloudsFitNotByHowManyMatchesAgree) {

@@ -24,6 +24,7 @@
 
 #include <Eigen/Core>
 
+#include "adpro/cloud/kdtree.h"
 #include "adpro/registration/feature_matching.h"
 #include "adpro/registration/features.h"
 #include "adpro/status.h"
@@ -47,6 +48,10 @@ struct CompatibleHypothesesOptions {
   // agreeing matches alone.
   std::size_t score_points = 512;
   std::uint64_t seed = 1;
+  // Threads for the coarse fitness of the hypotheses (up to `seeds` of them, score_points
+  // nearest-neighbour queries each: most of this function's time). The answer does not
+  // depend on it; 0 = the CPUs this process may run on.
+  int threads = 1;
 
   Status Validate() const;
 };
@@ -60,10 +65,13 @@ struct AlignmentHypothesis {
 // Best first by coarse fitness, then agreeing matches; hypotheses within
 // distinct_rotation_deg of `known_answer` (when given: the answer the caller already has)
 // are left out. Empty when fewer than 3 matches are usable, when a match indexes past
-// either cloud, or when the options are invalid.
+// either cloud, or when the options are invalid. `target_tree`, when given, is a kd-tree
+// over target.cloud (a registration already has one: RefinementTarget::tree()); otherwise
+// one is built.
 std::vector<AlignmentHypothesis> CompatibleHypotheses(const CloudFeatures& source, const CloudFeatures& target,
                                                       const std::vector<Correspondence>& matches,
                                                       const CompatibleHypothesesOptions& options,
-                                                      const Eigen::Matrix4d* known_answer = nullptr);
+                                                      const Eigen::Matrix4d* known_answer = nullptr,
+                                                      const PointKdTree* target_tree = nullptr);
 
 }  // namespace adpro
