@@ -64,6 +64,10 @@ policy:                       # what a request leaves to the server
   registration_max_attempts: 3
   registration_refine_points: 512
   registration_refine_iterations: 8
+  # The alternatives are screened on 512 points in 5 rounds before the best is refined as
+  # above (validation, 800 episodes: 411 ADP-10 successes, as with 1024 / 8, in 89% of the time).
+  registration_screen_points: 512
+  registration_screen_iterations: 5
   # When FGR's tuple test keeps too few matches, try those answers instead of failing:
   # registration alone 50% -> 85.5% (copies 1) on validation (docs/registration.md).
   registration_retry_when_fgr_fails: true
