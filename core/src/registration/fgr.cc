@@ -143,6 +143,12 @@ std::vector<Correspondence> FgrCorrespondences(const CloudFeatures& source, cons
   return used;
 }
 
+Status TooFewCorrespondences(std::size_t mutual_matches, std::size_t after_tuple_test, const FgrOptions& options) {
+  return FailedPrecondition("fgr: too few correspondences: " + std::to_string(mutual_matches) +
+                            " mutual feature matches, " + std::to_string(after_tuple_test) +
+                            " after the tuple test (need " + std::to_string(options.min_correspondences) + ")");
+}
+
 StatusOr<FgrResult> RegisterFgr(const CloudFeatures& source, const CloudFeatures& target,
                                 const FgrOptions& options) {
   if (Status s = options.Validate(); !s.ok()) return s;
@@ -152,9 +158,7 @@ StatusOr<FgrResult> RegisterFgr(const CloudFeatures& source, const CloudFeatures
   const std::size_t mutual = mutual_matches.size();
   const double matching_ms = MsSince(start);
   if (used.size() < static_cast<std::size_t>(options.min_correspondences)) {
-    return FailedPrecondition("fgr: too few correspondences: " + std::to_string(mutual) +
-                              " mutual feature matches, " + std::to_string(used.size()) +
-                              " after the tuple test (need " + std::to_string(options.min_correspondences) + ")");
+    return TooFewCorrespondences(mutual, used.size(), options);
   }
   auto result = OptimizeFgr(source.cloud, target.cloud, used, options);
   if (!result.ok()) return result.status();

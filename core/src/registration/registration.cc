@@ -225,12 +225,9 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
   const std::vector<Correspondence> used = FgrCorrespondences(sf, tf, options.fgr, &mutual_matches);
   result.time_ms.matching = MsSince(matching_start);
   const bool fgr_matched = used.size() >= static_cast<std::size_t>(options.fgr.min_correspondences);
-  StatusOr<FgrResult> fgr = fgr_matched ? OptimizeFgr(sf.cloud, tf.cloud, used, options.fgr)
-                                        : StatusOr<FgrResult>(FailedPrecondition(
-                                              "fgr: too few correspondences: " + std::to_string(mutual_matches.size()) +
-                                              " mutual feature matches, " + std::to_string(used.size()) +
-                                              " after the tuple test (need " +
-                                              std::to_string(options.fgr.min_correspondences) + ")"));
+  StatusOr<FgrResult> fgr =
+      fgr_matched ? OptimizeFgr(sf.cloud, tf.cloud, used, options.fgr)
+                  : StatusOr<FgrResult>(TooFewCorrespondences(mutual_matches.size(), used.size(), options.fgr));
   const bool rescue = !fgr.ok() && fgr.status().code() == StatusCode::kFailedPrecondition && options.refine &&
                       options.retry_when_fgr_fails && options.max_attempts > 1;
   if (!fgr.ok() && !rescue) return fgr.status();

@@ -62,6 +62,9 @@ std::vector<Correspondence> FgrCorrespondences(const CloudFeatures& source, cons
                                                const FgrOptions& options,
                                                std::vector<Correspondence>* mutual = nullptr);
 
+// The kFailedPrecondition of a tuple test that left fewer than options.min_correspondences.
+Status TooFewCorrespondences(std::size_t mutual_matches, std::size_t after_tuple_test, const FgrOptions& options);
+
 // kInvalidArgument for bad options, kFailedPrecondition when too few correspondences
 // survive or the normal equations are singular.
 StatusOr<FgrResult> RegisterFgr(const CloudFeatures& source, const CloudFeatures& target,
