@@ -17,11 +17,11 @@ inline int ResolveThreadCount(int requested) { return requested > 0 ? requested 
 
 // Calls body(begin, end) on blocks of `block` items (the last may be shorter) from
 // `threads` threads (the calling thread is one of them); each thread takes the next block
-// as it finishes one. Blocks, not one contiguous chunk per thread: the cost of a point
-// varies a lot within a cloud (an object's point has ~100 neighbours, a point of a sparse
-// table a few, and a scene lists its objects first), and with halves one thread took most
-// of the work. Which thread runs a block changes no result: every pass writes only its own
-// items' slots. Per-point passes use blocks of 64; a few expensive items (refinements) 1.
+// as it finishes one. Blocks, not one contiguous chunk per thread, because the cost of a
+// point varies within a cloud (an object's point has ~100 neighbours, a point of the
+// sparse table a few) and a fixed half can hold more of the expensive ones. Which thread
+// runs a block changes no result: every pass writes only its own items' slots. Per-point
+// passes use blocks of 64; a few expensive items (refinements, hypotheses) 1-4.
 template <typename Body>
 void ParallelFor(std::size_t n, int threads, const Body& body, std::size_t block = 64) {
   block = std::max<std::size_t>(1, block);

@@ -32,41 +32,6 @@ void RunDistances(const float* __restrict x, const float* __restrict y, const fl
   }
 }
 
-// Keeps the `keep` nearest of `found` (all within radius2), in their order; of equal
-// distances at the cut, the first. A histogram of the distances finds the bucket the cut
-// falls in, so only that bucket's few candidates are selected among: an nth_element over
-// the whole list (~100-200 hits, branches the predictor cannot learn) was about half of
-// the search's time.
-void KeepNearest(std::size_t keep, float radius2, std::vector<Neighbor>* found) {
-  constexpr int kBuckets = 64;
-  const float to_bucket = static_cast<float>(kBuckets) / radius2;
-  const auto bucket_of = [to_bucket](float d2) { return std::min(static_cast<int>(d2 * to_bucket), kBuckets - 1); };
-  std::uint32_t count[kBuckets] = {};
-  for (const Neighbor& nb : *found) ++count[bucket_of(nb.squared_distance)];
-  int cut = 0;
-  std::size_t below = 0;  // hits in the buckets before `cut`
-  while (below + count[cut] < keep) below += count[cut++];
-  // The (keep - below)-th smallest distance in the cut bucket is the last one kept.
-  thread_local std::vector<float> in_cut;
-  in_cut.clear();
-  for (const Neighbor& nb : *found) {
-    if (bucket_of(nb.squared_distance) == cut) in_cut.push_back(nb.squared_distance);
-  }
-  const std::size_t from_cut = keep - below;
-  std::nth_element(in_cut.begin(), in_cut.begin() + static_cast<std::ptrdiff_t>(from_cut - 1), in_cut.end());
-  const float last = in_cut[from_cut - 1];
-  std::size_t strictly_below = below;  // kept without question: every distance < last
-  for (const float d2 : in_cut) strictly_below += d2 < last ? 1 : 0;
-  std::size_t ties = keep - strictly_below;  // of the distances == last, this many stay
-  std::size_t kept = 0;
-  for (const Neighbor& nb : *found) {
-    const bool take = nb.squared_distance < last || (nb.squared_distance == last && ties > 0);
-    if (nb.squared_distance == last && take) --ties;
-    if (take) (*found)[kept++] = nb;
-  }
-  found->resize(kept);
-}
-
 }  // namespace
 
 RadiusGrid::RadiusGrid(const PointCloud& cloud, double radius)
@@ -133,7 +98,9 @@ void RadiusGrid::Neighbors(const Eigen::Vector3f& query, int max_neighbors, std:
     }
   }
   if (max_neighbors > 0 && out->size() > static_cast<std::size_t>(max_neighbors)) {
-    KeepNearest(static_cast<std::size_t>(max_neighbors), radius2_, out);
+    std::nth_element(out->begin(), out->begin() + max_neighbors, out->end(),
+                     [](const Neighbor& a, const Neighbor& b) { return a.squared_distance < b.squared_distance; });
+    out->resize(static_cast<std::size_t>(max_neighbors));
   }
 }
 

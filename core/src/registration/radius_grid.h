@@ -21,8 +21,7 @@ class RadiusGrid {
   RadiusGrid(const PointCloud& cloud, double radius);
 
   // Points within the radius of `query` (itself included when it is a cloud point), in no
-  // particular order (the grid's); when more than max_neighbors (> 0), the closest
-  // max_neighbors (of equal distances at the cut, the first in that order).
+  // particular order; when more than max_neighbors (> 0), the closest max_neighbors.
   void Neighbors(const Eigen::Vector3f& query, int max_neighbors, std::vector<Neighbor>* out) const;
 
  private:
