@@ -78,6 +78,11 @@ adpro_add_test(tools_register_cli_test
 target_compile_definitions(tools_register_cli_test PRIVATE ADPRO_REGISTER_EXE="$<TARGET_FILE:adpro-register>")
 add_dependencies(tools_register_cli_test adpro-register)
 
+adpro_add_test(tools_eval_configuration_test
+  SOURCES tools/eval_configuration_test.cc
+  LIBS adpro::eval_configuration)
+target_compile_definitions(tools_eval_configuration_test PRIVATE ADPRO_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
+
 # adpro-eval's own tests: ServerProcess's RunTool, the server's config helpers for the policy.
 adpro_add_test(tools_eval_cli_test
   SOURCES tools/eval_cli_test.cc

@@ -32,9 +32,16 @@ target_compile_definitions(adpro-bench-predictor PRIVATE
   ADPRO_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models/adp-reference/1")
 adpro_set_warnings(adpro-bench-predictor)
 
-# Benchmark B3: the policy on place-twin.
+# Benchmark B3: the policy on place-twin. Its configuration names are a library of their own
+# so that a test can check that "adp10" is the served policy.
+add_library(adpro_eval_configuration eval/configuration.cc)
+add_library(adpro::eval_configuration ALIAS adpro_eval_configuration)
+target_include_directories(adpro_eval_configuration PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(adpro_eval_configuration PUBLIC adpro::pipeline)
+adpro_set_warnings(adpro_eval_configuration)
+
 add_executable(adpro-eval eval_main.cc)
-target_link_libraries(adpro-eval PRIVATE adpro::pipeline CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(adpro-eval PRIVATE adpro::eval_configuration CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(adpro-eval PRIVATE ADPRO_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models/adp-reference/1"
   ADPRO_DEFAULT_POLICY_CONFIG="${PROJECT_SOURCE_DIR}/deploy/server.yaml")
 adpro_set_warnings(adpro-eval)

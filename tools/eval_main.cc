@@ -5,9 +5,9 @@
 //   adpro-eval --split test --episodes 500 --copies 1,2
 //       --configs ddpm100,ddim10,ddim25,adp10,adp10-noinc --out docs/benchmarks/policy
 //
-// The policy is the one adpro-server serves: the `policy:` section of --policy-config
-// (deploy/server.yaml by default); the --inc-*, --guidance-* and --step-size flags override
-// single knobs of it.
+// The policy is the one adpro-server serves: the `policy:` section of --policy (or
+// --policy-config; deploy/server.yaml by default, whose values are core's defaults); the
+// --inc-*, --guidance-* and --step-size flags override single knobs of it.
 //
 // Configuration names: ddpm<N>, ddim<N> (vanilla, from pure noise), adp<N> (INC + OG +
 // SGC on DDPM) with optional suffixes -noinc, -noog, -nosgc, -paper, -dsg (the guided step),
@@ -36,88 +36,11 @@
 #include "adpro/pipeline/policy_config.h"
 #include "adpro/predictor/noise_predictor.h"
 #include "adpro/task/place_twin.h"
+#include "eval/configuration.h"
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-struct Configuration {
-  std::string name;
-  adpro::PolicyOptions options;
-  bool registration_only = false;
-};
-
-// "key=value" of a configuration name, applied to its options.
-adpro::Status ApplyKnob(const std::string& name, const std::string& knob, adpro::PolicyOptions* options) {
-  const std::size_t eq = knob.find('=');
-  const std::string key = knob.substr(0, eq);
-  double value = 0;
-  try {
-    std::size_t used = 0;
-    if (eq == std::string::npos) throw std::invalid_argument("no value");
-    value = std::stod(knob.substr(eq + 1), &used);
-    if (used != knob.size() - eq - 1) throw std::invalid_argument("trailing characters");
-  } catch (const std::exception&) {
-    return adpro::InvalidArgument("configuration '" + name + "': knob '" + knob + "' is not key=number");
-  }
-  if (key == "step_size") options->guidance.step_size = value;
-  else if (key == "guidance_rate") options->guidance.guidance_rate = value;
-  else if (key == "inc_start") options->inc_start_step = static_cast<int>(value);
-  else if (key == "inc_min_fitness") options->inc_min_fitness = value;
-  else {
-    return adpro::InvalidArgument("configuration '" + name + "': unknown knob '" + key +
-                                  "' (step_size, guidance_rate, inc_start, inc_min_fitness)");
-  }
-  return adpro::Status::Ok();
-}
-
-adpro::StatusOr<Configuration> ParseConfiguration(const std::string& full_name, const adpro::PolicyOptions& base) {
-  Configuration c{full_name, base};
-  std::vector<std::string> knobs;
-  {
-    std::stringstream stream(full_name);
-    for (std::string part; std::getline(stream, part, ':');) knobs.push_back(part);
-  }
-  const std::string name = knobs.empty() ? "" : knobs.front();
-  std::vector<std::string> parts;
-  std::stringstream stream(name);
-  for (std::string part; std::getline(stream, part, '-');) parts.push_back(part);
-  const std::string head = parts.empty() ? "" : parts[0];
-  const std::vector<std::string> suffixes(parts.size() > 1 ? parts.begin() + 1 : parts.end(), parts.end());
-  std::size_t digits = 0;
-  while (digits < head.size() && !std::isdigit(static_cast<unsigned char>(head[digits]))) ++digits;
-  const std::string kind = head.substr(0, digits);
-  if (digits == head.size() && kind != "registration") {
-    return adpro::InvalidArgument("configuration '" + name + "': no step count");
-  }
-  if (digits < head.size()) c.options.sampler.steps = std::stoi(head.substr(digits));
-  if (kind == "ddpm" || kind == "ddim") {
-    c.options.sampler.sampler = kind == "ddpm" ? adpro::SamplerKind::kDdpm : adpro::SamplerKind::kDdim;
-    c.options.use_inc = c.options.use_og = c.options.use_sgc = false;
-  } else if (kind == "adp") {
-    c.options.sampler.sampler = adpro::SamplerKind::kDdpm;
-  } else if (kind == "registration") {
-    // The registered pose itself as the action, no diffusion: what INC starts from.
-    c.options.sampler.steps = 1;
-    c.options.use_og = c.options.use_sgc = false;
-    c.registration_only = true;
-  } else {
-    return adpro::InvalidArgument("configuration '" + name + "': unknown kind '" + kind + "' (ddpm, ddim, adp)");
-  }
-  for (const std::string& s : suffixes) {
-    if (kind != "adp") return adpro::InvalidArgument("configuration '" + name + "': suffixes apply to adp only");
-    if (s == "noinc") c.options.use_inc = false;
-    else if (s == "noog") c.options.use_og = false;
-    else if (s == "nosgc") c.options.use_sgc = false;
-    else if (s == "paper") c.options.guidance.step = adpro::GuidanceStep::kPaper;
-    else if (s == "dsg") c.options.guidance.step = adpro::GuidanceStep::kDsg;
-    else return adpro::InvalidArgument("configuration '" + name + "': unknown suffix '" + s + "'");
-  }
-  for (std::size_t i = 1; i < knobs.size(); ++i) {
-    if (adpro::Status s = ApplyKnob(full_name, knobs[i], &c.options); !s.ok()) return s;
-  }
-  return c;
-}
 
 double Median(std::vector<double> v) {
   if (v.empty()) return NAN;
@@ -170,7 +93,7 @@ int main(int argc, char** argv) {
   } over;
   std::string chamfer = "gripper-to-scene";
   app.add_option("--model", model_dir, "model version folder")->capture_default_str();
-  app.add_option("--policy-config", policy_config, "server config whose policy: section is evaluated")
+  app.add_option("--policy,--policy-config", policy_config, "server config whose policy: section is evaluated")
       ->capture_default_str();
   app.add_option("--split", split_name, "train, validation or test")->capture_default_str();
   app.add_option("--episodes", episodes, "episodes per configuration and copies")->capture_default_str()
@@ -200,7 +123,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   auto read_policy = adpro::ReadPolicyFromServerConfig(policy_config);
   if (!read_policy.ok()) {
-    std::fprintf(stderr, "adpro-eval: --policy-config: %s\n", read_policy.status().message().c_str());
+    std::fprintf(stderr, "adpro-eval: --policy: %s\n", read_policy.status().message().c_str());
     return 2;
   }
   adpro::PolicyOptions base = *read_policy;
@@ -230,9 +153,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "adpro-eval: --split: %s\n", split.status().message().c_str());
     return 2;
   }
-  std::vector<Configuration> configs;
+  std::vector<adpro::eval::Configuration> configs;
   for (const std::string& name : config_names) {
-    auto c = ParseConfiguration(name, base);
+    auto c = adpro::eval::ParseConfiguration(name, base);
     if (!c.ok()) {
       std::fprintf(stderr, "adpro-eval: --configs: %s\n", c.status().message().c_str());
       return 2;
@@ -252,13 +175,13 @@ int main(int argc, char** argv) {
     return 1;
   }
   const adpro::NoiseSchedule schedule = *created;
-  for (const Configuration& c : configs) {
+  for (const adpro::eval::Configuration& c : configs) {
     if (auto s = c.options.Validate(schedule.steps()); !s.ok()) {
       std::fprintf(stderr, "adpro-eval: configuration %s: %s\n", c.name.c_str(), s.message().c_str());
       return 2;
     }
   }
-  const bool any_inc = std::any_of(configs.begin(), configs.end(), [](const Configuration& c) { return c.options.use_inc; });
+  const bool any_inc = std::any_of(configs.begin(), configs.end(), [](const adpro::eval::Configuration& c) { return c.options.use_inc; });
 
   std::vector<Outcome> outcomes;
   const adpro::task::SeedRange range = adpro::task::SplitSeeds(*split);
@@ -289,7 +212,7 @@ int main(int argc, char** argv) {
         registration = adpro::RegisterForInc(input, o, &cache);
         registration_ms = Ms(t0);
       }
-      for (const Configuration& c : configs) {
+      for (const adpro::eval::Configuration& c : configs) {
         adpro::PolicyOptions options = c.options;
         options.seed = seed;
         const auto t0 = Clock::now();
@@ -335,7 +258,7 @@ int main(int argc, char** argv) {
   md << "| copies | configuration | success | 95% interval | median position error | median rotation error | "
         "median time per action | INC used |\n|---|---|---|---|---|---|---|---|\n";
   for (const int copies : copies_list) {
-    for (const Configuration& c : configs) {
+    for (const adpro::eval::Configuration& c : configs) {
       std::vector<double> pos, rot, time;
       int successes = 0, n = 0, inc = 0;
       for (const Outcome& o : outcomes) {

@@ -17,6 +17,10 @@
 namespace adpro::testing {
 namespace {
 
+// Slow requests for the tests that need work queued or in flight: INC from step 40, then 40
+// DDPM steps (the served policy starts INC at 10, which refuses more than 10 steps).
+constexpr char kSlowRequestsPolicy[] = "policy:\n  inc_start_step: 40\n";
+
 using client::CallCode;
 using client::CallResult;
 using client::Client;
@@ -29,8 +33,9 @@ class DenoiseServiceTest : public ::testing::Test {
     return TestRequest(i, seed, inc, steps);
   }
 
-  std::unique_ptr<ServerProcess> StartServer(const std::string& name, const std::string& engine_yaml = "") {
-    auto server = std::make_unique<ServerProcess>(TestService(name), engine_yaml);
+  std::unique_ptr<ServerProcess> StartServer(const std::string& name, const std::string& engine_yaml = "",
+                                             const std::string& extra_yaml = "") {
+    auto server = std::make_unique<ServerProcess>(TestService(name), engine_yaml, extra_yaml);
     EXPECT_TRUE(server->Start());
     return server;
   }
@@ -254,7 +259,7 @@ TEST_F(DenoiseServiceTest, SixteenConcurrentClientsGetOnlyTheirOwnReplies) {
 }
 
 TEST_F(DenoiseServiceTest, AClientCrashingMidRequestLeavesTheServerServing) {
-  auto server = StartServer("crash", "  max_batch_size: 4\n");
+  auto server = StartServer("crash", "  max_batch_size: 4\n", kSlowRequestsPolicy);
   auto client = Connect(*server, "survivor");
   ASSERT_TRUE(client);
   const std::string log = ::testing::TempDir() + "/adpro_crash_client.log";
@@ -344,7 +349,8 @@ TEST_F(DenoiseServiceTest, SigtermDrainsInFlightWorkAndLeavesNoSharedMemory) {
     return names;
   };
   const auto before = shm_files();
-  ServerProcess server(TestService("sigterm"), "", "", std::string(ADPRO_DEPLOY_DIR) + "/fastdds/same_host.xml");
+  ServerProcess server(TestService("sigterm"), "", kSlowRequestsPolicy,
+                       std::string(ADPRO_DEPLOY_DIR) + "/fastdds/same_host.xml");
   ASSERT_TRUE(server.Start());
   {
     auto client = Connect(server);

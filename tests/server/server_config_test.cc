@@ -1,11 +1,13 @@
 #include "server_config.h"
 
 #include "adpro/pipeline/policy_config.h"
+#include "adpro/pipeline/policy_keys.h"
 #include "adpro/usable_cpus.h"
 
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -36,27 +38,7 @@ TEST(ServerConfigTest, TheEvaluatorReadsTheSamePolicy) {
   const auto served = ReadServerConfig(path);
   const auto evaluated = ReadPolicyFromServerConfig(path);
   ASSERT_TRUE(served.ok() && evaluated.ok());
-  const PolicyOptions& a = served->policy;
-  const PolicyOptions& b = *evaluated;
-  EXPECT_EQ(a.sampler.steps, b.sampler.steps);
-  EXPECT_EQ(a.inc_start_step, b.inc_start_step);
-  EXPECT_EQ(a.inc_min_fitness, b.inc_min_fitness);
-  EXPECT_EQ(a.guidance.guidance_rate, b.guidance.guidance_rate);
-  EXPECT_EQ(a.guidance_points, b.guidance_points);
-  EXPECT_EQ(a.registration.num_points, b.registration.num_points);
-  EXPECT_EQ(a.registration.voxel_size_m, b.registration.voxel_size_m);
-  EXPECT_EQ(a.registration.features.normal_radius_m, b.registration.features.normal_radius_m);
-  EXPECT_EQ(a.registration.features.feature_radius_m, b.registration.features.feature_radius_m);
-  EXPECT_EQ(a.registration.max_attempts, b.registration.max_attempts);
-  EXPECT_EQ(a.registration.retry_below_fitness, b.registration.retry_below_fitness);
-  EXPECT_EQ(a.registration.retry_when_fgr_fails, b.registration.retry_when_fgr_fails);
-  EXPECT_EQ(a.registration.refinement.max_points, b.registration.refinement.max_points);
-  EXPECT_EQ(a.registration.refinement.outer_iterations, b.registration.refinement.outer_iterations);
-  EXPECT_EQ(a.registration.screen_points, b.registration.screen_points);
-  EXPECT_EQ(a.registration.screen_outer_iterations, b.registration.screen_outer_iterations);
-  EXPECT_EQ(a.inc_self_filter.enabled, b.inc_self_filter.enabled);
-  EXPECT_EQ(a.inc_self_filter.palm_underside_z_m, b.inc_self_filter.palm_underside_z_m);
-  EXPECT_EQ(a.inc_self_filter.margin_m, b.inc_self_filter.margin_m);
+  EXPECT_EQ(DifferingPolicyKeys(served->policy, *evaluated), std::vector<std::string>{});
 }
 
 TEST(ServerConfigTest, EngineThreadsDefaultToTheUsableCpus) {

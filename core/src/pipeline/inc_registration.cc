@@ -7,6 +7,21 @@
 
 namespace adpro {
 
+RegistrationOptions TabletopIncRegistration() {
+  RegistrationOptions r;
+  r.num_points = 3072;
+  r.features.normal_radius_m = 0.012;
+  r.features.feature_radius_m = 0.03;
+  r.retry_below_fitness = 0.7;
+  r.max_attempts = 3;
+  r.refinement.max_points = 512;
+  r.refinement.outer_iterations = 8;
+  r.screen_points = 512;
+  r.screen_outer_iterations = 5;
+  r.retry_when_fgr_fails = true;
+  return r;
+}
+
 Status GripperSelfFilter::Validate() const {
   if (!(margin_m >= 0.0) || !std::isfinite(margin_m)) {
     return InvalidArgument("inc_self_filter.margin_m must be finite and >= 0");

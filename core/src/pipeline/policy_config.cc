@@ -6,35 +6,20 @@
 #include <yaml-cpp/yaml.h>
 
 #include "adpro/config/yaml_section.h"
+#include "adpro/pipeline/policy_keys.h"
 
 namespace adpro {
 namespace {
 
 Status ReadPolicySectionUnchecked(const YAML::Node& section, PolicyOptions* p) {
   config::YamlSection policy(section, "policy.");
-  for (Status s : {policy.Get("steps", &p->sampler.steps),
-                   policy.Get("inc_start_step", &p->inc_start_step),
-                   policy.Get("inc_min_fitness", &p->inc_min_fitness),
-                   policy.Get("guidance_rate", &p->guidance.guidance_rate),
-                   policy.Get("guidance_points", &p->guidance_points),
-                   policy.Get("registration_points", &p->registration.num_points),
-                   policy.Get("registration_voxel_m", &p->registration.voxel_size_m),
-                   policy.Get("registration_normal_radius_m", &p->registration.features.normal_radius_m),
-                   policy.Get("registration_feature_radius_m", &p->registration.features.feature_radius_m),
-                   policy.Get("registration_max_attempts", &p->registration.max_attempts),
-                   policy.Get("registration_retry_below_fitness", &p->registration.retry_below_fitness),
-                   policy.Get("registration_refine_points", &p->registration.refinement.max_points),
-                   policy.Get("registration_refine_iterations", &p->registration.refinement.outer_iterations),
-                   policy.Get("registration_screen_points", &p->registration.screen_points),
-                   policy.Get("registration_screen_iterations", &p->registration.screen_outer_iterations),
-                   policy.Get("registration_retry_when_fgr_fails", &p->registration.retry_when_fgr_fails),
-                   policy.Get("gripper_self_filter", &p->inc_self_filter.enabled),
-                   policy.Get("palm_underside_z_m", &p->inc_self_filter.palm_underside_z_m),
-                   policy.Get("gripper_margin_m", &p->inc_self_filter.margin_m),
-                   policy.CheckUnknown()}) {
-    if (!s.ok()) return s;
-  }
-  return Status::Ok();
+  Status status = Status::Ok();
+  VisitPolicyKeys(
+      [&](const char* key, auto& field) {
+        if (status.ok()) status = policy.Get(key, &field);
+      },
+      *p);
+  return status.ok() ? policy.CheckUnknown() : status;
 }
 
 }  // namespace

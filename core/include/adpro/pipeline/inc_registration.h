@@ -22,6 +22,13 @@ namespace adpro {
 struct PolicyInput;
 struct PolicyOptions;
 
+// The registration INC runs by default, for tabletop objects of 5-12 cm: 3072 points per
+// cloud, radii 1.2 / 3 cm, at most 3 answers screened on 512 points in 5 rounds, the final
+// refinement on 512 points in 8 rounds, and the rescue of a failed tuple test on. Chosen on
+// place-twin's validation split for ADP-10's successes per millisecond (docs/registration.md);
+// RegistrationOptions' own defaults stay generic (B1's scans of any scale).
+RegistrationOptions TabletopIncRegistration();
+
 struct GripperSelfFilter {
   bool enabled = false;
   double margin_m = 0.0005;

@@ -30,12 +30,15 @@ struct PolicyOptions {
   bool use_sgc = true;           // spherical Gaussian constraint on the guided step
   GuidanceOptions guidance;      // kPaper / kDsg when use_sgc; kAdditive otherwise
   ChamferOptions chamfer;
-  int inc_start_step = 40;       // M: INC starts from timestep M - 1 (of T)
+  // The defaults below are the policy adpro-server serves, chosen on place-twin's validation
+  // split (docs/policy.md, docs/registration.md); deploy/server.yaml states the same values
+  // and a test checks that the two and adpro-eval's adp10 agree key by key.
+  int inc_start_step = 10;       // M: INC starts from timestep M - 1 (of T); 10 with the self-filter on
   double inc_min_fitness = 0.3;  // below: full-noise start, reported as a fallback
-  std::size_t guidance_points = 1024;  // gripper points the Chamfer guidance moves (seeded subsample)
+  std::size_t guidance_points = 512;  // gripper points the Chamfer guidance moves (seeded subsample)
   std::uint64_t seed = 1;        // drives subsampling, noise and sampling
-  RegistrationOptions registration;
-  GripperSelfFilter inc_self_filter;  // drop the gripper's own points before registering
+  RegistrationOptions registration = TabletopIncRegistration();
+  GripperSelfFilter inc_self_filter{/*enabled=*/true};  // drop the gripper's own points before registering
   CloudLimits gripper_limits{/*min_points=*/32, /*max_points=*/500'000, /*max_abs_coordinate_m=*/100};
   CloudLimits scene_limits{/*min_points=*/128, /*max_points=*/2'000'000, /*max_abs_coordinate_m=*/100};
   Status Validate(int train_timesteps) const;
