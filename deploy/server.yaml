@@ -76,3 +76,16 @@ policy:                       # what a request leaves to the server
   gripper_self_filter: true
   palm_underside_z_m: 0.03
   gripper_margin_m: 0.0005
+  # With two look-alike objects the registration lands on either; a 10-step DDIM probe of
+  # the network (which reads the instruction) picks: when the probe's gripper position is
+  # more than twin_choice_disagreement_m from the registered one, the held object is
+  # registered again on the scene within twin_choice_crop_radius_m of the probe, less the
+  # object first placed on, and that answer wins when its fitness reaches
+  # twin_choice_min_relative_fitness x the first's and it lies nearer the probe
+  # (docs/policy.md, "Choosing the instructed twin").
+  twin_choice: true
+  twin_choice_probe_steps: 10
+  twin_choice_disagreement_m: 0.04
+  twin_choice_crop_radius_m: 0.10
+  twin_choice_exclusion_m: 0.01
+  twin_choice_min_relative_fitness: 0.8

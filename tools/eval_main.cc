@@ -88,7 +88,9 @@ int main(int argc, char** argv) {
     std::optional<std::size_t> guidance_points_n;
     std::optional<double> inc_min_fitness, guidance_rate, step_size, palm_z, normal_radius, feature_radius, voxel,
         retry_below;
-    std::optional<bool> self_filter;
+    std::optional<bool> self_filter, twin_choice;
+    std::optional<int> twin_probe_steps;
+    std::optional<double> twin_disagreement, twin_crop_radius, twin_exclusion, twin_min_relative_fitness;
     std::optional<std::size_t> registration_points;
   } over;
   std::string chamfer = "gripper-to-scene";
@@ -119,6 +121,13 @@ int main(int argc, char** argv) {
   app.add_option("--inc-registration-points", over.registration_points, "override: points kept per cloud (0 = all)");
   app.add_option("--inc-max-attempts", over.max_attempts, "override: refined registration answers at most (1 = FGR's only)");
   app.add_option("--inc-retry-below-fitness", over.retry_below, "override: try other registration answers below this fitness");
+  app.add_option("--twin-choice", over.twin_choice, "override: the model's probe chooses between look-alike objects");
+  app.add_option("--twin-probe-steps", over.twin_probe_steps, "override: DDIM steps of the twin choice's probe");
+  app.add_option("--twin-disagreement", over.twin_disagreement, "override: probe distance (m) that starts a second search");
+  app.add_option("--twin-crop-radius", over.twin_crop_radius, "override: the second search's radius (m) around the probe");
+  app.add_option("--twin-exclusion", over.twin_exclusion, "override: scene points this near (m) the first placement are left out");
+  app.add_option("--twin-min-relative-fitness", over.twin_min_relative_fitness,
+                 "override: the second answer's fitness must reach this x the first's");
   app.add_option("--out", out_dir, "folder for results.csv, results.md and results.json");
   CLI11_PARSE(app, argc, argv);
   auto read_policy = adpro::ReadPolicyFromServerConfig(policy_config);
@@ -144,6 +153,12 @@ int main(int argc, char** argv) {
   apply(over.registration_points, &base.registration.num_points);
   apply(over.max_attempts, &base.registration.max_attempts);
   apply(over.retry_below, &base.registration.retry_below_fitness);
+  apply(over.twin_choice, &base.twin_choice.enabled);
+  apply(over.twin_probe_steps, &base.twin_choice.probe_steps);
+  apply(over.twin_disagreement, &base.twin_choice.disagreement_m);
+  apply(over.twin_crop_radius, &base.twin_choice.crop_radius_m);
+  apply(over.twin_exclusion, &base.twin_choice.exclusion_m);
+  apply(over.twin_min_relative_fitness, &base.twin_choice.min_relative_fitness);
   base.chamfer.variant = chamfer == "symmetric" ? adpro::ChamferVariant::kSymmetric
                          : chamfer == "robust"  ? adpro::ChamferVariant::kRobust
                                                 : adpro::ChamferVariant::kGripperToScene;
@@ -189,6 +204,7 @@ int main(int argc, char** argv) {
   int done = 0;
   const auto started = Clock::now();
   adpro::FeatureCache cache;
+  int twin_probed = 0, twin_searched = 0, twin_switched = 0;
   for (const int copies : copies_list) {
     adpro::task::PlaceTwinOptions task_options;
     task_options.copies = copies;
@@ -209,7 +225,13 @@ int main(int argc, char** argv) {
         adpro::PolicyOptions o = base;
         o.seed = seed;
         const auto t0 = Clock::now();
-        registration = adpro::RegisterForInc(input, o, &cache);
+        const adpro::NetworkClouds clouds = adpro::SubsampleForNetwork(input, cfg, seed);
+        adpro::TwinChoiceReport choice;
+        registration = adpro::RegisterAndChooseTwin(input, o, model, schedule, clouds.scene, clouds.gripper, &cache,
+                                                    &choice);
+        twin_probed += choice.probed;
+        twin_searched += choice.searched;
+        twin_switched += choice.switched;
         registration_ms = Ms(t0);
       }
       for (const adpro::eval::Configuration& c : configs) {
@@ -251,6 +273,10 @@ int main(int argc, char** argv) {
     }
   }
   std::fprintf(stderr, "\n");
+  if (any_inc) {
+    std::printf("twin choice: probed %d, searched again %d, switched %d of %d registrations\n", twin_probed,
+                twin_searched, twin_switched, total);
+  }
 
   // Summary per (copies, configuration).
   nlohmann::json rows = nlohmann::json::array();

@@ -33,6 +33,7 @@ Status PolicyOptions::Validate(int train_timesteps) const {
   if (!(inc_min_fitness >= 0.0 && inc_min_fitness <= 1.0)) return InvalidArgument("inc_min_fitness must be in [0, 1]");
   if (Status s = guidance.Validate(); !s.ok()) return s;
   if (Status s = inc_self_filter.Validate(); !s.ok()) return s;
+  if (Status s = twin_choice.Validate(); !s.ok()) return s;
   return registration.Validate();
 }
 
@@ -69,23 +70,30 @@ const char* IncOutcomeName(IncOutcome outcome) {
   return "not_requested";
 }
 
+NetworkClouds SubsampleForNetwork(const PolicyInput& input, const PredictorConfig& config, std::uint64_t seed) {
+  return {RandomSubsample(input.scene, static_cast<std::size_t>(config.scene_points), seed * 2 + 1),
+          RandomSubsample(input.gripper, static_cast<std::size_t>(config.gripper_points), seed * 2 + 2)};
+}
+
 StatusOr<PreparedRequest> PrepareRequest(const PolicyInput& input, const PolicyOptions& options,
                                          const PredictorConfig& config, const NoiseSchedule& schedule,
-                                         FeatureCache* cache, const StatusOr<RegistrationResult>* precomputed) {
+                                         FeatureCache* cache, const StatusOr<RegistrationResult>* precomputed,
+                                         const NoisePredictor* predictor) {
   if (Status s = ValidatePolicyInput(input, options, config); !s.ok()) return s;
-  return PrepareValidatedRequest(input, options, config, schedule, cache, precomputed);
+  return PrepareValidatedRequest(input, options, config, schedule, cache, precomputed, predictor);
 }
 
 StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, const PolicyOptions& options,
                                                   const PredictorConfig& config, const NoiseSchedule& schedule,
                                                   FeatureCache* cache,
-                                                  const StatusOr<RegistrationResult>* precomputed) {
+                                                  const StatusOr<RegistrationResult>* precomputed,
+                                                  const NoisePredictor* predictor) {
   PreparedRequest out;
   out.world_T_gripper_current = input.world_T_gripper_current;
   out.instruction = input.instruction;
-  out.scene_input = RandomSubsample(input.scene, static_cast<std::size_t>(config.scene_points), options.seed * 2 + 1);
-  out.gripper_input =
-      RandomSubsample(input.gripper, static_cast<std::size_t>(config.gripper_points), options.seed * 2 + 2);
+  NetworkClouds clouds = SubsampleForNetwork(input, config, options.seed);
+  out.scene_input = std::move(clouds.scene);
+  out.gripper_input = std::move(clouds.gripper);
   out.sampler = options.sampler;
   out.sampler.start_step = 0;
   std::mt19937_64 rng(options.seed ^ 0x9E3779B97F4A7C15ull);
@@ -96,7 +104,10 @@ StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, cons
   if (options.use_inc) {
     const auto start = std::chrono::steady_clock::now();
     const StatusOr<RegistrationResult> result =
-        precomputed != nullptr ? *precomputed : RegisterForInc(input, options, cache);
+        precomputed != nullptr ? *precomputed
+        : predictor != nullptr ? RegisterAndChooseTwin(input, options, *predictor, schedule, out.scene_input,
+                                                       out.gripper_input, cache, &out.twin_choice)
+                               : RegisterForInc(input, options, cache);
     out.registration_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     if (!result.ok()) {
       out.inc_outcome = IncOutcome::kRegistrationFailed;

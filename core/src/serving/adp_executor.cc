@@ -87,8 +87,10 @@ Status AdpExecutor::Prepare(StepItem& item) {
   options.registration.features.threads = threads;
   options.registration.fgr.threads = threads;
   // Admit validated the input already: no second scan of the clouds.
+  // With the predictor, INC chooses between look-alike objects with a probe of the network
+  // (options.twin_choice), which encodes the request here; Start reuses that encoding.
   auto prepared = PrepareValidatedRequest(w.request.input, options, model.predictor->config(), model.schedule,
-                                          &feature_cache_);
+                                          &feature_cache_, nullptr, model.predictor.get());
   if (!prepared.ok()) return prepared.status();
   w.prepared.emplace(std::move(*prepared));
   // The big inputs are not needed any more; the prepared request holds what the network sees.
@@ -100,8 +102,11 @@ void AdpExecutor::Start(const std::vector<StepItem*>& items, std::vector<Status>
   // One batched encode per model version among the newcomers. Every group is encoded before
   // any job is made, so that an exception here changes no item (StepExecutor's contract) and
   // the batcher can find the request that throws by starting each alone.
+  // Requests that the twin choice's probe encoded already are not encoded again.
   std::map<const ServedModel*, std::vector<std::size_t>> by_model;
-  for (std::size_t i = 0; i < items.size(); ++i) by_model[Adp(*items[i]).model.get()].push_back(i);
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    if (!Adp(*items[i]).prepared->twin_choice.context.valid()) by_model[Adp(*items[i]).model.get()].push_back(i);
+  }
   std::vector<std::pair<const std::vector<std::size_t>*, StatusOr<std::vector<EncodedObservation>>>> encoded;
   for (const auto& [model, indices] : by_model) {
     std::vector<Observation> observations;
@@ -131,20 +136,27 @@ void AdpExecutor::Start(const std::vector<StepItem*>& items, std::vector<Status>
     }
     encoded.emplace_back(&indices, std::move(contexts));
   }
+  const auto make_job = [&](std::size_t i, EncodedObservation context) {
+    AdpItem& w = Adp(*items[i]);
+    try {
+      w.job.emplace(MakeJob(*w.prepared, w.model->schedule, std::move(context), w.request.options.seed));
+    } catch (...) {
+      w.job.reset();
+      (*statuses)[i] = Internal("making the denoising job threw: " + ExceptionText(std::current_exception()));
+    }
+  };
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    const EncodedObservation& probed = Adp(*items[i]).prepared->twin_choice.context;
+    if (probed.valid()) make_job(i, probed);
+  }
   for (auto& [indices, contexts] : encoded) {
     for (std::size_t k = 0; k < indices->size(); ++k) {
       const std::size_t i = (*indices)[k];
-      AdpItem& w = Adp(*items[i]);
       if (!contexts.ok()) {
         (*statuses)[i] = contexts.status();
         continue;
       }
-      try {
-        w.job.emplace(MakeJob(*w.prepared, w.model->schedule, std::move((*contexts)[k]), w.request.options.seed));
-      } catch (...) {
-        w.job.reset();
-        (*statuses)[i] = Internal("making the denoising job threw: " + ExceptionText(std::current_exception()));
-      }
+      make_job(i, std::move((*contexts)[k]));
     }
   }
 }

@@ -16,6 +16,7 @@
 #include "adpro/geometry/pose.h"
 #include "adpro/pipeline/inc_registration.h"
 #include "adpro/pipeline/denoise_job.h"
+#include "adpro/pipeline/twin_choice.h"
 #include "adpro/predictor/noise_predictor.h"
 #include "adpro/registration/registration.h"
 #include "adpro/status.h"
@@ -39,6 +40,9 @@ struct PolicyOptions {
   std::uint64_t seed = 1;        // drives subsampling, noise and sampling
   RegistrationOptions registration = TabletopIncRegistration();
   GripperSelfFilter inc_self_filter{/*enabled=*/true};  // drop the gripper's own points before registering
+  // With two look-alike objects, a short DDIM probe of the network picks the one the
+  // instruction means (twin_choice.h); needs the predictor (PrepareRequest's `predictor`).
+  TwinChoiceOptions twin_choice;
   CloudLimits gripper_limits{/*min_points=*/32, /*max_points=*/500'000, /*max_abs_coordinate_m=*/100};
   CloudLimits scene_limits{/*min_points=*/128, /*max_points=*/2'000'000, /*max_abs_coordinate_m=*/100};
   Status Validate(int train_timesteps) const;
@@ -75,8 +79,17 @@ struct PreparedRequest {
   std::unique_ptr<ChamferGuidance> guidance;
   GuidanceOptions guidance_options;
   Pose world_T_gripper_current;
-  double registration_ms = 0.0;
+  double registration_ms = 0.0;   // the registration and the twin choice's probe
+  TwinChoiceReport twin_choice;   // its context, when valid, is this request's encoded observation
 };
+
+// The seeded subsamples of a request's clouds that the network sees (config's scene_points
+// and gripper_points), as PrepareRequest makes them.
+struct NetworkClouds {
+  PointCloud scene;
+  PointCloud gripper;
+};
+NetworkClouds SubsampleForNetwork(const PolicyInput& input, const PredictorConfig& config, std::uint64_t seed);
 
 // The noise schedule a model was trained with (its config.json's "schedule").
 StatusOr<NoiseSchedule> ScheduleForModel(const PredictorConfig& config);
@@ -87,11 +100,14 @@ Status ValidatePolicyInput(const PolicyInput& input, const PolicyOptions& option
 
 // kInvalidArgument names the field and the limit ("gripper: ...", "instruction: ...").
 // `precomputed`, when given, is used instead of running the registration (the evaluator
-// registers each episode once for all its configurations).
+// registers each episode once for all its configurations, with RegisterAndChooseTwin).
+// `predictor`, when given, lets INC choose between look-alike objects (options.twin_choice);
+// the server and the evaluator pass it.
 StatusOr<PreparedRequest> PrepareRequest(const PolicyInput& input, const PolicyOptions& options,
                                          const PredictorConfig& config, const NoiseSchedule& schedule,
                                          FeatureCache* cache = nullptr,
-                                         const StatusOr<RegistrationResult>* precomputed = nullptr);
+                                         const StatusOr<RegistrationResult>* precomputed = nullptr,
+                                         const NoisePredictor* predictor = nullptr);
 
 // PrepareRequest without its ValidatePolicyInput, for callers that validated already (the
 // serving engine does at admission). Input that was not validated is undefined behaviour
@@ -99,7 +115,8 @@ StatusOr<PreparedRequest> PrepareRequest(const PolicyInput& input, const PolicyO
 StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, const PolicyOptions& options,
                                                   const PredictorConfig& config, const NoiseSchedule& schedule,
                                                   FeatureCache* cache = nullptr,
-                                                  const StatusOr<RegistrationResult>* precomputed = nullptr);
+                                                  const StatusOr<RegistrationResult>* precomputed = nullptr,
+                                                  const NoisePredictor* predictor = nullptr);
 
 // The job for a prepared request once its observation is encoded.
 DenoiseJob MakeJob(const PreparedRequest& request, const NoiseSchedule& schedule, EncodedObservation context,

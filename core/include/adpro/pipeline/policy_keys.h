@@ -32,6 +32,12 @@ void VisitPolicyKeys(Visit&& visit, Policy&... p) {
   visit("gripper_self_filter", p.inc_self_filter.enabled...);
   visit("palm_underside_z_m", p.inc_self_filter.palm_underside_z_m...);
   visit("gripper_margin_m", p.inc_self_filter.margin_m...);
+  visit("twin_choice", p.twin_choice.enabled...);
+  visit("twin_choice_probe_steps", p.twin_choice.probe_steps...);
+  visit("twin_choice_disagreement_m", p.twin_choice.disagreement_m...);
+  visit("twin_choice_crop_radius_m", p.twin_choice.crop_radius_m...);
+  visit("twin_choice_exclusion_m", p.twin_choice.exclusion_m...);
+  visit("twin_choice_min_relative_fitness", p.twin_choice.min_relative_fitness...);
 }
 
 // The keys (those above, then the method's switches that no YAML key sets: sampler,

@@ -1,0 +1,51 @@
+// The model's choice between look-alike placements. Registration matches shape, not the
+// instruction: with two copies of the held object in the scene it lands on either. The
+// network reads the instruction, and a few DDIM steps from pure noise (about 2 ms) put the
+// gripper near the instructed object more often than not, though not precisely. So when
+// that probe is far from the registered placement, the held object is registered again on
+// the scene around the probe, the object it was first placed on removed, and the second
+// answer replaces the first when it fits about as well and lies nearer the probe.
+#pragma once
+
+#include "adpro/cloud/point_cloud.h"
+#include "adpro/diffusion/noise_schedule.h"
+#include "adpro/geometry/pose.h"
+#include "adpro/predictor/noise_predictor.h"
+#include "adpro/registration/feature_cache.h"
+#include "adpro/registration/registration.h"
+#include "adpro/status.h"
+
+namespace adpro {
+
+struct PolicyInput;
+struct PolicyOptions;
+
+struct TwinChoiceOptions {
+  bool enabled = true;
+  int probe_steps = 10;               // DDIM steps of the probe, from pure noise
+  double disagreement_m = 0.04;       // probe's gripper position this far from the registered one: search again
+  double crop_radius_m = 0.10;        // the second search sees the scene within this (horizontally) of the probe
+  double exclusion_m = 0.01;          // ... less the points this near the held object as first placed
+  double min_relative_fitness = 0.8;  // the second answer's fitness must reach this x the first's
+
+  Status Validate() const;
+};
+
+// What the choice did, for the reply's notes and the evaluator.
+struct TwinChoiceReport {
+  bool probed = false;      // the probe ran
+  bool searched = false;    // it disagreed, and the second registration ran
+  bool switched = false;    // the second answer is the one returned
+  double probe_distance_m = 0.0;   // probe to the first answer's gripper position
+  EncodedObservation context;      // the request's observation, encoded for the probe (reusable)
+};
+
+// RegisterForInc, then the choice above when options.twin_choice.enabled and the first
+// answer reaches options.inc_min_fitness. `scene_input` and `gripper_input` are what the
+// network sees (PrepareRequest's subsamples). The probe's noise is seeded by options.seed.
+StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, const PolicyOptions& options,
+                                                   const NoisePredictor& predictor, const NoiseSchedule& schedule,
+                                                   const PointCloud& scene_input, const PointCloud& gripper_input,
+                                                   FeatureCache* cache, TwinChoiceReport* report);
+
+}  // namespace adpro

@@ -1,0 +1,99 @@
+#include "adpro/pipeline/twin_choice.h"
+
+#include <cmath>
+#include <random>
+
+#include "adpro/cloud/kdtree.h"
+#include "adpro/geometry/action_normalization.h"
+#include "adpro/pipeline/denoise_job.h"
+#include "adpro/pipeline/inc_registration.h"
+#include "adpro/pipeline/policy.h"
+
+namespace adpro {
+namespace {
+
+// The gripper pose a registration answer places the gripper at.
+Pose PlacedGripper(const RegistrationResult& r, const PolicyInput& input) {
+  return Pose::FromMatrix(r.target_T_source) * input.world_T_gripper_current;
+}
+
+// The scene within crop_radius_m (horizontally) of `center`, less the points within
+// exclusion_m of `placed` (the held object where the first answer put it).
+PointCloud SearchRegion(const PointCloud& scene, const Eigen::Vector3d& center, const PointCloud& placed,
+                        const TwinChoiceOptions& o) {
+  const PointKdTree placed_tree(placed);
+  const float r2 = static_cast<float>(o.crop_radius_m * o.crop_radius_m);
+  const float e2 = static_cast<float>(o.exclusion_m * o.exclusion_m);
+  PointCloud out;
+  for (const auto& p : scene.points) {
+    const float dx = p.x() - static_cast<float>(center.x()), dy = p.y() - static_cast<float>(center.y());
+    if (dx * dx + dy * dy > r2) continue;
+    if (placed_tree.Nearest1Within(p, e2).squared_distance <= e2) continue;
+    out.points.push_back(p);
+  }
+  return out;
+}
+
+}  // namespace
+
+Status TwinChoiceOptions::Validate() const {
+  if (probe_steps < 1 || probe_steps > 100) return InvalidArgument("twin_choice.probe_steps must be in [1, 100]");
+  const auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (!positive(disagreement_m)) return InvalidArgument("twin_choice.disagreement_m must be finite and > 0");
+  if (!positive(crop_radius_m)) return InvalidArgument("twin_choice.crop_radius_m must be finite and > 0");
+  if (!(std::isfinite(exclusion_m) && exclusion_m >= 0.0)) {
+    return InvalidArgument("twin_choice.exclusion_m must be finite and >= 0");
+  }
+  if (!(min_relative_fitness >= 0.0 && min_relative_fitness <= 2.0)) {
+    return InvalidArgument("twin_choice.min_relative_fitness must be in [0, 2]");
+  }
+  return Status::Ok();
+}
+
+StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, const PolicyOptions& options,
+                                                   const NoisePredictor& predictor, const NoiseSchedule& schedule,
+                                                   const PointCloud& scene_input, const PointCloud& gripper_input,
+                                                   FeatureCache* cache, TwinChoiceReport* report) {
+  TwinChoiceReport local;
+  TwinChoiceReport& out = report != nullptr ? *report : local;
+  out = TwinChoiceReport{};
+  StatusOr<RegistrationResult> first = RegisterForInc(input, options, cache);
+  const TwinChoiceOptions& o = options.twin_choice;
+  if (!o.enabled || !first.ok() || first->fitness < options.inc_min_fitness) return first;
+
+  auto contexts = predictor.Encode({{&scene_input, &gripper_input, &input.instruction}});
+  if (!contexts.ok()) return first;
+  out.context = (*contexts)[0];
+  const PredictorConfig& config = predictor.config();
+  std::mt19937_64 rng(options.seed ^ 0xC2B2AE3D27D4EB4Full);
+  const SamplerOptions ddim{SamplerKind::kDdim, o.probe_steps, /*ddim_eta=*/0.0, /*start_step=*/0};
+  DenoiseJob probe(&schedule, ddim, out.context,
+                   GaussianNoise(static_cast<std::size_t>(config.horizon * config.action_dim), rng), options.seed);
+  if (!RunToCompletion(predictor, {&probe}).ok()) return first;
+  // The last horizon step is the placement the registration stands for.
+  const auto guess = PoseFromAction(config.workspace, probe.sample().data() + (config.horizon - 1) * config.action_dim);
+  if (!guess.ok()) return first;
+  out.probed = true;
+  const Eigen::Vector3d probe_position = guess->position;
+  out.probe_distance_m = (PlacedGripper(*first, input).position - probe_position).norm();
+  if (out.probe_distance_m <= o.disagreement_m) return first;
+
+  PointCloud held =
+      HeldObjectPoints(input.gripper, input.world_T_gripper_current, input.gripper_width_m, options.inc_self_filter);
+  const Eigen::Matrix4f t = first->target_T_source.cast<float>();
+  PointCloud placed;
+  placed.points.reserve(held.size());
+  for (const auto& p : held.points) placed.points.push_back((t * p.homogeneous()).head<3>());
+  const PointCloud region = SearchRegion(input.scene, probe_position, placed, o);
+  RegistrationOptions registration = options.registration;
+  registration.seed = options.seed;
+  if (region.size() < registration.limits.min_points) return first;
+  out.searched = true;
+  const StatusOr<RegistrationResult> second = RegisterClouds(held, region, registration, nullptr);
+  if (!second.ok() || second->fitness < o.min_relative_fitness * first->fitness) return first;
+  if ((PlacedGripper(*second, input).position - probe_position).norm() >= out.probe_distance_m) return first;
+  out.switched = true;
+  return second;
+}
+
+}  // namespace adpro

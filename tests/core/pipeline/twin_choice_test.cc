@@ -1,0 +1,114 @@
+#include "adpro/pipeline/twin_choice.h"
+
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include "adpro/pipeline/inc_registration.h"
+#include "adpro/pipeline/policy.h"
+#include "adpro/task/place_twin.h"
+
+namespace adpro {
+namespace {
+
+class TwinChoiceTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto model = NoisePredictor::Load(ADPRO_DEFAULT_MODEL_DIR);
+    ASSERT_TRUE(model.ok()) << model.status().ToString();
+    model_ = *model;
+    auto schedule = ScheduleForModel(model_->config());
+    ASSERT_TRUE(schedule.ok());
+    schedule_ = std::make_unique<NoiseSchedule>(*schedule);
+  }
+
+  struct Outcome {
+    StatusOr<RegistrationResult> result = Internal("not run");
+    TwinChoiceReport report;
+    task::PlacementResult placement;
+  };
+
+  // Validation episode `index` with `copies` twins, registered as adpro-eval does it.
+  Outcome Register(int copies, std::uint64_t index, const PolicyOptions& options_in) {
+    task::PlaceTwinOptions task_options;
+    task_options.copies = copies;
+    auto episode = task::GeneratePlaceTwin(task_options, 1'000'000 + index);
+    EXPECT_TRUE(episode.ok());
+    const PolicyInput input{episode->gripper, episode->scene, episode->instruction,
+                            episode->world_T_gripper_current, episode->gripper_width_current_m};
+    PolicyOptions options = options_in;
+    options.seed = episode->seed + 1;
+    const NetworkClouds clouds = SubsampleForNetwork(input, model_->config(), options.seed);
+    Outcome out;
+    out.result = RegisterAndChooseTwin(input, options, *model_, *schedule_, clouds.scene, clouds.gripper, nullptr,
+                                       &out.report);
+    if (out.result.ok()) {
+      out.placement = task::EvaluatePlacement(
+          *episode, Pose::FromMatrix(out.result->target_T_source) * input.world_T_gripper_current);
+    }
+    return out;
+  }
+
+  std::shared_ptr<const NoisePredictor> model_;
+  std::unique_ptr<NoiseSchedule> schedule_;
+};
+
+// Validation episode 3 with two twins: the registration alone lands on the other twin; the
+// probe, which reads the instruction, disagrees, and the second search finds the right one.
+TEST_F(TwinChoiceTest, TheProbeMovesTheRegistrationToTheInstructedTwin) {
+  PolicyOptions off;
+  off.twin_choice.enabled = false;
+  const Outcome alone = Register(2, 3, off);
+  ASSERT_TRUE(alone.result.ok()) << alone.result.status().ToString();
+  EXPECT_FALSE(alone.report.probed);
+  EXPECT_GT(alone.placement.position_error_m, 0.04) << "expected the other twin";
+
+  const Outcome chosen = Register(2, 3, PolicyOptions{});
+  ASSERT_TRUE(chosen.result.ok()) << chosen.result.status().ToString();
+  EXPECT_TRUE(chosen.report.probed && chosen.report.searched && chosen.report.switched);
+  EXPECT_GT(chosen.report.probe_distance_m, PolicyOptions{}.twin_choice.disagreement_m);
+  EXPECT_TRUE(chosen.report.context.valid());
+  EXPECT_TRUE(chosen.placement.success) << chosen.placement.position_error_m << " m, "
+                                        << chosen.placement.rotation_error_rad << " rad";
+
+  // A second answer that must fit far better than the first is never taken.
+  PolicyOptions strict;
+  strict.twin_choice.min_relative_fitness = 2.0;
+  const Outcome kept = Register(2, 3, strict);
+  ASSERT_TRUE(kept.result.ok());
+  EXPECT_TRUE(kept.report.searched);
+  EXPECT_FALSE(kept.report.switched);
+  EXPECT_EQ(kept.result->target_T_source, alone.result->target_T_source);
+}
+
+// One twin: whatever the probe says, the answer is the registration's own.
+TEST_F(TwinChoiceTest, WithOneTwinTheRegistrationStands) {
+  PolicyOptions off;
+  off.twin_choice.enabled = false;
+  const Outcome alone = Register(1, 0, off);
+  const Outcome chosen = Register(1, 0, PolicyOptions{});
+  ASSERT_TRUE(alone.result.ok() && chosen.result.ok());
+  EXPECT_TRUE(chosen.report.probed);
+  EXPECT_FALSE(chosen.report.switched);
+  EXPECT_EQ(chosen.result->target_T_source, alone.result->target_T_source);
+  EXPECT_TRUE(chosen.placement.success);
+}
+
+TEST(TwinChoiceOptionsTest, ABadValueNamesTheField) {
+  TwinChoiceOptions o;
+  EXPECT_TRUE(o.Validate().ok());
+  o.probe_steps = 0;
+  EXPECT_NE(o.Validate().message().find("twin_choice.probe_steps"), std::string::npos);
+  o = {};
+  o.crop_radius_m = -1;
+  EXPECT_NE(o.Validate().message().find("twin_choice.crop_radius_m"), std::string::npos);
+  o = {};
+  o.disagreement_m = std::numeric_limits<double>::infinity();
+  EXPECT_NE(o.Validate().message().find("twin_choice.disagreement_m"), std::string::npos);
+  PolicyOptions p;
+  p.twin_choice.min_relative_fitness = 3;
+  EXPECT_NE(p.Validate(100).message().find("twin_choice.min_relative_fitness"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace adpro
