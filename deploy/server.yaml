@@ -86,6 +86,6 @@ policy:                       # what a request leaves to the server
   twin_choice: true
   twin_choice_probe_steps: 10
   twin_choice_disagreement_m: 0.04
-  twin_choice_crop_radius_m: 0.10
+  twin_choice_crop_radius_m: 0.14
   twin_choice_exclusion_m: 0.01
   twin_choice_min_relative_fitness: 0.8

@@ -24,7 +24,7 @@ struct TwinChoiceOptions {
   bool enabled = true;
   int probe_steps = 10;               // DDIM steps of the probe, from pure noise
   double disagreement_m = 0.04;       // probe's gripper position this far from the registered one: search again
-  double crop_radius_m = 0.10;        // the second search sees the scene within this (horizontally) of the probe
+  double crop_radius_m = 0.14;        // the second search sees the scene within this (horizontally) of the probe
   double exclusion_m = 0.01;          // ... less the points this near the held object as first placed
   double min_relative_fitness = 0.8;  // the second answer's fitness must reach this x the first's
 
