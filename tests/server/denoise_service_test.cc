@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "episode_request.h"
+#include "scene_picture.h"
 #include "server_process.h"
 #include "test_requests.h"
 
@@ -256,6 +257,37 @@ TEST_F(DenoiseServiceTest, SixteenConcurrentClientsGetOnlyTheirOwnReplies) {
   for (auto& t : threads) t.join();
   EXPECT_EQ(wrong.load(), 0) << "a reply went to the wrong call, or batching changed an answer";
   EXPECT_GT(max_batch.load(), 1) << "concurrent requests never shared a batch";
+}
+
+// The served policy chooses between look-alike objects as adpro-eval's does
+// (tests/core/pipeline/twin_choice_test.cc: validation episode 3 with two twins, where the
+// registration alone lands on the other twin): over DDS the reply places the gripper on the
+// instructed twin, and the same server with the choice off does not.
+TEST_F(DenoiseServiceTest, TheServedPolicyPlacesOnTheInstructedTwin) {
+  auto episodes = client::MakeEpisodes(task::Split::kValidation, 2, 1, 3);
+  ASSERT_TRUE(episodes.ok()) << episodes.status().message();
+  const task::Episode& episode = (*episodes)[0];
+  msg::DenoiseRequest request = client::RequestFromEpisode(episode);
+  client::RequestSettings settings;
+  settings.seed = episode.seed + 1;  // as adpro-eval seeds it
+  ASSERT_TRUE(client::ApplySettings(settings, &request).ok());
+  double error_m[2] = {0, 0};
+  for (const bool choice : {true, false}) {
+    auto server = StartServer(choice ? "twin_on" : "twin_off", "",
+                              choice ? "" : "policy:\n  twin_choice: false\n");
+    auto client = Connect(*server, "twin");
+    ASSERT_TRUE(client);
+    const CallResult r = client->Denoise(request, 30s);
+    ASSERT_EQ(r.code, CallCode::kOk) << r.message;
+    ASSERT_EQ(r.reply.status(), msg::STATUS_OK) << r.reply.message();
+    const auto pose = client::TargetActionPose(r.reply);
+    ASSERT_TRUE(pose.ok()) << pose.status().message();
+    error_m[choice ? 0 : 1] = task::EvaluatePlacement(episode, *pose).position_error_m;
+    EXPECT_EQ(r.reply.registration().message().find("twin choice") != std::string::npos, choice)
+        << r.reply.registration().message();
+  }
+  EXPECT_LT(error_m[0], 0.02) << "with the twin choice";
+  EXPECT_GT(error_m[1], 0.04) << "without it: expected the other twin";
 }
 
 TEST_F(DenoiseServiceTest, AClientCrashingMidRequestLeavesTheServerServing) {

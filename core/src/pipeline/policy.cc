@@ -134,6 +134,10 @@ StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, cons
         out.x_start = schedule.AddNoise(a_init, noise, first_t);
         out.inc_used = true;
         out.inc_outcome = IncOutcome::kUsed;
+        if (out.twin_choice.switched) {
+          out.inc_note = "twin choice: the model's probe disagreed with the first registration; the one "
+                         "registered again near the probe is used";
+        }
       }
     }
   }
