@@ -59,6 +59,8 @@ Histogram& SingleHistogram(prometheus::Registry& registry, const char* name, con
 
 constexpr IncOutcome kIncOutcomes[] = {IncOutcome::kNotRequested, IncOutcome::kUsed, IncOutcome::kLowFitness,
                                        IncOutcome::kRegistrationFailed};
+constexpr TwinChoiceOutcome kTwinChoiceOutcomes[] = {TwinChoiceOutcome::kNotProbed, TwinChoiceOutcome::kAgreed,
+                                                     TwinChoiceOutcome::kKept, TwinChoiceOutcome::kSwitched};
 
 }  // namespace
 
@@ -88,10 +90,19 @@ struct ServerMetrics::Histograms {
     for (IncOutcome outcome : kIncOutcomes) {
       inc[static_cast<std::size_t>(outcome)] = &family.Add({{"outcome", IncOutcomeName(outcome)}});
     }
+    auto& twins = prometheus::BuildCounter()
+                      .Name("adpro_twin_choice_total")
+                      .Help("Requests answered OK by what the twin choice's probe did: agreed with the registration, "
+                            "kept it after a second search, switched to the second answer, not_probed")
+                      .Register(registry);
+    for (TwinChoiceOutcome outcome : kTwinChoiceOutcomes) {
+      twin[static_cast<std::size_t>(outcome)] = &twins.Add({{"outcome", TwinChoiceOutcomeName(outcome)}});
+    }
   }
   prometheus::Family<Histogram>& stage;
   Histogram &queue, &registration, &encode, &denoise, &total, &batch, &fitness;
   prometheus::Counter* inc[std::size(kIncOutcomes)] = {};  // by IncOutcome
+  prometheus::Counter* twin[std::size(kTwinChoiceOutcomes)] = {};  // by TwinChoiceOutcome
 };
 
 // The numbers the server keeps anyway, turned into metric families at each scrape.
@@ -219,6 +230,7 @@ void ServerMetrics::ObserveResult(const ServeResult& result) {
   h.total.Observe(result.timing.total_ms / 1000);
   if (result.registration_ran) h.fitness.Observe(result.registration.fitness);
   h.inc[static_cast<std::size_t>(result.inc_outcome)]->Increment();
+  h.twin[static_cast<std::size_t>(result.twin_choice)]->Increment();
 }
 
 void ServerMetrics::ObserveStep(std::size_t batch_size) {

@@ -166,6 +166,13 @@ TEST(ServerMetricsTest, CountsEveryRequestAndObservesEveryStep) {
     EXPECT_EQ(Must(text, "adpro_inc_total{outcome=\"" + outcome + "\"}"), outcome == inc_outcome ? 1 : 0) << outcome;
   }
   EXPECT_EQ(Must(text, "adpro_inc_total{outcome=\"not_requested\"}"), 2);
+  // The twin choice probes the INC request only, when its registration is good enough to start from.
+  double probed = 0;
+  for (const std::string outcome : {"agreed", "kept", "switched"}) {
+    probed += Must(text, "adpro_twin_choice_total{outcome=\"" + outcome + "\"}");
+  }
+  EXPECT_EQ(probed, inc_outcome == "used" ? 1 : 0);
+  EXPECT_EQ(Must(text, "adpro_twin_choice_total{outcome=\"not_probed\"}"), 3 - probed);
   // Only the INC request registered, if its registration produced an answer.
   EXPECT_EQ(Must(text, "adpro_registration_fitness_count"), inc_outcome == "registration_failed" ? 0 : 1);
   EXPECT_EQ(Must(text, "adpro_batch_size_count"), steps);

@@ -36,6 +36,16 @@ PointCloud SearchRegion(const PointCloud& scene, const Eigen::Vector3d& center, 
 
 }  // namespace
 
+const char* TwinChoiceOutcomeName(TwinChoiceOutcome outcome) {
+  switch (outcome) {
+    case TwinChoiceOutcome::kAgreed: return "agreed";
+    case TwinChoiceOutcome::kKept: return "kept";
+    case TwinChoiceOutcome::kSwitched: return "switched";
+    case TwinChoiceOutcome::kNotProbed: break;
+  }
+  return "not_probed";
+}
+
 Status TwinChoiceOptions::Validate() const {
   if (probe_steps < 1 || probe_steps > 100) return InvalidArgument("twin_choice.probe_steps must be in [1, 100]");
   const auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };

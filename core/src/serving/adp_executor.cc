@@ -243,6 +243,7 @@ void AdpExecutor::Finish(StepItem& item, Status status) {
     result.registration = w.prepared->registration;
     result.inc_used = w.prepared->inc_used;
     result.inc_outcome = w.prepared->inc_outcome;
+    result.twin_choice = w.prepared->twin_choice.outcome();
     result.inc_note = w.prepared->inc_note;
   }
   if (w.job) {

@@ -31,13 +31,26 @@ struct TwinChoiceOptions {
   Status Validate() const;
 };
 
-// What the choice did, for the reply's notes and the evaluator.
+// How a request's choice ended: no probe (off, or no answer good enough to start from),
+// the probe agreed with the registration, it disagreed and the first answer was kept, or
+// the second answer was taken.
+enum class TwinChoiceOutcome { kNotProbed, kAgreed, kKept, kSwitched };
+const char* TwinChoiceOutcomeName(TwinChoiceOutcome outcome);  // "not_probed", "agreed", "kept", "switched"
+
+// What the choice did, for the reply's notes, the metrics and the evaluator.
 struct TwinChoiceReport {
   bool probed = false;      // the probe ran
   bool searched = false;    // it disagreed, and the second registration ran
   bool switched = false;    // the second answer is the one returned
   double probe_distance_m = 0.0;   // probe to the first answer's gripper position
   EncodedObservation context;      // the request's observation, encoded for the probe (reusable)
+
+  TwinChoiceOutcome outcome() const {
+    return switched ? TwinChoiceOutcome::kSwitched
+           : searched ? TwinChoiceOutcome::kKept
+           : probed   ? TwinChoiceOutcome::kAgreed
+                      : TwinChoiceOutcome::kNotProbed;
+  }
 };
 
 // RegisterForInc, then the choice above when options.twin_choice.enabled and the first

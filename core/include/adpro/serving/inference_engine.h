@@ -107,6 +107,7 @@ struct ServeResult {
   RegistrationResult registration;
   bool inc_used = false;
   IncOutcome inc_outcome = IncOutcome::kNotRequested;
+  TwinChoiceOutcome twin_choice = TwinChoiceOutcome::kNotProbed;
   std::string inc_note;
   std::string model_name;
   std::uint64_t model_version = 0;
