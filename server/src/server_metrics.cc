@@ -57,6 +57,17 @@ Histogram& SingleHistogram(prometheus::Registry& registry, const char* name, con
   return prometheus::BuildHistogram().Name(name).Help(help).Register(registry).Add({}, buckets);
 }
 
+// One counter per value of an outcome enum, labelled outcome="<name>", stored by the value.
+template <typename Outcome, std::size_t N>
+void AddOutcomeCounters(prometheus::Registry& registry, const char* name, const char* help,
+                        const Outcome (&outcomes)[N], const char* (*outcome_name)(Outcome),
+                        prometheus::Counter* (&counters)[N]) {
+  auto& family = prometheus::BuildCounter().Name(name).Help(help).Register(registry);
+  for (Outcome outcome : outcomes) {
+    counters[static_cast<std::size_t>(outcome)] = &family.Add({{"outcome", outcome_name(outcome)}});
+  }
+}
+
 constexpr IncOutcome kIncOutcomes[] = {IncOutcome::kNotRequested, IncOutcome::kUsed, IncOutcome::kLowFitness,
                                        IncOutcome::kRegistrationFailed};
 constexpr TwinChoiceOutcome kTwinChoiceOutcomes[] = {TwinChoiceOutcome::kNotProbed, TwinChoiceOutcome::kAgreed,
@@ -81,23 +92,15 @@ struct ServerMetrics::Histograms {
                                 "Fitness of the registration of requests that ran one (INC uses it at or above "
                                 "policy.inc_min_fitness)",
                                 kFitnessBuckets)) {
-    auto& family = prometheus::BuildCounter()
-                       .Name("adpro_inc_total")
-                       .Help("Requests answered OK by how INC set their start: used, low_fitness, "
-                             "registration_failed, not_requested")
-                       .Register(registry);
     // Every series from the start (rate() sees the first one), found once, not per request.
-    for (IncOutcome outcome : kIncOutcomes) {
-      inc[static_cast<std::size_t>(outcome)] = &family.Add({{"outcome", IncOutcomeName(outcome)}});
-    }
-    auto& twins = prometheus::BuildCounter()
-                      .Name("adpro_twin_choice_total")
-                      .Help("Requests answered OK by what the twin choice's probe did: agreed with the registration, "
-                            "kept it after a second search, switched to the second answer, not_probed")
-                      .Register(registry);
-    for (TwinChoiceOutcome outcome : kTwinChoiceOutcomes) {
-      twin[static_cast<std::size_t>(outcome)] = &twins.Add({{"outcome", TwinChoiceOutcomeName(outcome)}});
-    }
+    AddOutcomeCounters(registry, "adpro_inc_total",
+                       "Requests answered OK by how INC set their start: used, low_fitness, registration_failed, "
+                       "not_requested",
+                       kIncOutcomes, IncOutcomeName, inc);
+    AddOutcomeCounters(registry, "adpro_twin_choice_total",
+                       "Requests answered OK by what the twin choice's probe did: agreed with the registration, "
+                       "kept it after a second search, switched to the second answer, not_probed",
+                       kTwinChoiceOutcomes, TwinChoiceOutcomeName, twin);
   }
   prometheus::Family<Histogram>& stage;
   Histogram &queue, &registration, &encode, &denoise, &total, &batch, &fitness;
