@@ -49,14 +49,17 @@ rate=$(/usr/bin/python3 -c "print(round($capacity / 2, 2))")
 echo "capacity $capacity req/s -> soak at $rate req/s for $minutes min"
 
 sample() {  # elapsed_s
-  local rss threads fds faults
-  rss=$(awk '/VmRSS/ {print $2}' "/proc/$server/status")
+  local rss parts threads fds faults
+  rss=$(awk '/^VmRSS/ {print $2}' "/proc/$server/status")
+  # RSS = private (heap, stacks) + file-backed (code pages of the libraries, read in as
+  # paths first run) + shared memory (Fast DDS's segments, touched as their rings wrap).
+  parts=$(awk '/^RssAnon/ {a=$2} /^RssFile/ {f=$2} /^RssShmem/ {s=$2} END {print a "," f "," s}' "/proc/$server/status")
   threads=$(awk '/Threads/ {print $2}' "/proc/$server/status")
   fds=$(ls "/proc/$server/fd" | wc -l)
   faults=$(awk '{print $10}' "/proc/$server/stat")  # minor page faults so far
-  echo "$1,$rss,$threads,$fds,$faults" >>"$out/samples.csv"
+  echo "$1,$rss,$parts,$threads,$fds,$faults" >>"$out/samples.csv"
 }
-echo "elapsed_s,rss_kib,threads,fds,minor_faults" >"$out/samples.csv"
+echo "elapsed_s,rss_kib,rss_anon_kib,rss_file_kib,rss_shmem_kib,threads,fds,minor_faults" >"$out/samples.csv"
 
 rates=$(/usr/bin/python3 -c "print(','.join(['$rate'] * $minutes))")
 "${adpro[@]}" load "${common[@]}" --rate "$rates" --warmup 0 --duration 60 --json "$out/valid.json" \
@@ -131,6 +134,10 @@ t, rss, threads, fds = [int(r["elapsed_s"]) for r in samples], col("rss_kib"), c
 after_first = [r for tt, r in zip(t, rss) if tt >= 60]
 rss_1min = after_first[0] if after_first else rss[0]
 growth = (max(after_first) / rss_1min - 1) * 100 if after_first else 0.0
+def part_growth(k):  # MiB from the first sample at >= 60 s to the largest after it
+    if k not in samples[0]: return "not sampled"
+    v = [int(r[k]) for tt, r in zip(t, samples) if tt >= 60]
+    return f"{v[0]/1024:.1f} -> {max(v)/1024:.1f}" if v else "-"
 valid = json.load(open(f"{out}/valid.json"))
 levels = valid["levels"]
 p99 = [lv["latency_ms"]["p99"] for lv in levels]
@@ -141,6 +148,14 @@ try:
 except Exception:
     status = {}
 ok = lambda b: "met" if b else "NOT met"
+def median(v):
+    v = sorted(v)
+    return (v[(len(v) - 1) // 2] + v[len(v) // 2]) / 2
+def slope(v):
+    n = len(v)
+    if n < 2: return 0.0
+    mx, my = (n - 1) / 2, sum(v) / n
+    return sum((i - mx) * (y - my) for i, y in enumerate(v)) / sum((i - mx) ** 2 for i in range(n))
 lines = [
     f"# Soak: {minutes} min at {rate:g} req/s (half of the measured {capacity:.1f} req/s)",
     "",
@@ -150,12 +165,17 @@ lines = [
     "| check | target | measured | |",
     "|---|---|---|---|",
     f"| RSS growth after the first minute | <= 5% | {growth:+.1f}% ({rss_1min/1024:.1f} -> max {max(after_first or rss)/1024:.1f} MiB) | {ok(growth <= 5)} |",
+    f"| of which private / file-backed / shared memory (MiB) | | {part_growth('rss_anon_kib')} / {part_growth('rss_file_kib')} / {part_growth('rss_shmem_kib')} | |",
     f"| threads | flat | {min(threads)}..{max(threads)} | {ok(max(threads) - min(threads) <= 2)} |",
     f"| open file descriptors | flat | {min(fds)}..{max(fds)} | {ok(max(fds) - min(fds) <= 4)} |",
     f"| p99 of the last minute / first minute | <= 1.2x | {p99[-1]:.1f} / {p99[0]:.1f} ms = {p99[-1]/p99[0]:.2f}x | {ok(p99[-1] <= 1.2 * p99[0])} |",
     f"| valid calls timed out | 0 | {timed_out} of {sent} | {ok(timed_out == 0)} |",
     "",
     "p99 per minute (ms): " + ", ".join(f"{v:.1f}" for v in p99),
+    # One minute's p99 is about its 8th-worst call; a steady server's varies by ~15% from
+    # minute to minute on this VM, so the trend is read beside the check above.
+    f"Median of the per-minute p99s, first 5 minutes {median(p99[:5]):.1f} ms, last 5 {median(p99[-5:]):.1f} ms; "
+    f"least-squares trend {slope(p99):+.1f} ms per minute.",
     "",
     "Server counters at the end: " + ", ".join(f"{k} {v}" for k, v in status.items()),
 ]

@@ -221,6 +221,7 @@ int main(int argc, char** argv) {
       // every configuration that uses INC.
       adpro::StatusOr<adpro::RegistrationResult> registration = adpro::Status(adpro::StatusCode::kInternal, "not run");
       double registration_ms = 0;
+      adpro::EncodedObservation shared_context;  // the probe's, when it ran
       if (any_inc) {
         adpro::PolicyOptions o = base;
         o.seed = seed;
@@ -233,6 +234,7 @@ int main(int argc, char** argv) {
         twin_searched += choice.searched;
         twin_switched += choice.switched;
         registration_ms = Ms(t0);
+        shared_context = choice.context;
       }
       for (const adpro::eval::Configuration& c : configs) {
         adpro::PolicyOptions options = c.options;
@@ -243,9 +245,16 @@ int main(int argc, char** argv) {
           std::fprintf(stderr, "adpro-eval: %s\n", prepared.status().ToString().c_str());
           return 1;
         }
-        auto contexts = model.Encode({{&prepared->scene_input, &prepared->gripper_input, &prepared->instruction}});
-        if (!contexts.ok()) return 1;
-        adpro::DenoiseJob job = adpro::MakeJob(*prepared, schedule, (*contexts)[0], seed * 7 + 3);
+        // A configuration charged with the shared registration reuses the twin choice's
+        // encoding of these same clouds, as the server does (AdpExecutor::Start); the others
+        // encode, and pay for it.
+        adpro::EncodedObservation context = options.use_inc ? shared_context : adpro::EncodedObservation{};
+        if (!context.valid()) {
+          auto contexts = model.Encode({{&prepared->scene_input, &prepared->gripper_input, &prepared->instruction}});
+          if (!contexts.ok()) return 1;
+          context = (*contexts)[0];
+        }
+        adpro::DenoiseJob job = adpro::MakeJob(*prepared, schedule, context, seed * 7 + 3);
         if (auto s = adpro::RunToCompletion(model, {&job}); !s.ok()) return 1;
         auto actions = adpro::FinishRequest(job, cfg);
         if (c.registration_only) {

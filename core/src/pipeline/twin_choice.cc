@@ -99,6 +99,9 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
   registration.seed = options.seed;
   if (region.size() < registration.limits.min_points) return first;
   out.searched = true;
+  // No cache: the crop is seen once and would only evict entries that repeat, and the held
+  // object's features differ from the first search's anyway (the smoothing radius comes
+  // from the sparser cloud of the pair, and the crop is not the scene).
   const StatusOr<RegistrationResult> second = RegisterClouds(held, region, registration, nullptr);
   if (!second.ok() || second->fitness < o.min_relative_fitness * first->fitness) return first;
   if ((PlacedGripper(*second, input).position - probe_position).norm() >= out.probe_distance_m) return first;
