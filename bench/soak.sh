@@ -126,17 +126,18 @@ wait "$server" || true
 fastdds shm clean >/dev/null 2>&1 || true  # what the killed clients left in /dev/shm
 
 /usr/bin/python3 - "$out" "$capacity" "$rate" "$minutes" "$kills" "$build" <<'PY'
-import csv, json, sys
+import csv, json, statistics, sys
 out, capacity, rate, minutes, kills, build = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4]), int(sys.argv[5]), sys.argv[6]
 samples = list(csv.DictReader(open(f"{out}/samples.csv")))
 def col(k): return [int(r[k]) for r in samples]
 t, rss, threads, fds = [int(r["elapsed_s"]) for r in samples], col("rss_kib"), col("threads"), col("fds")
-after_first = [r for tt, r in zip(t, rss) if tt >= 60]
+def after_first_minute(k):
+    return [int(r[k]) for tt, r in zip(t, samples) if tt >= 60]
+after_first = after_first_minute("rss_kib")
 rss_1min = after_first[0] if after_first else rss[0]
 growth = (max(after_first) / rss_1min - 1) * 100 if after_first else 0.0
-def part_growth(k):  # MiB from the first sample at >= 60 s to the largest after it
-    if k not in samples[0]: return "not sampled"
-    v = [int(r[k]) for tt, r in zip(t, samples) if tt >= 60]
+def part_growth(k):  # MiB at the first sample at >= 60 s, and the largest after it
+    v = after_first_minute(k)
     return f"{v[0]/1024:.1f} -> {max(v)/1024:.1f}" if v else "-"
 valid = json.load(open(f"{out}/valid.json"))
 levels = valid["levels"]
@@ -148,14 +149,8 @@ try:
 except Exception:
     status = {}
 ok = lambda b: "met" if b else "NOT met"
-def median(v):
-    v = sorted(v)
-    return (v[(len(v) - 1) // 2] + v[len(v) // 2]) / 2
-def slope(v):
-    n = len(v)
-    if n < 2: return 0.0
-    mx, my = (n - 1) / 2, sum(v) / n
-    return sum((i - mx) * (y - my) for i, y in enumerate(v)) / sum((i - mx) ** 2 for i in range(n))
+def slope(v):  # ms per minute, least squares
+    return statistics.linear_regression(range(len(v)), v).slope if len(v) >= 2 else 0.0
 lines = [
     f"# Soak: {minutes} min at {rate:g} req/s (half of the measured {capacity:.1f} req/s)",
     "",
@@ -174,7 +169,7 @@ lines = [
     "p99 per minute (ms): " + ", ".join(f"{v:.1f}" for v in p99),
     # One minute's p99 is about its 8th-worst call; a steady server's varies by ~15% from
     # minute to minute on this VM, so the trend is read beside the check above.
-    f"Median of the per-minute p99s, first 5 minutes {median(p99[:5]):.1f} ms, last 5 {median(p99[-5:]):.1f} ms; "
+    f"Median of the per-minute p99s, first 5 minutes {statistics.median(p99[:5]):.1f} ms, last 5 {statistics.median(p99[-5:]):.1f} ms; "
     f"least-squares trend {slope(p99):+.1f} ms per minute.",
     "",
     "Server counters at the end: " + ", ".join(f"{k} {v}" for k, v in status.items()),
