@@ -219,22 +219,20 @@ int main(int argc, char** argv) {
       const std::uint64_t seed = episode->seed + 1;
       // One registration per episode, shared by the configurations; its time is charged to
       // every configuration that uses INC.
-      adpro::StatusOr<adpro::RegistrationResult> registration = adpro::Status(adpro::StatusCode::kInternal, "not run");
+      adpro::PrecomputedRegistration registration;
       double registration_ms = 0;
-      adpro::EncodedObservation shared_context;  // the probe's, when it ran
       if (any_inc) {
         adpro::PolicyOptions o = base;
         o.seed = seed;
         const auto t0 = Clock::now();
         const adpro::NetworkClouds clouds = adpro::SubsampleForNetwork(input, cfg, seed);
-        adpro::TwinChoiceReport choice;
-        registration = adpro::RegisterAndChooseTwin(input, o, model, schedule, clouds.scene, clouds.gripper, &cache,
-                                                    &choice);
+        const adpro::TwinChoiceReport& choice = registration.twin_choice;
+        registration.result = adpro::RegisterAndChooseTwin(input, o, model, schedule, clouds.scene, clouds.gripper,
+                                                           &cache, &registration.twin_choice);
         twin_probed += choice.probed;
         twin_searched += choice.searched;
         twin_switched += choice.switched;
         registration_ms = Ms(t0);
-        shared_context = choice.context;
       }
       for (const adpro::eval::Configuration& c : configs) {
         adpro::PolicyOptions options = c.options;
@@ -245,10 +243,9 @@ int main(int argc, char** argv) {
           std::fprintf(stderr, "adpro-eval: %s\n", prepared.status().ToString().c_str());
           return 1;
         }
-        // A configuration charged with the shared registration reuses the twin choice's
-        // encoding of these same clouds, as the server does (AdpExecutor::Start); the others
-        // encode, and pay for it.
-        adpro::EncodedObservation context = options.use_inc ? shared_context : adpro::EncodedObservation{};
+        // As in the server (AdpExecutor::Start): a request whose twin choice encoded the
+        // observation already is not encoded again.
+        adpro::EncodedObservation context = prepared->twin_choice.context;
         if (!context.valid()) {
           auto contexts = model.Encode({{&prepared->scene_input, &prepared->gripper_input, &prepared->instruction}});
           if (!contexts.ok()) return 1;
@@ -259,9 +256,9 @@ int main(int argc, char** argv) {
         auto actions = adpro::FinishRequest(job, cfg);
         if (c.registration_only) {
           adpro::PolicyAction registered;
-          registered.world_T_gripper =
-              registration.ok() ? adpro::Pose::FromMatrix(registration->target_T_source) * input.world_T_gripper_current
-                                : input.world_T_gripper_current;
+          const auto& r = registration.result;
+          registered.world_T_gripper = r.ok() ? adpro::Pose::FromMatrix(r->target_T_source) * input.world_T_gripper_current
+                                              : input.world_T_gripper_current;
           actions = std::vector<adpro::PolicyAction>{registered};
         }
         const double elapsed = Ms(t0) + (options.use_inc ? registration_ms : 0.0);

@@ -77,7 +77,7 @@ NetworkClouds SubsampleForNetwork(const PolicyInput& input, const PredictorConfi
 
 StatusOr<PreparedRequest> PrepareRequest(const PolicyInput& input, const PolicyOptions& options,
                                          const PredictorConfig& config, const NoiseSchedule& schedule,
-                                         FeatureCache* cache, const StatusOr<RegistrationResult>* precomputed,
+                                         FeatureCache* cache, const PrecomputedRegistration* precomputed,
                                          const NoisePredictor* predictor) {
   if (Status s = ValidatePolicyInput(input, options, config); !s.ok()) return s;
   return PrepareValidatedRequest(input, options, config, schedule, cache, precomputed, predictor);
@@ -86,7 +86,7 @@ StatusOr<PreparedRequest> PrepareRequest(const PolicyInput& input, const PolicyO
 StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, const PolicyOptions& options,
                                                   const PredictorConfig& config, const NoiseSchedule& schedule,
                                                   FeatureCache* cache,
-                                                  const StatusOr<RegistrationResult>* precomputed,
+                                                  const PrecomputedRegistration* precomputed,
                                                   const NoisePredictor* predictor) {
   PreparedRequest out;
   out.world_T_gripper_current = input.world_T_gripper_current;
@@ -104,11 +104,12 @@ StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, cons
   if (options.use_inc) {
     const auto start = std::chrono::steady_clock::now();
     const StatusOr<RegistrationResult> result =
-        precomputed != nullptr ? *precomputed
+        precomputed != nullptr ? precomputed->result
         : predictor != nullptr ? RegisterAndChooseTwin(input, options, *predictor, schedule, out.scene_input,
                                                        out.gripper_input, cache, &out.twin_choice)
                                : RegisterForInc(input, options, cache);
     out.registration_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    if (precomputed != nullptr) out.twin_choice = precomputed->twin_choice;
     if (!result.ok()) {
       out.inc_outcome = IncOutcome::kRegistrationFailed;
       out.inc_note = "registration failed (" + result.status().message() + "): full-noise start";

@@ -98,15 +98,22 @@ StatusOr<NoiseSchedule> ScheduleForModel(const PredictorConfig& config);
 // subsampling): options, both clouds, the instruction. kInvalidArgument names the field.
 Status ValidatePolicyInput(const PolicyInput& input, const PolicyOptions& options, const PredictorConfig& config);
 
+// A registration made once and shared by several requests on the same input (the evaluator
+// registers each episode once for all its configurations, with RegisterAndChooseTwin), with
+// what its twin choice did: a request that uses INC takes both, the probe's encoding too.
+struct PrecomputedRegistration {
+  StatusOr<RegistrationResult> result = Internal("not run");
+  TwinChoiceReport twin_choice;
+};
+
 // kInvalidArgument names the field and the limit ("gripper: ...", "instruction: ...").
-// `precomputed`, when given, is used instead of running the registration (the evaluator
-// registers each episode once for all its configurations, with RegisterAndChooseTwin).
+// `precomputed`, when given, is used instead of running the registration.
 // `predictor`, when given, lets INC choose between look-alike objects (options.twin_choice);
 // the server and the evaluator pass it.
 StatusOr<PreparedRequest> PrepareRequest(const PolicyInput& input, const PolicyOptions& options,
                                          const PredictorConfig& config, const NoiseSchedule& schedule,
                                          FeatureCache* cache = nullptr,
-                                         const StatusOr<RegistrationResult>* precomputed = nullptr,
+                                         const PrecomputedRegistration* precomputed = nullptr,
                                          const NoisePredictor* predictor = nullptr);
 
 // PrepareRequest without its ValidatePolicyInput, for callers that validated already (the
@@ -115,7 +122,7 @@ StatusOr<PreparedRequest> PrepareRequest(const PolicyInput& input, const PolicyO
 StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, const PolicyOptions& options,
                                                   const PredictorConfig& config, const NoiseSchedule& schedule,
                                                   FeatureCache* cache = nullptr,
-                                                  const StatusOr<RegistrationResult>* precomputed = nullptr,
+                                                  const PrecomputedRegistration* precomputed = nullptr,
                                                   const NoisePredictor* predictor = nullptr);
 
 // The job for a prepared request once its observation is encoded.
