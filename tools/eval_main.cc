@@ -61,6 +61,18 @@ std::pair<double, double> Wilson(int successes, int n) {
 
 double Ms(Clock::time_point since) { return std::chrono::duration<double, std::milli>(Clock::now() - since).count(); }
 
+using StatusOrActions = adpro::StatusOr<std::vector<adpro::PolicyAction>>;
+
+// The "registration" configuration's answer: the gripper where the registration puts the held
+// object onto its twin (the current pose when it failed). No denoising runs for it, so its
+// time is the registration's.
+StatusOrActions RegisteredAction(const adpro::StatusOr<adpro::RegistrationResult>& r, const adpro::PolicyInput& input) {
+  adpro::PolicyAction registered;
+  registered.world_T_gripper = r.ok() ? adpro::Pose::FromMatrix(r->target_T_source) * input.world_T_gripper_current
+                                      : input.world_T_gripper_current;
+  return std::vector<adpro::PolicyAction>{registered};
+}
+
 struct Outcome {
   std::string config;
   int copies = 1;
@@ -243,23 +255,19 @@ int main(int argc, char** argv) {
           std::fprintf(stderr, "adpro-eval: %s\n", prepared.status().ToString().c_str());
           return 1;
         }
-        // As in the server (AdpExecutor::Start): a request whose twin choice encoded the
-        // observation already is not encoded again.
-        adpro::EncodedObservation context = prepared->twin_choice.context;
-        if (!context.valid()) {
-          auto contexts = model.Encode({{&prepared->scene_input, &prepared->gripper_input, &prepared->instruction}});
-          if (!contexts.ok()) return 1;
-          context = (*contexts)[0];
-        }
-        adpro::DenoiseJob job = adpro::MakeJob(*prepared, schedule, context, seed * 7 + 3);
-        if (auto s = adpro::RunToCompletion(model, {&job}); !s.ok()) return 1;
-        auto actions = adpro::FinishRequest(job, cfg);
-        if (c.registration_only) {
-          adpro::PolicyAction registered;
-          const auto& r = registration.result;
-          registered.world_T_gripper = r.ok() ? adpro::Pose::FromMatrix(r->target_T_source) * input.world_T_gripper_current
-                                              : input.world_T_gripper_current;
-          actions = std::vector<adpro::PolicyAction>{registered};
+        StatusOrActions actions = RegisteredAction(registration.result, input);
+        if (!c.registration_only) {
+          // As in the server (AdpExecutor::Start): a request whose twin choice encoded the
+          // observation already is not encoded again.
+          adpro::EncodedObservation context = prepared->twin_choice.context;
+          if (!context.valid()) {
+            auto contexts = model.Encode({{&prepared->scene_input, &prepared->gripper_input, &prepared->instruction}});
+            if (!contexts.ok()) return 1;
+            context = (*contexts)[0];
+          }
+          adpro::DenoiseJob job = adpro::MakeJob(*prepared, schedule, context, seed * 7 + 3);
+          if (auto s = adpro::RunToCompletion(model, {&job}); !s.ok()) return 1;
+          actions = adpro::FinishRequest(job, cfg);
         }
         const double elapsed = Ms(t0) + (options.use_inc ? registration_ms : 0.0);
         Outcome o{c.name, copies, episode->seed, INFINITY, 180, elapsed, false, prepared->inc_used};

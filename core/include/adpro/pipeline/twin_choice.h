@@ -1,8 +1,8 @@
 // The model's choice between look-alike placements. Registration matches shape, not the
 // instruction: with two copies of the held object in the scene it lands on either. The
 // network reads the instruction, and a few DDIM steps from pure noise (an encode and ten
-// steps: 3-4 ms on a 2-core VM) put the gripper near the instructed object more often than
-// not, though not precisely. So when that probe is far from the registered placement, the
+// steps, a small part of a registration's cost) put the gripper near the instructed object
+// more often than not, though not precisely. So when that probe is far from the registered placement, the
 // held object is registered again on the scene around the probe, the object it was first
 // placed on removed, and the second answer replaces the first when it fits about as well
 // and lies nearer the probe.
