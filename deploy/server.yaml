@@ -4,6 +4,7 @@ server_id: ""                 # the instance name in a fleet (docs/fleet.md); em
 log_level: info
 drain_notice_ms: 500          # SIGINT / SIGTERM: publish ready = false, keep admitting this long (clients move away)
 drain_timeout_ms: 5000        # then stop admitting; in-flight work may finish this long
+heap_arenas: -1               # glibc malloc arenas: -1 = glibc's default (8 per core), 0 = one per engine core (docs/operations.md)
 
 dds:
   domain_id: 0
@@ -47,7 +48,7 @@ policy:                       # what a request leaves to the server
   steps: 10                   # DDPM steps when the request says 0 (ADP's 10)
   inc_start_step: 10          # M: INC starts at timestep M - 1 (10 with the self-filter below, docs/policy.md)
   inc_min_fitness: 0.3        # below: full-noise start, said in the reply
-  guidance_rate: 0.6          # DSG's mix, tuned on validation seeds (docs/policy.md, "Tuned ablations")
+  guidance_rate: 0.7          # DSG's mix, tuned on validation seeds (docs/policy.md, "Tuned ablations")
   guidance_points: 512       # gripper points the Chamfer guidance moves (validation: as 1024, half the cost)
   # Points kept per cloud (the paper's 4096). 3072: the same ADP-10 successes on 400
   # validation episodes (221 against 222 of 400) in 87% of the time (docs/registration.md).

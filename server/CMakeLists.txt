@@ -2,6 +2,7 @@
 # core's public serving API, nothing of registration or predictor internals.
 add_library(adpro_server_lib STATIC
   src/server_config.cc
+  src/heap_arenas.cc
   src/wire_conversion.cc
   src/denoise_service.cc
   src/matched_readers.cc

@@ -166,7 +166,7 @@ adpro_add_server_test(server_metrics_test server/server_metrics_test.cc LIBS adp
 adpro_add_server_test(server_systemd_notifier_test server/systemd_notifier_test.cc LIBS adpro::client adpro_server_lib)
 
 adpro_add_test(server_config_test
-  SOURCES server/server_config_test.cc
+  SOURCES server/server_config_test.cc server/heap_arenas_test.cc
   LIBS adpro_server_lib)
 target_compile_definitions(server_config_test PRIVATE ADPRO_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
 

@@ -19,6 +19,7 @@
 #include "adpro/task/place_twin.h"
 #include "adpro/wire/service_entities.h"
 #include "denoise_service.h"
+#include "heap_arenas.h"
 #include "model_control_service.h"
 #include "server_metrics.h"
 #include "systemd_notifier.h"
@@ -153,6 +154,8 @@ int Run(int argc, char** argv) {
     spdlog::error("{}: {}", instance.empty() ? "server_id" : "--instance", error);
     return 2;
   }
+
+  server::LimitHeapArenas(config->heap_arenas, config->engine.threads);
 
   ModelRegistry registry({config->model.name});
   ModelManager models({config->model.repository, config->model.name, config->model.poll_interval_s}, &registry);

@@ -61,6 +61,7 @@ StatusOr<ServerConfig> ParseServerConfigUnchecked(const std::string& yaml_text, 
   ADPRO_TRY(top.Get("log_level", &c.log_level));
   ADPRO_TRY(top.Get("drain_timeout_ms", &c.drain_timeout_ms));
   ADPRO_TRY(top.Get("drain_notice_ms", &c.drain_notice_ms));
+  ADPRO_TRY(top.Get("heap_arenas", &c.heap_arenas));
 
   YamlSection dds(top.Child("dds"), "dds.");
   ADPRO_TRY(dds.Get("domain_id", &c.dds.domain_id));
@@ -128,6 +129,10 @@ StatusOr<ServerConfig> ParseServerConfigUnchecked(const std::string& yaml_text, 
   if (!(c.model.poll_interval_s >= 0)) return InvalidArgument("model.poll_interval_s: must be >= 0");
   if (!(c.drain_timeout_ms >= 0 && c.drain_timeout_ms <= 600000)) {
     return InvalidArgument("drain_timeout_ms: must be in [0, 600000]");
+  }
+  if (c.heap_arenas < -1 || c.heap_arenas > 1024) {
+    return InvalidArgument("heap_arenas: " + std::to_string(c.heap_arenas) +
+                           " is outside [-1, 1024] (0 = one per engine core, -1 = glibc's default)");
   }
   if (Status s = c.metrics.Validate(); !s.ok()) return s;
   if (Status s = c.engine.Validate(); !s.ok()) return InvalidArgument("engine." + s.message());

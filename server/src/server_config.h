@@ -73,6 +73,12 @@ struct ServerConfig {
   double drain_notice_ms = 500;
   double drain_timeout_ms = 5000;
   std::string log_level = "info";
+  // glibc's heap arenas (mallopt M_ARENA_MAX), set before any thread starts: -1 = glibc's
+  // own default (8 per core), 0 = one per core the engine uses, N = N. Each arena keeps its
+  // own high-water mark of freed memory, so fewer arenas hold less of it; not the default
+  // because both 20-minute soaks with one per core slowed under load while the machine did
+  // (docs/reliability.md, "Soak").
+  int heap_arenas = -1;
 };
 
 StatusOr<ServerConfig> ParseServerConfig(const std::string& yaml_text, const std::string& base_dir);

@@ -76,6 +76,21 @@ TEST(ServerConfigTest, AWrongTypeOrAnUnknownPolicyKeyNamesTheKey) {
       << unknown.status().message();
 }
 
+TEST(ServerConfigTest, HeapArenasDefaultToGlibcsAndOutOfRangeNamesTheField) {
+  const auto shipped = ReadServerConfig(std::string(ADPRO_DEPLOY_DIR) + "/server.yaml");
+  ASSERT_TRUE(shipped.ok());
+  EXPECT_EQ(shipped->heap_arenas, -1);
+  const std::string base = "model:\n  repository: /models\n";
+  EXPECT_EQ(ParseServerConfig(base, "/")->heap_arenas, -1);
+  const auto per_core = ParseServerConfig(base + "heap_arenas: 0\n", "/");
+  ASSERT_TRUE(per_core.ok()) << per_core.status().ToString();
+  EXPECT_EQ(per_core->heap_arenas, 0);
+  const auto bad = ParseServerConfig(base + "heap_arenas: -2\n", "/");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("heap_arenas: -2 is outside [-1, 1024]"), std::string::npos)
+      << bad.status().message();
+}
+
 TEST(ServerConfigTest, MetricsAreOffByDefaultAndAPortOutOfRangeNamesTheField) {
   const auto shipped = ReadServerConfig(std::string(ADPRO_DEPLOY_DIR) + "/server.yaml");
   ASSERT_TRUE(shipped.ok());
