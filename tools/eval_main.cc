@@ -32,6 +32,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "adpro/pipeline/inc_registration.h"
 #include "adpro/pipeline/policy.h"
 #include "adpro/pipeline/policy_config.h"
 #include "adpro/predictor/noise_predictor.h"
@@ -63,13 +64,12 @@ double Ms(Clock::time_point since) { return std::chrono::duration<double, std::m
 
 using StatusOrActions = adpro::StatusOr<std::vector<adpro::PolicyAction>>;
 
-// The "registration" configuration's answer: the gripper where the registration puts the held
-// object onto its twin (the current pose when it failed). No denoising runs for it, so its
-// time is the registration's.
+// The "registration" configuration's answer: the registered gripper pose (the current pose
+// when the registration failed). No denoising runs for it, so its time is the registration's.
 StatusOrActions RegisteredAction(const adpro::StatusOr<adpro::RegistrationResult>& r, const adpro::PolicyInput& input) {
   adpro::PolicyAction registered;
-  registered.world_T_gripper = r.ok() ? adpro::Pose::FromMatrix(r->target_T_source) * input.world_T_gripper_current
-                                      : input.world_T_gripper_current;
+  registered.world_T_gripper =
+      r.ok() ? adpro::RegisteredGripperPose(*r, input.world_T_gripper_current) : input.world_T_gripper_current;
   return std::vector<adpro::PolicyAction>{registered};
 }
 
@@ -255,8 +255,10 @@ int main(int argc, char** argv) {
           std::fprintf(stderr, "adpro-eval: %s\n", prepared.status().ToString().c_str());
           return 1;
         }
-        StatusOrActions actions = RegisteredAction(registration.result, input);
-        if (!c.registration_only) {
+        StatusOrActions actions = adpro::Internal("not run");
+        if (c.registration_only) {
+          actions = RegisteredAction(registration.result, input);
+        } else {
           // As in the server (AdpExecutor::Start): a request whose twin choice encoded the
           // observation already is not encoded again.
           adpro::EncodedObservation context = prepared->twin_choice.context;

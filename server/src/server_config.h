@@ -75,9 +75,8 @@ struct ServerConfig {
   std::string log_level = "info";
   // glibc's heap arenas (mallopt M_ARENA_MAX), set before any thread starts: -1 = glibc's
   // own default (8 per core), 0 = one per core the engine uses, N = N. Each arena keeps its
-  // own high-water mark of freed memory, so fewer arenas hold less of it; not the default
-  // because both 20-minute soaks with one per core slowed under load while the machine did
-  // (docs/reliability.md, "Soak").
+  // own high-water mark of freed memory, so fewer arenas hold less of it; why it is not the
+  // default: docs/reliability.md, "Run 6".
   int heap_arenas = -1;
 };
 

@@ -78,6 +78,7 @@ TEST(HeapArenasTest, WithoutALimitEachThreadGetsItsOwnArena) {
 }
 
 TEST(HeapArenasTest, ZeroMeansOnePerEngineCoreAndMinusOneSetsNothing) {
+  if (!kGlibcMalloc) GTEST_SKIP() << "not glibc's malloc";
   GTEST_FLAG_SET(death_test_style, "threadsafe");
   EXPECT_EXIT(std::_Exit(LimitHeapArenas(0, 3)), testing::ExitedWithCode(3), "");
   EXPECT_EXIT(std::_Exit(LimitHeapArenas(5, 3)), testing::ExitedWithCode(5), "");

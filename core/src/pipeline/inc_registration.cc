@@ -44,6 +44,10 @@ PointCloud HeldObjectPoints(const PointCloud& gripper, const Pose& world_T_gripp
   return out;
 }
 
+Pose RegisteredGripperPose(const RegistrationResult& registration, const Pose& world_T_gripper_current) {
+  return Pose::FromMatrix(registration.target_T_source) * world_T_gripper_current;
+}
+
 StatusOr<RegistrationResult> RegisterForInc(const PolicyInput& input, const PolicyOptions& options,
                                             FeatureCache* cache) {
   RegistrationOptions registration = options.registration;

@@ -121,8 +121,7 @@ StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, cons
         out.inc_note = "registration fitness " + std::to_string(result->fitness) + " below " +
                        std::to_string(options.inc_min_fitness) + ": full-noise start";
       } else {
-        // The registered pose: the gripper moved the way its cloud moves onto the scene.
-        const Pose target = Pose::FromMatrix(result->target_T_source) * input.world_T_gripper_current;
+        const Pose target = RegisteredGripperPose(*result, input.world_T_gripper_current);
         std::vector<float> a_init(dim);
         for (int i = 0; i < config.horizon; ++i) {
           // A horizon > 1 follows the geodesic from the current pose to the registered one.

@@ -12,11 +12,6 @@
 namespace adpro {
 namespace {
 
-// The gripper pose a registration answer places the gripper at.
-Pose PlacedGripper(const RegistrationResult& r, const PolicyInput& input) {
-  return Pose::FromMatrix(r.target_T_source) * input.world_T_gripper_current;
-}
-
 // The scene within crop_radius_m (horizontally) of `center`, less the points within
 // exclusion_m of `placed` (the held object where the first answer put it).
 PointCloud SearchRegion(const PointCloud& scene, const Eigen::Vector3d& center, const PointCloud& placed,
@@ -85,7 +80,7 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
   if (!guess.ok()) return first;
   out.probed = true;
   const Eigen::Vector3d probe_position = guess->position;
-  out.probe_distance_m = (PlacedGripper(*first, input).position - probe_position).norm();
+  out.probe_distance_m = (RegisteredGripperPose(*first, input.world_T_gripper_current).position - probe_position).norm();
   if (out.probe_distance_m <= o.disagreement_m) return first;
 
   PointCloud held =
@@ -104,7 +99,7 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
   // from the sparser cloud of the pair, and the crop is not the scene).
   const StatusOr<RegistrationResult> second = RegisterClouds(held, region, registration, nullptr);
   if (!second.ok() || second->fitness < o.min_relative_fitness * first->fitness) return first;
-  if ((PlacedGripper(*second, input).position - probe_position).norm() >= out.probe_distance_m) return first;
+  if ((RegisteredGripperPose(*second, input.world_T_gripper_current).position - probe_position).norm() >= out.probe_distance_m) return first;
   out.switched = true;
   return second;
 }

@@ -42,6 +42,10 @@ struct GripperSelfFilter {
 PointCloud HeldObjectPoints(const PointCloud& gripper, const Pose& world_T_gripper, double opening_m,
                             const GripperSelfFilter& filter);
 
+// The gripper pose a registration answer stands for: the gripper moved the way its cloud
+// moves onto the scene.
+Pose RegisteredGripperPose(const RegistrationResult& registration, const Pose& world_T_gripper_current);
+
 // RegisterClouds(held object or whole gripper cloud, scene) with options.registration and
 // options.seed. kFailedPrecondition when the self-filter leaves too few points.
 StatusOr<RegistrationResult> RegisterForInc(const PolicyInput& input, const PolicyOptions& options,

@@ -2,10 +2,10 @@
 // instruction: with two copies of the held object in the scene it lands on either. The
 // network reads the instruction, and a few DDIM steps from pure noise (an encode and ten
 // steps, a small part of a registration's cost) put the gripper near the instructed object
-// more often than not, though not precisely. So when that probe is far from the registered placement, the
-// held object is registered again on the scene around the probe, the object it was first
-// placed on removed, and the second answer replaces the first when it fits about as well
-// and lies nearer the probe.
+// more often than not, though not precisely. So when that probe is far from the registered
+// placement, the held object is registered again on the scene around the probe, the object
+// it was first placed on removed, and the second answer replaces the first when it fits
+// about as well and lies nearer the probe.
 #pragma once
 
 #include "adpro/cloud/point_cloud.h"
