@@ -83,10 +83,18 @@ policy:                       # what a request leaves to the server
   # registered again on the scene within twin_choice_crop_radius_m of the probe, less the
   # object first placed on, and that answer wins when its fitness reaches
   # twin_choice_min_relative_fitness x the first's and it lies nearer the probe
-  # (docs/policy.md, "Choosing the instructed twin").
+  # (docs/policy.md, "Choosing the instructed twin"). The same object half a turn about the
+  # vertical fits about as well as the truth: when the probe's rotation is more than
+  # twin_choice_turn_disagreement_deg from the answer's, the answer turned half a turn and
+  # the probe's own placement are refined, and the one nearest the probe in rotation wins
+  # when its fitness reaches twin_choice_turn_min_relative_fitness x the answer's
+  # (docs/policy.md, "Choosing the instructed turn").
   twin_choice: true
   twin_choice_probe_steps: 10
   twin_choice_disagreement_m: 0.04
   twin_choice_crop_radius_m: 0.14
   twin_choice_exclusion_m: 0.01
   twin_choice_min_relative_fitness: 0.8
+  twin_choice_turns: true
+  twin_choice_turn_disagreement_deg: 120
+  twin_choice_turn_min_relative_fitness: 0.9

@@ -100,9 +100,10 @@ int main(int argc, char** argv) {
     std::optional<std::size_t> guidance_points_n;
     std::optional<double> inc_min_fitness, guidance_rate, step_size, palm_z, normal_radius, feature_radius, voxel,
         retry_below;
-    std::optional<bool> self_filter, twin_choice;
+    std::optional<bool> self_filter, twin_choice, twin_turns;
     std::optional<int> twin_probe_steps;
     std::optional<double> twin_disagreement, twin_crop_radius, twin_exclusion, twin_min_relative_fitness;
+    std::optional<double> twin_turn_disagreement, twin_turn_min_relative_fitness;
     std::optional<std::size_t> registration_points;
   } over;
   std::string chamfer = "gripper-to-scene";
@@ -140,6 +141,11 @@ int main(int argc, char** argv) {
   app.add_option("--twin-exclusion", over.twin_exclusion, "override: scene points this near (m) the first placement are left out");
   app.add_option("--twin-min-relative-fitness", over.twin_min_relative_fitness,
                  "override: the second answer's fitness must reach this x the first's");
+  app.add_option("--twin-turns", over.twin_turns, "override: the probe also chooses between the answer and the object turned");
+  app.add_option("--twin-turn-disagreement", over.twin_turn_disagreement,
+                 "override: probe rotation (deg) from the answer's that tries the turned answers");
+  app.add_option("--twin-turn-min-relative-fitness", over.twin_turn_min_relative_fitness,
+                 "override: a turned answer's fitness must reach this x the answer's");
   app.add_option("--out", out_dir, "folder for results.csv, results.md and results.json");
   CLI11_PARSE(app, argc, argv);
   auto read_policy = adpro::ReadPolicyFromServerConfig(policy_config);
@@ -171,6 +177,9 @@ int main(int argc, char** argv) {
   apply(over.twin_crop_radius, &base.twin_choice.crop_radius_m);
   apply(over.twin_exclusion, &base.twin_choice.exclusion_m);
   apply(over.twin_min_relative_fitness, &base.twin_choice.min_relative_fitness);
+  apply(over.twin_turns, &base.twin_choice.turns);
+  apply(over.twin_turn_disagreement, &base.twin_choice.turn_disagreement_deg);
+  apply(over.twin_turn_min_relative_fitness, &base.twin_choice.turn_min_relative_fitness);
   base.chamfer.variant = chamfer == "symmetric" ? adpro::ChamferVariant::kSymmetric
                          : chamfer == "robust"  ? adpro::ChamferVariant::kRobust
                                                 : adpro::ChamferVariant::kGripperToScene;
@@ -216,7 +225,7 @@ int main(int argc, char** argv) {
   int done = 0;
   const auto started = Clock::now();
   adpro::FeatureCache cache;
-  int twin_probed = 0, twin_searched = 0, twin_switched = 0;
+  int twin_probed = 0, twin_searched = 0, twin_switched = 0, turn_checked = 0, turned = 0;
   for (const int copies : copies_list) {
     adpro::task::PlaceTwinOptions task_options;
     task_options.copies = copies;
@@ -244,6 +253,8 @@ int main(int argc, char** argv) {
         twin_probed += choice.probed;
         twin_searched += choice.searched;
         twin_switched += choice.switched;
+        turn_checked += choice.turn_checked;
+        turned += choice.turned;
         registration_ms = Ms(t0);
       }
       for (const adpro::eval::Configuration& c : configs) {
@@ -290,8 +301,8 @@ int main(int argc, char** argv) {
   }
   std::fprintf(stderr, "\n");
   if (any_inc) {
-    std::printf("twin choice: probed %d, searched again %d, switched %d of %d registrations\n", twin_probed,
-                twin_searched, twin_switched, total);
+    std::printf("twin choice: probed %d, searched again %d, switched %d, turns tried %d, turned %d of %d registrations\n",
+                twin_probed, twin_searched, twin_switched, turn_checked, turned, total);
   }
 
   // Summary per (copies, configuration).

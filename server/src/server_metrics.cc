@@ -71,7 +71,8 @@ void AddOutcomeCounters(prometheus::Registry& registry, const char* name, const 
 constexpr IncOutcome kIncOutcomes[] = {IncOutcome::kNotRequested, IncOutcome::kUsed, IncOutcome::kLowFitness,
                                        IncOutcome::kRegistrationFailed};
 constexpr TwinChoiceOutcome kTwinChoiceOutcomes[] = {TwinChoiceOutcome::kNotProbed, TwinChoiceOutcome::kAgreed,
-                                                     TwinChoiceOutcome::kKept, TwinChoiceOutcome::kSwitched};
+                                                     TwinChoiceOutcome::kKept, TwinChoiceOutcome::kSwitched,
+                                                     TwinChoiceOutcome::kTurned};
 
 }  // namespace
 
@@ -99,7 +100,8 @@ struct ServerMetrics::Histograms {
                        kIncOutcomes, IncOutcomeName, inc);
     AddOutcomeCounters(registry, "adpro_twin_choice_total",
                        "Requests answered OK by what the twin choice's probe did: agreed with the registration, "
-                       "kept it after a second search, switched to the second answer, not_probed",
+                       "kept it after a second search or a turn check, switched to the second answer, turned (the "
+                       "answer refined from a turned start), not_probed",
                        kTwinChoiceOutcomes, TwinChoiceOutcomeName, twin);
   }
   prometheus::Family<Histogram>& stage;

@@ -138,6 +138,11 @@ StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, cons
           out.inc_note = "twin choice: the model's probe disagreed with the first registration; the one "
                          "registered again near the probe is used";
         }
+        if (out.twin_choice.turned) {
+          out.inc_note += std::string(out.inc_note.empty() ? "" : "; ") +
+                          "turn choice: the model's probe disagreed with the registered rotation; the answer "
+                          "refined from a turned start is used";
+        }
       }
     }
   }

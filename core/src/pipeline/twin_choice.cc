@@ -1,6 +1,8 @@
 #include "adpro/pipeline/twin_choice.h"
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
 #include <random>
 
 #include "adpro/cloud/kdtree.h"
@@ -29,6 +31,81 @@ PointCloud SearchRegion(const PointCloud& scene, const Eigen::Vector3d& center, 
   return out;
 }
 
+// The held object as `answer` places it.
+PointCloud Placed(const PointCloud& held, const RegistrationResult& answer) {
+  const Eigen::Matrix4f t = answer.target_T_source.cast<float>();
+  PointCloud placed;
+  placed.points.reserve(held.size());
+  for (const auto& p : held.points) placed.points.push_back((t * p.homogeneous()).head<3>());
+  return placed;
+}
+
+// The other twin: when the probe's gripper position is far from the registered one, the held
+// object registered again on the scene around the probe, less the object it was first
+// placed on. The second answer when it fits well enough and lies nearer the probe.
+std::optional<RegistrationResult> SearchNearProbe(const PolicyInput& input, const PointCloud& held,
+                                                  const RegistrationResult& first, const Pose& probe,
+                                                  const RegistrationOptions& registration, const TwinChoiceOptions& o,
+                                                  TwinChoiceReport* out) {
+  out->probe_distance_m = (RegisteredGripperPose(first, input.world_T_gripper_current).position - probe.position).norm();
+  if (out->probe_distance_m <= o.disagreement_m) return std::nullopt;
+  const PointCloud region = SearchRegion(input.scene, probe.position, Placed(held, first), o);
+  if (region.size() < registration.limits.min_points) return std::nullopt;
+  out->searched = true;
+  // No cache: the crop is seen once and would only evict entries that repeat, and the held
+  // object's features differ from the first search's anyway (the smoothing radius comes
+  // from the sparser cloud of the pair, and the crop is not the scene).
+  const StatusOr<RegistrationResult> second = RegisterClouds(held, region, registration, nullptr);
+  if (!second.ok() || second->fitness < o.min_relative_fitness * first.fitness) return std::nullopt;
+  if ((RegisteredGripperPose(*second, input.world_T_gripper_current).position - probe.position).norm() >=
+      out->probe_distance_m) {
+    return std::nullopt;
+  }
+  out->switched = true;
+  return *second;
+}
+
+double RotationDeg(const Pose& a, const Pose& b) { return PoseDistance(a, b).rotation_rad * 180.0 / M_PI; }
+
+// The same object turned: objects stand upright, so the look-alike placements of one object
+// are turns about the vertical, and half a turn of a near-symmetric block fits about as well
+// as the truth. When the probe's rotation is far from the answer's, two alternatives are
+// refined: the answer turned half a turn about the vertical through the placed object, and
+// the placement the probe's pose stands for. The one nearest the probe in rotation replaces
+// the answer when it fits well enough and is nearer the probe than the answer.
+std::optional<RegistrationResult> CheckTurn(const PolicyInput& input, const PointCloud& held,
+                                            const RegistrationResult& answer, const Pose& probe,
+                                            const RegistrationOptions& registration, const TwinChoiceOptions& o,
+                                            FeatureCache* cache, TwinChoiceReport* out) {
+  out->probe_rotation_deg = RotationDeg(RegisteredGripperPose(answer, input.world_T_gripper_current), probe);
+  if (out->probe_rotation_deg <= o.turn_disagreement_deg) return std::nullopt;
+  out->turn_checked = true;
+  const PointCloud placed = Placed(held, answer);
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  for (const auto& p : placed.points) center += p.cast<double>();
+  center /= static_cast<double>(std::max<std::size_t>(placed.size(), 1));
+  const Eigen::Matrix3d half_turn = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  Eigen::Matrix4d turn = Eigen::Matrix4d::Identity();
+  turn.topLeftCorner<3, 3>() = half_turn;
+  turn.topRightCorner<3, 1>() = center - half_turn * center;
+  const Eigen::Matrix4d starts[] = {turn * answer.target_T_source,
+                                    (probe * input.world_T_gripper_current.Inverse()).Matrix()};
+  std::optional<RegistrationResult> best;
+  double best_deg = out->probe_rotation_deg;
+  for (const Eigen::Matrix4d& start : starts) {
+    // The cache holds both clouds' features from the registration moments before.
+    StatusOr<RegistrationResult> r = RefineRegistration(held, input.scene, registration, start, cache);
+    if (!r.ok() || r->fitness < o.turn_min_relative_fitness * answer.fitness) continue;
+    const double deg = RotationDeg(RegisteredGripperPose(*r, input.world_T_gripper_current), probe);
+    if (deg < best_deg) {
+      best_deg = deg;
+      best = *std::move(r);
+    }
+  }
+  if (best) out->turned = true;
+  return best;
+}
+
 }  // namespace
 
 const char* TwinChoiceOutcomeName(TwinChoiceOutcome outcome) {
@@ -36,6 +113,7 @@ const char* TwinChoiceOutcomeName(TwinChoiceOutcome outcome) {
     case TwinChoiceOutcome::kAgreed: return "agreed";
     case TwinChoiceOutcome::kKept: return "kept";
     case TwinChoiceOutcome::kSwitched: return "switched";
+    case TwinChoiceOutcome::kTurned: return "turned";
     case TwinChoiceOutcome::kNotProbed: break;
   }
   return "not_probed";
@@ -51,6 +129,12 @@ Status TwinChoiceOptions::Validate() const {
   }
   if (!(min_relative_fitness >= 0.0 && min_relative_fitness <= 2.0)) {
     return InvalidArgument("twin_choice.min_relative_fitness must be in [0, 2]");
+  }
+  if (!(turn_disagreement_deg >= 0.0 && turn_disagreement_deg <= 180.0)) {
+    return InvalidArgument("twin_choice.turn_disagreement_deg must be in [0, 180]");
+  }
+  if (!(turn_min_relative_fitness >= 0.0 && turn_min_relative_fitness <= 2.0)) {
+    return InvalidArgument("twin_choice.turn_min_relative_fitness must be in [0, 2]");
   }
   return Status::Ok();
 }
@@ -79,29 +163,21 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
   const auto guess = PoseFromAction(config.workspace, probe.sample().data() + (config.horizon - 1) * config.action_dim);
   if (!guess.ok()) return first;
   out.probed = true;
-  const Eigen::Vector3d probe_position = guess->position;
-  out.probe_distance_m = (RegisteredGripperPose(*first, input.world_T_gripper_current).position - probe_position).norm();
-  if (out.probe_distance_m <= o.disagreement_m) return first;
 
-  PointCloud held =
+  const PointCloud held =
       HeldObjectPoints(input.gripper, input.world_T_gripper_current, input.gripper_width_m, options.inc_self_filter);
-  const Eigen::Matrix4f t = first->target_T_source.cast<float>();
-  PointCloud placed;
-  placed.points.reserve(held.size());
-  for (const auto& p : held.points) placed.points.push_back((t * p.homogeneous()).head<3>());
-  const PointCloud region = SearchRegion(input.scene, probe_position, placed, o);
   RegistrationOptions registration = options.registration;
   registration.seed = options.seed;
-  if (region.size() < registration.limits.min_points) return first;
-  out.searched = true;
-  // No cache: the crop is seen once and would only evict entries that repeat, and the held
-  // object's features differ from the first search's anyway (the smoothing radius comes
-  // from the sparser cloud of the pair, and the crop is not the scene).
-  const StatusOr<RegistrationResult> second = RegisterClouds(held, region, registration, nullptr);
-  if (!second.ok() || second->fitness < o.min_relative_fitness * first->fitness) return first;
-  if ((RegisteredGripperPose(*second, input.world_T_gripper_current).position - probe_position).norm() >= out.probe_distance_m) return first;
-  out.switched = true;
-  return second;
+  RegistrationResult answer = *first;
+  if (std::optional<RegistrationResult> twin = SearchNearProbe(input, held, *first, *guess, registration, o, &out)) {
+    answer = *std::move(twin);
+  }
+  if (o.turns) {
+    if (std::optional<RegistrationResult> turned = CheckTurn(input, held, answer, *guess, registration, o, cache, &out)) {
+      answer = *std::move(turned);
+    }
+  }
+  return answer;
 }
 
 }  // namespace adpro

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <optional>
 #include <string>
 #include <thread>
@@ -84,6 +85,12 @@ StatusOr<std::shared_ptr<const CloudFeatures>> ComputeAndCache(const PointCloud&
 }
 
 
+struct PairFeatures {
+  std::shared_ptr<const CloudFeatures> source;
+  std::shared_ptr<const CloudFeatures> target;
+  int threads = 1;  // resolved from options.features.threads
+};
+
 Status Prefix(const Status& s, const char* field) {
   return Status(s.code(), std::string(field) + ": " + s.message());
 }
@@ -129,8 +136,14 @@ StatusOr<PointCloud> PreprocessCloud(const PointCloud& cloud, const Registration
   return prepared;
 }
 
-StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const PointCloud& target,
-                                            const RegistrationOptions& options, FeatureCache* cache) {
+namespace {
+
+// Both clouds' features as RegisterClouds computes them: validation, preprocessing, the
+// shared radii, then the features (from `cache` when it holds them). Fills `result`'s
+// point counts, radii, cache flags and time_ms.features.
+StatusOr<PairFeatures> ComputePairFeatures(const PointCloud& source, const PointCloud& target,
+                                           const RegistrationOptions& options, FeatureCache* cache,
+                                           RegistrationResult* out) {
   if (Status s = options.Validate(); !s.ok()) return s;
   if (Status s = ValidateCloud(source, options.limits, "source"); !s.ok()) return s;
   if (Status s = ValidateCloud(target, options.limits, "target"); !s.ok()) return s;
@@ -138,7 +151,7 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
   if (Status s = CheckGeometry(target, "target"); !s.ok()) return s;
 
   const auto start = Clock::now();
-  RegistrationResult result;
+  RegistrationResult& result = *out;
 
   // Preprocessing. The two clouds draw from different streams of the same seed.
   auto source_prepared = PreprocessCloud(source, options, options.seed);
@@ -212,9 +225,21 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
   if (!source_features.ok()) return Prefix(source_features.status(), "source");
   if (!target_features.ok()) return Prefix(target_features.status(), "target");
   result.time_ms.features = MsSince(start);
+  return PairFeatures{*source_features, *target_features, threads};
+}
 
-  const CloudFeatures& sf = **source_features;
-  const CloudFeatures& tf = **target_features;
+}  // namespace
+
+StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const PointCloud& target,
+                                            const RegistrationOptions& options, FeatureCache* cache) {
+  const auto start = Clock::now();
+  RegistrationResult result;
+  StatusOr<PairFeatures> pair = ComputePairFeatures(source, target, options, cache, &result);
+  if (!pair.ok()) return pair.status();
+  const int threads = pair->threads;
+
+  const CloudFeatures& sf = *pair->source;
+  const CloudFeatures& tf = *pair->target;
   // FGR's matching and tuple test, then its optimization. When too few matches survive the
   // tuple test, the mutual matches can still hold a compatible group that the tuple test's
   // random triples missed (with 5% of them true, 1000 triples hold almost no all-true one),
@@ -329,6 +354,32 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
   }
   result.fgr.used.clear();  // not needed past this point; keeps the result small
   result.fgr.mutual.clear();
+  result.time_ms.refine = MsSince(refine_start);
+  result.time_ms.total = MsSince(start);
+  return result;
+}
+
+StatusOr<RegistrationResult> RefineRegistration(const PointCloud& source, const PointCloud& target,
+                                                const RegistrationOptions& options,
+                                                const Eigen::Matrix4d& initial_target_T_source, FeatureCache* cache) {
+  const auto start = Clock::now();
+  RegistrationResult result;
+  StatusOr<PairFeatures> pair = ComputePairFeatures(source, target, options, cache, &result);
+  if (!pair.ok()) return pair.status();
+  const auto refine_start = Clock::now();
+  StatusOr<RefineResult> refined = RefineAlignment(*pair->source, *pair->target, initial_target_T_source,
+                                                   options.refinement);
+  if (!refined.ok()) return refined.status();
+  result.refinement = *refined;
+  result.refined = true;
+  result.refine_converged = refined->converged;
+  result.coarse_target_T_source = initial_target_T_source;
+  result.attempts = 1;
+  result.answer_attempt = 1;
+  result.target_T_source = refined->target_T_source;
+  result.fitness = refined->fitness;
+  result.inlier_rmse_m = refined->inlier_rmse_m;
+  result.inlier_distance_m = refined->inlier_distance_m;
   result.time_ms.refine = MsSince(refine_start);
   result.time_ms.total = MsSince(start);
   return result;

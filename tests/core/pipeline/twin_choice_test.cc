@@ -94,6 +94,37 @@ TEST_F(TwinChoiceTest, WithOneTwinTheRegistrationStands) {
   EXPECT_TRUE(chosen.placement.success);
 }
 
+// Validation episode 2 with one twin: the registration alone places the held object half a
+// turn from the truth (the block fits about as well either way); the probe's rotation
+// disagrees, and the answer refined from the turned start is taken.
+TEST_F(TwinChoiceTest, TheProbeTurnsAHalfTurnedRegistration) {
+  PolicyOptions off;
+  off.twin_choice.turns = false;
+  const Outcome alone = Register(1, 2, off);
+  ASSERT_TRUE(alone.result.ok()) << alone.result.status().ToString();
+  EXPECT_FALSE(alone.report.turn_checked);
+  EXPECT_GT(alone.placement.rotation_error_rad, 150.0 * M_PI / 180.0) << "expected the half-turned answer";
+
+  const Outcome chosen = Register(1, 2, PolicyOptions{});
+  ASSERT_TRUE(chosen.result.ok()) << chosen.result.status().ToString();
+  EXPECT_TRUE(chosen.report.turn_checked && chosen.report.turned);
+  EXPECT_EQ(chosen.report.outcome(), TwinChoiceOutcome::kTurned);
+  EXPECT_GT(chosen.report.probe_rotation_deg, PolicyOptions{}.twin_choice.turn_disagreement_deg);
+  EXPECT_TRUE(chosen.placement.success) << chosen.placement.position_error_m << " m, "
+                                        << chosen.placement.rotation_error_rad << " rad";
+  EXPECT_GE(chosen.result->fitness, PolicyOptions{}.twin_choice.turn_min_relative_fitness * alone.result->fitness);
+
+  // A turned answer that must fit far better than the answer is never taken.
+  PolicyOptions strict;
+  strict.twin_choice.turn_min_relative_fitness = 2.0;
+  const Outcome kept = Register(1, 2, strict);
+  ASSERT_TRUE(kept.result.ok());
+  EXPECT_TRUE(kept.report.turn_checked);
+  EXPECT_FALSE(kept.report.turned);
+  EXPECT_EQ(kept.report.outcome(), TwinChoiceOutcome::kKept);
+  EXPECT_EQ(kept.result->target_T_source, alone.result->target_T_source);
+}
+
 TEST(TwinChoiceOptionsTest, ABadValueNamesTheField) {
   TwinChoiceOptions o;
   EXPECT_TRUE(o.Validate().ok());
@@ -108,6 +139,12 @@ TEST(TwinChoiceOptionsTest, ABadValueNamesTheField) {
   PolicyOptions p;
   p.twin_choice.min_relative_fitness = 3;
   EXPECT_NE(p.Validate(100).message().find("twin_choice.min_relative_fitness"), std::string::npos);
+  o = {};
+  o.turn_disagreement_deg = 190;
+  EXPECT_NE(o.Validate().message().find("twin_choice.turn_disagreement_deg"), std::string::npos);
+  o = {};
+  o.turn_min_relative_fitness = -0.1;
+  EXPECT_NE(o.Validate().message().find("twin_choice.turn_min_relative_fitness"), std::string::npos);
 }
 
 }  // namespace

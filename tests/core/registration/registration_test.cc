@@ -118,6 +118,54 @@ TEST(RegistrationTest, FeatureCacheReturnsIdenticalFeaturesAndIsHit) {
   EXPECT_EQ(second->target_T_source, uncached->target_T_source);
 }
 
+// RefineRegistration refines the alignment it is given, nothing else: from near the truth it
+// lands on RegisterClouds' answer; from half a turn away it stays there (it is local); with
+// the features cached by a registration of the same clouds it gives the same answer as
+// without them.
+TEST(RegistrationTest, RefineRegistrationRefinesTheGivenAlignmentOnly) {
+  const PointCloud source = test::AsymmetricShape(5000, 21);
+  const Eigen::Matrix4d gt = test::MakeTransform(0.9, {0, 0, 1}, {0.3, -0.1, 0.05});
+  const PointCloud target = test::WithNoise(test::Transformed(test::AsymmetricShape(5000, 22), gt), 0.0005, 23);
+  RegistrationOptions o = TestOptions();
+  o.features.normal_radius_m = 0.012;
+  o.features.feature_radius_m = 0.02;
+  FeatureCache cache;
+  const auto registered = RegisterClouds(source, target, o, &cache);
+  ASSERT_TRUE(registered.ok()) << registered.status().ToString();
+  ASSERT_LT(test::RotationErrorDeg(registered->target_T_source, gt), 1.0);
+
+  const Eigen::Matrix4d near = test::MakeTransform(0.05, {1, 1, 0}, {0.004, 0, -0.003}) * gt;
+  const auto uncached = RefineRegistration(source, target, o, near);
+  const auto cached = RefineRegistration(source, target, o, near, &cache);
+  ASSERT_TRUE(uncached.ok() && cached.ok()) << uncached.status().ToString();
+  EXPECT_FALSE(uncached->source_features_cached);
+  EXPECT_TRUE(cached->source_features_cached && cached->target_features_cached);
+  EXPECT_EQ(cached->target_T_source, uncached->target_T_source);
+  EXPECT_EQ(cached->coarse_target_T_source, near);
+  EXPECT_EQ(cached->attempts, 1);
+  EXPECT_TRUE(cached->refined);
+  EXPECT_LT(test::RotationErrorDeg(cached->target_T_source, registered->target_T_source), 0.2);
+  EXPECT_LT(test::TranslationError(cached->target_T_source, registered->target_T_source), 5e-4);
+  EXPECT_NEAR(cached->fitness, registered->fitness, 0.02);
+
+  // Half a turn about the vertical through the target's centroid: a local refinement does
+  // not find its way back, and the worse fit says so.
+  const Eigen::Vector3d c = Centroid(target);
+  const Eigen::Matrix4d turn = test::MakeTransform(M_PI, {0, 0, 1}, c - Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()) * c);
+  const auto turned = RefineRegistration(source, target, o, turn * gt, &cache);
+  ASSERT_TRUE(turned.ok()) << turned.status().ToString();
+  EXPECT_GT(test::RotationErrorDeg(turned->target_T_source, gt), 90.0);
+  EXPECT_LT(turned->fitness, registered->fitness);
+}
+
+TEST(RegistrationTest, RefineRegistrationRejectsBadInputLikeRegisterClouds) {
+  RegistrationOptions o = TestOptions();
+  const auto empty = RefineRegistration(PointCloud{}, test::AsymmetricShape(500, 1), o, Eigen::Matrix4d::Identity());
+  ASSERT_FALSE(empty.ok());
+  EXPECT_EQ(empty.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(empty.status().message().find("source"), std::string::npos) << empty.status().message();
+}
+
 TEST(RegistrationTest, FeatureCacheIsBounded) {
   FeatureCacheOptions options;
   options.max_entries = 2;

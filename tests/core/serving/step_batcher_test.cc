@@ -747,6 +747,9 @@ TEST_F(StepBatcherTest, APrepareRunningPastItsLimitStopsTheHeartbeatUntilItRetur
   options.heartbeat_prepare_limit = Ms(500);
   StartBatcher(options);
   beats.AwaitAtLeast(1);
+  // The first beat has returned and the next is planned from t0: advancing the clock before
+  // that would plan it from the advanced time, and no beat would come at t0 + 400 ms.
+  clock_->AwaitWaiter(t0_ + Ms(100));
   auto item = Item(1);
   item->block_prepare = true;  // a registration that hangs
   const int a = Submit(std::move(item));

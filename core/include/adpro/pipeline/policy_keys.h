@@ -38,6 +38,9 @@ void VisitPolicyKeys(Visit&& visit, Policy&... p) {
   visit("twin_choice_crop_radius_m", p.twin_choice.crop_radius_m...);
   visit("twin_choice_exclusion_m", p.twin_choice.exclusion_m...);
   visit("twin_choice_min_relative_fitness", p.twin_choice.min_relative_fitness...);
+  visit("twin_choice_turns", p.twin_choice.turns...);
+  visit("twin_choice_turn_disagreement_deg", p.twin_choice.turn_disagreement_deg...);
+  visit("twin_choice_turn_min_relative_fitness", p.twin_choice.turn_min_relative_fitness...);
 }
 
 // The keys (those above, then the method's switches that no YAML key sets: sampler,

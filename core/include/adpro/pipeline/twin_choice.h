@@ -5,7 +5,9 @@
 // more often than not, though not precisely. So when that probe is far from the registered
 // placement, the held object is registered again on the scene around the probe, the object
 // it was first placed on removed, and the second answer replaces the first when it fits
-// about as well and lies nearer the probe.
+// about as well and lies nearer the probe. The same holds for one object turned: a
+// near-symmetric block half a turn about the vertical fits about as well as the truth, and
+// the probe's rotation tells them apart (docs/policy.md, "Choosing the instructed turn").
 #pragma once
 
 #include "adpro/cloud/point_cloud.h"
@@ -28,27 +30,35 @@ struct TwinChoiceOptions {
   double crop_radius_m = 0.14;        // the second search sees the scene within this (horizontally) of the probe
   double exclusion_m = 0.01;          // ... less the points this near the held object as first placed
   double min_relative_fitness = 0.8;  // the second answer's fitness must reach this x the first's
+  bool turns = true;                  // also choose between the answer and the object turned
+  double turn_disagreement_deg = 120.0;     // probe's rotation this far from the answer's: try the turned ones
+  double turn_min_relative_fitness = 0.9;   // a turned answer's fitness must reach this x the answer's
 
   Status Validate() const;
 };
 
 // How a request's choice ended: no probe (off, or no answer good enough to start from),
-// the probe agreed with the registration, it disagreed and the first answer was kept, or
-// the second answer was taken.
-enum class TwinChoiceOutcome { kNotProbed, kAgreed, kKept, kSwitched };
-const char* TwinChoiceOutcomeName(TwinChoiceOutcome outcome);  // "not_probed", "agreed", "kept", "switched"
+// the probe agreed with the registration, it disagreed and the first answer was kept, the
+// other twin's answer was taken, or a turned answer was (after either of the others).
+enum class TwinChoiceOutcome { kNotProbed, kAgreed, kKept, kSwitched, kTurned };
+// "not_probed", "agreed", "kept", "switched", "turned"
+const char* TwinChoiceOutcomeName(TwinChoiceOutcome outcome);
 
 // What the choice did, for the reply's notes, the metrics and the evaluator.
 struct TwinChoiceReport {
   bool probed = false;      // the probe ran
   bool searched = false;    // it disagreed, and the second registration ran
   bool switched = false;    // the second answer is the one returned
+  bool turn_checked = false;  // the probe's rotation disagreed, and the turned answers were refined
+  bool turned = false;        // one of them is the one returned
   double probe_distance_m = 0.0;   // probe to the first answer's gripper position
+  double probe_rotation_deg = 0.0; // probe to the (possibly switched) answer's gripper rotation
   EncodedObservation context;      // the request's observation, encoded for the probe (reusable)
 
   TwinChoiceOutcome outcome() const {
-    return switched ? TwinChoiceOutcome::kSwitched
-           : searched ? TwinChoiceOutcome::kKept
+    return turned     ? TwinChoiceOutcome::kTurned
+           : switched ? TwinChoiceOutcome::kSwitched
+           : searched || turn_checked ? TwinChoiceOutcome::kKept
            : probed   ? TwinChoiceOutcome::kAgreed
                       : TwinChoiceOutcome::kNotProbed;
   }

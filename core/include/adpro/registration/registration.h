@@ -111,6 +111,17 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
                                             const RegistrationOptions& options,
                                             FeatureCache* cache = nullptr);
 
+// Refines a given alignment of `source` onto `target` with the same preprocessing, features
+// and final refinement as RegisterClouds, but no feature matching, FGR or retry: for
+// checking an answer that something other than the features proposed. The features come
+// from `cache` when a registration of the same clouds and options left them there (else
+// they are computed, which is most of a registration's cost). `fgr` stays empty, attempts
+// is 1, coarse_target_T_source is the initial alignment. Errors as RegisterClouds'.
+StatusOr<RegistrationResult> RefineRegistration(const PointCloud& source, const PointCloud& target,
+                                                const RegistrationOptions& options,
+                                                const Eigen::Matrix4d& initial_target_T_source,
+                                                FeatureCache* cache = nullptr);
+
 // The preprocessing step alone (voxel grid, then subsample with `seed`).
 StatusOr<PointCloud> PreprocessCloud(const PointCloud& cloud, const RegistrationOptions& options,
                                      std::uint64_t seed);
