@@ -11,6 +11,7 @@
 # whose scene and held object change every time).
 # Writes docs/benchmarks/server/b6.md and the JSON of every level beside it.
 #   bash bench/server_b6.sh [--quick]        (after building the release preset)
+# B6_CONFIG names another server YAML (an A/B of one policy setting on the same binary).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -18,6 +19,7 @@ build="${ADPRO_BUILD:-build/release}"
 out="${B6_OUT:-docs/benchmarks/server}"
 domain="${ADPRO_DOMAIN:-62}"
 episodes="${B6_EPISODES:-64}"
+config="${B6_CONFIG:-deploy/server.yaml}"
 c1_s=60
 window=10
 warmup=3
@@ -31,7 +33,7 @@ source bench/server_common.sh
 start_server() {  # name, cpu list, flags...
   local name=$1 cpus=$2
   shift 2
-  taskset -c "$cpus" "$build/server/adpro-server" --config deploy/server.yaml --domain "$domain" --service adpro_b6 \
+  taskset -c "$cpus" "$build/server/adpro-server" --config "$config" --domain "$domain" --service adpro_b6 \
     "$@" >"$out/b6_server_$name.log" 2>&1 &
   server=$!
 }
