@@ -141,7 +141,7 @@ StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, cons
         if (out.twin_choice.turned) {
           out.inc_note += std::string(out.inc_note.empty() ? "" : "; ") +
                           "turn choice: the model's probe disagreed with the registered rotation; the answer "
-                          "refined from a turned start is used";
+                          "refined from the half-turned one or from the probe's pose is used";
         }
       }
     }

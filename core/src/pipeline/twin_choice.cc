@@ -72,12 +72,18 @@ double RotationDeg(const Pose& a, const Pose& b) { return PoseDistance(a, b).rot
 // as the truth. When the probe's rotation is far from the answer's, two alternatives are
 // refined: the answer turned half a turn about the vertical through the placed object, and
 // the placement the probe's pose stands for. The one nearest the probe in rotation replaces
-// the answer when it fits well enough and is nearer the probe than the answer.
+// the answer when it fits well enough, agrees with the probe's rotation (within
+// turn_disagreement_deg) and stays on the same object (its gripper position within
+// disagreement_m of the answer's: a turn about the object moves the gripper by the grasp's
+// offset only, while the probe's start, refined on the whole scene, could slide onto
+// another object).
 std::optional<RegistrationResult> CheckTurn(const PolicyInput& input, const PointCloud& held,
                                             const RegistrationResult& answer, const Pose& probe,
-                                            const RegistrationOptions& registration, const TwinChoiceOptions& o,
+                                            const RegistrationOptions& registration, const PolicyOptions& options,
                                             FeatureCache* cache, TwinChoiceReport* out) {
-  out->probe_rotation_deg = RotationDeg(RegisteredGripperPose(answer, input.world_T_gripper_current), probe);
+  const TwinChoiceOptions& o = options.twin_choice;
+  const Pose answer_pose = RegisteredGripperPose(answer, input.world_T_gripper_current);
+  out->probe_rotation_deg = RotationDeg(answer_pose, probe);
   if (out->probe_rotation_deg <= o.turn_disagreement_deg) return std::nullopt;
   out->turn_checked = true;
   const PointCloud placed = Placed(held, answer);
@@ -91,12 +97,17 @@ std::optional<RegistrationResult> CheckTurn(const PolicyInput& input, const Poin
   const Eigen::Matrix4d starts[] = {turn * answer.target_T_source,
                                     (probe * input.world_T_gripper_current.Inverse()).Matrix()};
   std::optional<RegistrationResult> best;
-  double best_deg = out->probe_rotation_deg;
+  double best_deg = o.turn_disagreement_deg;
   for (const Eigen::Matrix4d& start : starts) {
-    // The cache holds both clouds' features from the registration moments before.
+    // The cache usually still holds both clouds' features from the registration moments
+    // before (else RefineRegistration computes them again).
     StatusOr<RegistrationResult> r = RefineRegistration(held, input.scene, registration, start, cache);
-    if (!r.ok() || r->fitness < o.turn_min_relative_fitness * answer.fitness) continue;
-    const double deg = RotationDeg(RegisteredGripperPose(*r, input.world_T_gripper_current), probe);
+    if (!r.ok() || r->fitness < o.turn_min_relative_fitness * answer.fitness || r->fitness < options.inc_min_fitness) {
+      continue;
+    }
+    const Pose pose = RegisteredGripperPose(*r, input.world_T_gripper_current);
+    if ((pose.position - answer_pose.position).norm() > o.disagreement_m) continue;
+    const double deg = RotationDeg(pose, probe);
     if (deg < best_deg) {
       best_deg = deg;
       best = *std::move(r);
@@ -173,7 +184,8 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
     answer = *std::move(twin);
   }
   if (o.turns) {
-    if (std::optional<RegistrationResult> turned = CheckTurn(input, held, answer, *guess, registration, o, cache, &out)) {
+    if (std::optional<RegistrationResult> turned =
+            CheckTurn(input, held, answer, *guess, registration, options, cache, &out)) {
       answer = *std::move(turned);
     }
   }

@@ -29,7 +29,7 @@ class TwinChoiceTest : public ::testing::Test {
   };
 
   // Validation episode `index` with `copies` twins, registered as adpro-eval does it.
-  Outcome Register(int copies, std::uint64_t index, const PolicyOptions& options_in) {
+  Outcome Register(int copies, std::uint64_t index, const PolicyOptions& options_in, FeatureCache* cache = nullptr) {
     task::PlaceTwinOptions task_options;
     task_options.copies = copies;
     auto episode = task::GeneratePlaceTwin(task_options, 1'000'000 + index);
@@ -40,7 +40,7 @@ class TwinChoiceTest : public ::testing::Test {
     options.seed = episode->seed + 1;
     const NetworkClouds clouds = SubsampleForNetwork(input, model_->config(), options.seed);
     Outcome out;
-    out.result = RegisterAndChooseTwin(input, options, *model_, *schedule_, clouds.scene, clouds.gripper, nullptr,
+    out.result = RegisterAndChooseTwin(input, options, *model_, *schedule_, clouds.scene, clouds.gripper, cache,
                                        &out.report);
     if (out.result.ok()) {
       out.placement = task::EvaluatePlacement(
@@ -105,9 +105,17 @@ TEST_F(TwinChoiceTest, TheProbeTurnsAHalfTurnedRegistration) {
   EXPECT_FALSE(alone.report.turn_checked);
   EXPECT_GT(alone.placement.rotation_error_rad, 150.0 * M_PI / 180.0) << "expected the half-turned answer";
 
-  const Outcome chosen = Register(1, 2, PolicyOptions{});
+  // With the cache the turned answers are refined from the features the registration left
+  // there, and the answer is the one computed without it.
+  FeatureCache cache;
+  const Outcome chosen = Register(1, 2, PolicyOptions{}, &cache);
   ASSERT_TRUE(chosen.result.ok()) << chosen.result.status().ToString();
   EXPECT_TRUE(chosen.report.turn_checked && chosen.report.turned);
+  EXPECT_TRUE(chosen.result->source_features_cached && chosen.result->target_features_cached);
+  const Outcome uncached = Register(1, 2, PolicyOptions{});
+  ASSERT_TRUE(uncached.result.ok());
+  EXPECT_FALSE(uncached.result->target_features_cached);
+  EXPECT_EQ(uncached.result->target_T_source, chosen.result->target_T_source);
   EXPECT_EQ(chosen.report.outcome(), TwinChoiceOutcome::kTurned);
   EXPECT_GT(chosen.report.probe_rotation_deg, PolicyOptions{}.twin_choice.turn_disagreement_deg);
   EXPECT_TRUE(chosen.placement.success) << chosen.placement.position_error_m << " m, "

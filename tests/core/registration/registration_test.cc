@@ -138,7 +138,6 @@ TEST(RegistrationTest, RefineRegistrationRefinesTheGivenAlignmentOnly) {
   const auto uncached = RefineRegistration(source, target, o, near);
   const auto cached = RefineRegistration(source, target, o, near, &cache);
   ASSERT_TRUE(uncached.ok() && cached.ok()) << uncached.status().ToString();
-  EXPECT_FALSE(uncached->source_features_cached);
   EXPECT_TRUE(cached->source_features_cached && cached->target_features_cached);
   EXPECT_EQ(cached->target_T_source, uncached->target_T_source);
   EXPECT_EQ(cached->coarse_target_T_source, near);

@@ -52,7 +52,7 @@ struct TwinChoiceReport {
   bool turn_checked = false;  // the probe's rotation disagreed, and the turned answers were refined
   bool turned = false;        // one of them is the one returned
   double probe_distance_m = 0.0;   // probe to the first answer's gripper position
-  double probe_rotation_deg = 0.0; // probe to the (possibly switched) answer's gripper rotation
+  double probe_rotation_deg = 0.0; // probe to the (possibly switched) answer's gripper rotation (0 with turns off)
   EncodedObservation context;      // the request's observation, encoded for the probe (reusable)
 
   TwinChoiceOutcome outcome() const {
