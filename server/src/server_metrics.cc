@@ -101,7 +101,7 @@ struct ServerMetrics::Histograms {
     AddOutcomeCounters(registry, "adpro_twin_choice_total",
                        "Requests answered OK by what the twin choice's probe did: agreed with the registration, "
                        "kept it after a second search or a turn check, switched to the second answer, turned (the "
-                       "answer refined from a turned start), not_probed",
+                       "answer refined from the half-turned one or from the probe's pose), not_probed",
                        kTwinChoiceOutcomes, TwinChoiceOutcomeName, twin);
   }
   prometheus::Family<Histogram>& stage;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <optional>
 #include <random>
+#include <vector>
 
 #include "adpro/cloud/kdtree.h"
 #include "adpro/geometry/action_normalization.h"
@@ -94,14 +95,16 @@ std::optional<RegistrationResult> CheckTurn(const PolicyInput& input, const Poin
   Eigen::Matrix4d turn = Eigen::Matrix4d::Identity();
   turn.topLeftCorner<3, 3>() = half_turn;
   turn.topRightCorner<3, 1>() = center - half_turn * center;
-  const Eigen::Matrix4d starts[] = {turn * answer.target_T_source,
-                                    (probe * input.world_T_gripper_current.Inverse()).Matrix()};
+  const std::vector<Eigen::Matrix4d> starts = {turn * answer.target_T_source,
+                                                (probe * input.world_T_gripper_current.Inverse()).Matrix()};
+  // The cache usually still holds both clouds' features from the registration moments
+  // before (else RefineRegistration computes them again).
+  StatusOr<std::vector<StatusOr<RegistrationResult>>> refined =
+      RefineRegistration(held, input.scene, registration, starts, cache);
+  if (!refined.ok()) return std::nullopt;
   std::optional<RegistrationResult> best;
   double best_deg = o.turn_disagreement_deg;
-  for (const Eigen::Matrix4d& start : starts) {
-    // The cache usually still holds both clouds' features from the registration moments
-    // before (else RefineRegistration computes them again).
-    StatusOr<RegistrationResult> r = RefineRegistration(held, input.scene, registration, start, cache);
+  for (StatusOr<RegistrationResult>& r : *refined) {
     if (!r.ok() || r->fitness < o.turn_min_relative_fitness * answer.fitness || r->fitness < options.inc_min_fitness) {
       continue;
     }

@@ -359,30 +359,39 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
   return result;
 }
 
-StatusOr<RegistrationResult> RefineRegistration(const PointCloud& source, const PointCloud& target,
-                                                const RegistrationOptions& options,
-                                                const Eigen::Matrix4d& initial_target_T_source, FeatureCache* cache) {
+StatusOr<std::vector<StatusOr<RegistrationResult>>> RefineRegistration(
+    const PointCloud& source, const PointCloud& target, const RegistrationOptions& options,
+    const std::vector<Eigen::Matrix4d>& starts, FeatureCache* cache) {
   const auto start = Clock::now();
-  RegistrationResult result;
-  StatusOr<PairFeatures> pair = ComputePairFeatures(source, target, options, cache, &result);
+  RegistrationResult shared;
+  StatusOr<PairFeatures> pair = ComputePairFeatures(source, target, options, cache, &shared);
   if (!pair.ok()) return pair.status();
-  const auto refine_start = Clock::now();
-  StatusOr<RefineResult> refined = RefineAlignment(*pair->source, *pair->target, initial_target_T_source,
-                                                   options.refinement);
-  if (!refined.ok()) return refined.status();
-  result.refinement = *refined;
-  result.refined = true;
-  result.refine_converged = refined->converged;
-  result.coarse_target_T_source = initial_target_T_source;
-  result.attempts = 1;
-  result.answer_attempt = 1;
-  result.target_T_source = refined->target_T_source;
-  result.fitness = refined->fitness;
-  result.inlier_rmse_m = refined->inlier_rmse_m;
-  result.inlier_distance_m = refined->inlier_distance_m;
-  result.time_ms.refine = MsSince(refine_start);
-  result.time_ms.total = MsSince(start);
-  return result;
+  const RefinementTarget target_search(*pair->target);  // shared by every start
+  std::vector<StatusOr<RegistrationResult>> out;
+  out.reserve(starts.size());
+  for (const Eigen::Matrix4d& initial : starts) {
+    const auto refine_start = Clock::now();
+    StatusOr<RefineResult> refined = RefineAlignment(*pair->source, target_search, initial, options.refinement);
+    if (!refined.ok()) {
+      out.emplace_back(refined.status());
+      continue;
+    }
+    RegistrationResult result = shared;
+    result.refinement = *refined;
+    result.refined = true;
+    result.refine_converged = refined->converged;
+    result.coarse_target_T_source = initial;
+    result.attempts = 1;
+    result.answer_attempt = 1;
+    result.target_T_source = refined->target_T_source;
+    result.fitness = refined->fitness;
+    result.inlier_rmse_m = refined->inlier_rmse_m;
+    result.inlier_distance_m = refined->inlier_distance_m;
+    result.time_ms.refine = MsSince(refine_start);
+    result.time_ms.total = MsSince(start);
+    out.push_back(std::move(result));
+  }
+  return out;
 }
 
 }  // namespace adpro

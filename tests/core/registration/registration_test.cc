@@ -134,32 +134,37 @@ TEST(RegistrationTest, RefineRegistrationRefinesTheGivenAlignmentOnly) {
   ASSERT_TRUE(registered.ok()) << registered.status().ToString();
   ASSERT_LT(test::RotationErrorDeg(registered->target_T_source, gt), 1.0);
 
+  // Near the truth, and half a turn about the vertical through the target's centroid.
   const Eigen::Matrix4d near = test::MakeTransform(0.05, {1, 1, 0}, {0.004, 0, -0.003}) * gt;
-  const auto uncached = RefineRegistration(source, target, o, near);
-  const auto cached = RefineRegistration(source, target, o, near, &cache);
-  ASSERT_TRUE(uncached.ok() && cached.ok()) << uncached.status().ToString();
-  EXPECT_TRUE(cached->source_features_cached && cached->target_features_cached);
-  EXPECT_EQ(cached->target_T_source, uncached->target_T_source);
-  EXPECT_EQ(cached->coarse_target_T_source, near);
-  EXPECT_EQ(cached->attempts, 1);
-  EXPECT_TRUE(cached->refined);
-  EXPECT_LT(test::RotationErrorDeg(cached->target_T_source, registered->target_T_source), 0.2);
-  EXPECT_LT(test::TranslationError(cached->target_T_source, registered->target_T_source), 5e-4);
-  EXPECT_NEAR(cached->fitness, registered->fitness, 0.02);
-
-  // Half a turn about the vertical through the target's centroid: a local refinement does
-  // not find its way back, and the worse fit says so.
   const Eigen::Vector3d c = Centroid(target);
   const Eigen::Matrix4d turn = test::MakeTransform(M_PI, {0, 0, 1}, c - Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()) * c);
-  const auto turned = RefineRegistration(source, target, o, turn * gt, &cache);
-  ASSERT_TRUE(turned.ok()) << turned.status().ToString();
-  EXPECT_GT(test::RotationErrorDeg(turned->target_T_source, gt), 90.0);
-  EXPECT_LT(turned->fitness, registered->fitness);
+  const auto uncached = RefineRegistration(source, target, o, {near});
+  const auto cached = RefineRegistration(source, target, o, {near, turn * gt}, &cache);
+  ASSERT_TRUE(uncached.ok() && cached.ok()) << uncached.status().ToString();
+  ASSERT_EQ(uncached->size(), 1u);
+  ASSERT_EQ(cached->size(), 2u);
+  const auto& from_near = (*cached)[0];
+  ASSERT_TRUE((*uncached)[0].ok() && from_near.ok()) << from_near.status().ToString();
+  EXPECT_TRUE(from_near->source_features_cached && from_near->target_features_cached);
+  EXPECT_EQ(from_near->target_T_source, (*uncached)[0]->target_T_source);
+  EXPECT_EQ(from_near->coarse_target_T_source, near);
+  EXPECT_EQ(from_near->attempts, 1);
+  EXPECT_TRUE(from_near->refined);
+  EXPECT_LT(test::RotationErrorDeg(from_near->target_T_source, registered->target_T_source), 0.2);
+  EXPECT_LT(test::TranslationError(from_near->target_T_source, registered->target_T_source), 5e-4);
+  EXPECT_NEAR(from_near->fitness, registered->fitness, 0.02);
+
+  // From half a turn a local refinement does not find its way back, and the worse fit says so.
+  const auto& from_turn = (*cached)[1];
+  ASSERT_TRUE(from_turn.ok()) << from_turn.status().ToString();
+  EXPECT_EQ(from_turn->coarse_target_T_source, turn * gt);
+  EXPECT_GT(test::RotationErrorDeg(from_turn->target_T_source, gt), 90.0);
+  EXPECT_LT(from_turn->fitness, registered->fitness);
 }
 
 TEST(RegistrationTest, RefineRegistrationRejectsBadInputLikeRegisterClouds) {
   RegistrationOptions o = TestOptions();
-  const auto empty = RefineRegistration(PointCloud{}, test::AsymmetricShape(500, 1), o, Eigen::Matrix4d::Identity());
+  const auto empty = RefineRegistration(PointCloud{}, test::AsymmetricShape(500, 1), o, {Eigen::Matrix4d::Identity()});
   ASSERT_FALSE(empty.ok());
   EXPECT_EQ(empty.status().code(), StatusCode::kInvalidArgument);
   EXPECT_NE(empty.status().message().find("source"), std::string::npos) << empty.status().message();

@@ -11,6 +11,8 @@
 // reuses its features.
 #pragma once
 
+#include <vector>
+
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -111,16 +113,18 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
                                             const RegistrationOptions& options,
                                             FeatureCache* cache = nullptr);
 
-// Refines a given alignment of `source` onto `target` with the same preprocessing, features
+// Refines given alignments of `source` onto `target` with the same preprocessing, features
 // and final refinement as RegisterClouds, but no feature matching, FGR or retry: for
-// checking an answer that something other than the features proposed. The features come
-// from `cache` when a registration of the same clouds and options left them there (else
-// they are computed, which is most of a registration's cost). `fgr` stays empty, attempts
-// is 1, coarse_target_T_source is the initial alignment. Errors as RegisterClouds'.
-StatusOr<RegistrationResult> RefineRegistration(const PointCloud& source, const PointCloud& target,
-                                                const RegistrationOptions& options,
-                                                const Eigen::Matrix4d& initial_target_T_source,
-                                                FeatureCache* cache = nullptr);
+// checking answers that something other than the features proposed. The preprocessing,
+// the features and the target's search trees are made once for all `starts`; the features
+// come from `cache` when a registration of the same clouds and options left them there
+// (else they are computed, which is most of a registration's cost). One result per start,
+// in order (its own error when that refinement fails); the outer error is the shared
+// part's, as RegisterClouds' for bad input. In each result `fgr` stays empty, attempts is
+// 1 and coarse_target_T_source is its start.
+StatusOr<std::vector<StatusOr<RegistrationResult>>> RefineRegistration(
+    const PointCloud& source, const PointCloud& target, const RegistrationOptions& options,
+    const std::vector<Eigen::Matrix4d>& starts, FeatureCache* cache = nullptr);
 
 // The preprocessing step alone (voxel grid, then subsample with `seed`).
 StatusOr<PointCloud> PreprocessCloud(const PointCloud& cloud, const RegistrationOptions& options,
