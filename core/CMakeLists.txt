@@ -99,7 +99,7 @@ add_subdirectory(src/registration)
 # The pipeline: sampler state machines and batching over requests (no DDS).
 add_library(adpro_pipeline src/pipeline/denoise_job.cc src/pipeline/inc_registration.cc src/pipeline/policy.cc
   src/pipeline/policy_config.cc src/pipeline/policy_keys.cc
-  src/pipeline/twin_choice.cc)
+  src/pipeline/probe_start.cc src/pipeline/twin_choice.cc)
 add_library(adpro::pipeline ALIAS adpro_pipeline)
 target_include_directories(adpro_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(adpro_pipeline PUBLIC adpro::predictor adpro::registration adpro::core PRIVATE yaml-cpp)

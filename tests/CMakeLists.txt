@@ -114,7 +114,7 @@ adpro_add_test(core_diffusion_test
 
 adpro_add_test(core_pipeline_test
   SOURCES core/pipeline/denoise_job_test.cc core/pipeline/inc_registration_test.cc core/pipeline/policy_test.cc
-    core/pipeline/policy_config_test.cc core/pipeline/twin_choice_test.cc
+    core/pipeline/policy_config_test.cc core/pipeline/probe_start_test.cc core/pipeline/twin_choice_test.cc
   LIBS adpro::pipeline)
 target_compile_definitions(core_pipeline_test PRIVATE
   ADPRO_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models/adp-reference/1"

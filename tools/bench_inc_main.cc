@@ -7,6 +7,12 @@
 // robot whose gripper holds a different object each time). Prints medians and p90/p99
 // per stage, how often the retry ran and how often the result was a usable INC start
 // (fitness >= the policy's inc_min_fitness); --json writes them with the per-episode rows.
+//
+// With --model, what the server runs per request instead (RegisterAndChooseTwin: the
+// network's probe, the probe start, the registration when that does not fit, the twin and
+// turn choice): the stages are then those of the answer's own registration, "probe" is the
+// probe's encode and steps, and "inc" the whole call.
+#include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <optional>
@@ -21,6 +27,8 @@
 #include "adpro/pipeline/inc_registration.h"
 #include "adpro/pipeline/policy.h"
 #include "adpro/pipeline/policy_config.h"
+#include "adpro/pipeline/twin_choice.h"
+#include "adpro/predictor/noise_predictor.h"
 #include "adpro/task/place_twin.h"
 
 int main(int argc, char** argv) {
@@ -33,7 +41,8 @@ int main(int argc, char** argv) {
   int threads = 1;
   std::optional<double> voxel, normal_radius, feature_radius;
   std::optional<int> max_attempts;
-  std::string json_path, log_level = "warn";
+  std::string json_path, log_level = "warn", model_dir;
+  std::optional<bool> probe_start;
   app.add_option("--log-level", log_level, std::string("log level (debug: per-phase feature times): ") + adpro::LogLevelNames())
       ->capture_default_str();
   app.add_option("--policy-config", policy_config, "server config whose policy: section is used")->capture_default_str();
@@ -48,6 +57,8 @@ int main(int argc, char** argv) {
   app.add_option("--feature-radius", feature_radius, "override: FPFH radius in meters");
   app.add_option("--max-attempts", max_attempts, "override: refined answers at most");
   app.add_option("--json", json_path, "write the summary and the per-episode rows as JSON");
+  app.add_option("--model", model_dir, "model version folder: time the server's whole INC (probe, probe start, choices)");
+  app.add_option("--probe-start", probe_start, "override: the policy's probe_start (with --model)");
   CLI11_PARSE(app, argc, argv);
   if (adpro::Status s = adpro::SetLogLevel(log_level); !s.ok()) {
     std::fprintf(stderr, "adpro-bench-inc: --log-level: %s\n", s.message().c_str());
@@ -64,6 +75,7 @@ int main(int argc, char** argv) {
   if (normal_radius) options.registration.features.normal_radius_m = *normal_radius;
   if (feature_radius) options.registration.features.feature_radius_m = *feature_radius;
   if (max_attempts) options.registration.max_attempts = *max_attempts;
+  if (probe_start) options.inc_probe_start.enabled = *probe_start;
   options.registration.features.threads = threads;
   options.registration.fgr.threads = threads;
   auto split = adpro::task::ParseSplit(split_name);
@@ -72,13 +84,30 @@ int main(int argc, char** argv) {
     return 2;
   }
   const adpro::task::SeedRange range = adpro::task::SplitSeeds(*split);
+  std::shared_ptr<const adpro::NoisePredictor> model;
+  std::optional<adpro::NoiseSchedule> schedule;
+  if (!model_dir.empty()) {
+    auto loaded = adpro::NoisePredictor::Load(model_dir);
+    if (!loaded.ok()) {
+      std::fprintf(stderr, "adpro-bench-inc: %s\n", loaded.status().ToString().c_str());
+      return 2;
+    }
+    model = *loaded;
+    auto created = adpro::ScheduleForModel(model->config());
+    if (!created.ok()) {
+      std::fprintf(stderr, "adpro-bench-inc: %s\n", created.status().ToString().c_str());
+      return 2;
+    }
+    schedule = *created;
+  }
 
   struct Stage {
     const char* name;
     std::vector<double> ms;
   };
-  std::vector<Stage> stages = {{"features", {}}, {"matching", {}}, {"fgr", {}}, {"refine", {}}, {"total", {}}};
-  int retried = 0, usable = 0, failed = 0, n = 0;
+  std::vector<Stage> stages = {{"features", {}}, {"matching", {}}, {"fgr", {}}, {"refine", {}}, {"total", {}},
+                               {"probe", {}}, {"inc", {}}};
+  int retried = 0, usable = 0, failed = 0, n = 0, probe_started = 0;
   std::vector<double> source_points, target_points;
   nlohmann::json rows = nlohmann::json::array();
   for (int copies : copies_list) {
@@ -94,25 +123,36 @@ int main(int argc, char** argv) {
                                episode->world_T_gripper_current, episode->gripper_width_current_m};
       adpro::PolicyOptions o = options;
       o.seed = episode->seed + 1;  // as adpro-eval seeds it
-      auto r = adpro::RegisterForInc(input, o, nullptr);
+      adpro::TwinChoiceReport report;
+      const auto t0 = std::chrono::steady_clock::now();
+      auto r = model == nullptr ? adpro::RegisterForInc(input, o, nullptr) : [&] {
+        const adpro::NetworkClouds clouds = adpro::SubsampleForNetwork(input, model->config(), o.seed);
+        return adpro::RegisterAndChooseTwin(input, o, *model, *schedule, clouds.scene, clouds.gripper, nullptr, &report);
+      }();
+      const double inc_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       ++n;
+      probe_started += report.probe_refined;
       if (!r.ok()) {
         ++failed;
         rows.push_back({{"seed", episode->seed}, {"copies", copies}, {"error", r.status().message()}});
         continue;
       }
-      const double t[] = {r->time_ms.features, r->time_ms.matching, r->time_ms.fgr, r->time_ms.refine, r->time_ms.total};
+      const double t[] = {r->time_ms.features, r->time_ms.matching, r->time_ms.fgr, r->time_ms.refine, r->time_ms.total,
+                          report.probe_ms, inc_ms};
       for (std::size_t k = 0; k < stages.size(); ++k) stages[k].ms.push_back(t[k]);
       retried += r->attempts > 1;
       usable += r->fitness >= o.inc_min_fitness;
       source_points.push_back(static_cast<double>(r->source_points));
       target_points.push_back(static_cast<double>(r->target_points));
       rows.push_back({{"seed", episode->seed}, {"copies", copies}, {"features_ms", t[0]}, {"matching_ms", t[1]},
-                      {"fgr_ms", t[2]}, {"refine_ms", t[3]}, {"total_ms", t[4]}, {"attempts", r->attempts},
+                      {"fgr_ms", t[2]}, {"refine_ms", t[3]}, {"total_ms", t[4]}, {"probe_ms", t[5]}, {"inc_ms", t[6]},
+                      {"twin_choice", adpro::TwinChoiceOutcomeName(report.outcome())}, {"attempts", r->attempts},
                       {"fitness", r->fitness}, {"source_points", r->source_points}, {"target_points", r->target_points}});
     }
   }
   nlohmann::json summary = {{"episodes", n}, {"failed", failed}, {"retried", retried}, {"usable", usable},
+                            {"model", model_dir}, {"probe_start", options.inc_probe_start.enabled},
+                            {"probe_start_taken", probe_started},
                             {"threads", threads}, {"policy_config", policy_config},
                             {"voxel_m", options.registration.voxel_size_m},
                             {"normal_radius_m", options.registration.features.normal_radius_m},
@@ -128,6 +168,7 @@ int main(int argc, char** argv) {
   std::printf("\n%d episodes: %d retried, %d usable (fitness >= %.2f), %d failed; median points: source %.0f, target %.0f\n",
               n, retried, usable, options.inc_min_fitness, failed, summary["median_source_points"].get<double>(),
               summary["median_target_points"].get<double>());
+  if (model != nullptr) std::printf("probe start taken in %d of %d\n", probe_started, n);
   if (!json_path.empty()) std::ofstream(json_path) << nlohmann::json{{"summary", summary}, {"rows", rows}}.dump(1) << "\n";
   return failed == n ? 1 : 0;
 }

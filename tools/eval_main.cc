@@ -104,6 +104,8 @@ int main(int argc, char** argv) {
     std::optional<int> twin_probe_steps;
     std::optional<double> twin_disagreement, twin_crop_radius, twin_exclusion, twin_min_relative_fitness;
     std::optional<double> twin_turn_disagreement, twin_turn_min_relative_fitness;
+    std::optional<bool> probe_start;
+    std::optional<double> probe_start_crop_margin, probe_start_min_fitness;
     std::optional<std::size_t> registration_points;
   } over;
   std::string chamfer = "gripper-to-scene";
@@ -146,6 +148,12 @@ int main(int argc, char** argv) {
                  "override: probe rotation (deg) from the answer's that tries the turned answers");
   app.add_option("--twin-turn-min-relative-fitness", over.twin_turn_min_relative_fitness,
                  "override: a turned answer's fitness must reach this x the answer's");
+  app.add_option("--probe-start", over.probe_start,
+                 "override: INC from the probe's placement refined locally, the registration only when it fits badly");
+  app.add_option("--probe-start-crop-margin", over.probe_start_crop_margin,
+                 "override: the local refinement sees the scene within this (m) of the probe's placed object");
+  app.add_option("--probe-start-min-fitness", over.probe_start_min_fitness,
+                 "override: the locally refined fitness that makes it INC's start");
   app.add_option("--out", out_dir, "folder for results.csv, results.md and results.json");
   CLI11_PARSE(app, argc, argv);
   auto read_policy = adpro::ReadPolicyFromServerConfig(policy_config);
@@ -180,6 +188,9 @@ int main(int argc, char** argv) {
   apply(over.twin_turns, &base.twin_choice.turns);
   apply(over.twin_turn_disagreement, &base.twin_choice.turn_disagreement_deg);
   apply(over.twin_turn_min_relative_fitness, &base.twin_choice.turn_min_relative_fitness);
+  apply(over.probe_start, &base.inc_probe_start.enabled);
+  apply(over.probe_start_crop_margin, &base.inc_probe_start.crop_margin_m);
+  apply(over.probe_start_min_fitness, &base.inc_probe_start.min_fitness);
   base.chamfer.variant = chamfer == "symmetric" ? adpro::ChamferVariant::kSymmetric
                          : chamfer == "robust"  ? adpro::ChamferVariant::kRobust
                                                 : adpro::ChamferVariant::kGripperToScene;
@@ -225,7 +236,7 @@ int main(int argc, char** argv) {
   int done = 0;
   const auto started = Clock::now();
   adpro::FeatureCache cache;
-  int twin_probed = 0, twin_searched = 0, twin_switched = 0, turn_checked = 0, turned = 0;
+  int twin_probed = 0, twin_searched = 0, twin_switched = 0, turn_checked = 0, turned = 0, probe_refined = 0;
   for (const int copies : copies_list) {
     adpro::task::PlaceTwinOptions task_options;
     task_options.copies = copies;
@@ -255,6 +266,7 @@ int main(int argc, char** argv) {
         twin_switched += choice.switched;
         turn_checked += choice.turn_checked;
         turned += choice.turned;
+        probe_refined += choice.probe_refined;
         registration_ms = Ms(t0);
       }
       for (const adpro::eval::Configuration& c : configs) {
@@ -301,8 +313,9 @@ int main(int argc, char** argv) {
   }
   std::fprintf(stderr, "\n");
   if (any_inc) {
-    std::printf("twin choice: probed %d, searched again %d, switched %d, turns tried %d, turned %d of %d registrations\n",
-                twin_probed, twin_searched, twin_switched, turn_checked, turned, total);
+    std::printf("twin choice: probed %d, searched again %d, switched %d, turns tried %d, turned %d, probe start "
+                "taken %d of %d registrations\n",
+                twin_probed, twin_searched, twin_switched, turn_checked, turned, probe_refined, total);
   }
 
   // Summary per (copies, configuration).

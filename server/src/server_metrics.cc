@@ -72,7 +72,7 @@ constexpr IncOutcome kIncOutcomes[] = {IncOutcome::kNotRequested, IncOutcome::kU
                                        IncOutcome::kRegistrationFailed};
 constexpr TwinChoiceOutcome kTwinChoiceOutcomes[] = {TwinChoiceOutcome::kNotProbed, TwinChoiceOutcome::kAgreed,
                                                      TwinChoiceOutcome::kKept, TwinChoiceOutcome::kSwitched,
-                                                     TwinChoiceOutcome::kTurned};
+                                                     TwinChoiceOutcome::kTurned, TwinChoiceOutcome::kProbeRefined};
 
 }  // namespace
 
@@ -101,7 +101,9 @@ struct ServerMetrics::Histograms {
     AddOutcomeCounters(registry, "adpro_twin_choice_total",
                        "Requests answered OK by what the twin choice's probe did: agreed with the registration, "
                        "kept it after a second search or a turn check, switched to the second answer, turned (the "
-                       "answer refined from the half-turned one or from the probe's pose), not_probed",
+                       "answer refined from the half-turned one or from the probe's pose), probe_refined (the probe's "
+                       "placement refined locally, no global registration), not_probed (no choice: off, or no "
+                       "answer good enough to start from)",
                        kTwinChoiceOutcomes, TwinChoiceOutcomeName, twin);
   }
   prometheus::Family<Histogram>& stage;

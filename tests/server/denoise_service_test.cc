@@ -262,7 +262,9 @@ TEST_F(DenoiseServiceTest, SixteenConcurrentClientsGetOnlyTheirOwnReplies) {
 // The served policy chooses between look-alike objects as adpro-eval's does
 // (tests/core/pipeline/twin_choice_test.cc: validation episode 3 with two twins, where the
 // registration alone lands on the other twin): over DDS the reply places the gripper on the
-// instructed twin, and the same server with the choice off does not.
+// instructed twin, and the same server with the choice off does not. The reply's note says
+// that the model's probe made the choice (by the twin choice, or by the probe start that
+// runs before it).
 TEST_F(DenoiseServiceTest, TheServedPolicyPlacesOnTheInstructedTwin) {
   auto episodes = client::MakeEpisodes(task::Split::kValidation, 2, 1, 3);
   ASSERT_TRUE(episodes.ok()) << episodes.status().message();
@@ -283,7 +285,7 @@ TEST_F(DenoiseServiceTest, TheServedPolicyPlacesOnTheInstructedTwin) {
     const auto pose = client::TargetActionPose(r.reply);
     ASSERT_TRUE(pose.ok()) << pose.status().message();
     error_m[choice ? 0 : 1] = task::EvaluatePlacement(episode, *pose).position_error_m;
-    EXPECT_EQ(r.reply.registration().message().find("twin choice") != std::string::npos, choice)
+    EXPECT_EQ(r.reply.registration().message().find("model's probe") != std::string::npos, choice)
         << r.reply.registration().message();
   }
   EXPECT_LT(error_m[0], 0.02) << "with the twin choice";

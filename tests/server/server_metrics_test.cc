@@ -168,7 +168,7 @@ TEST(ServerMetricsTest, CountsEveryRequestAndObservesEveryStep) {
   EXPECT_EQ(Must(text, "adpro_inc_total{outcome=\"not_requested\"}"), 2);
   // The twin choice probes the INC request only, when its registration is good enough to start from.
   double probed = 0;
-  for (const std::string outcome : {"agreed", "kept", "switched", "turned"}) {
+  for (const std::string outcome : {"agreed", "kept", "switched", "turned", "probe_refined"}) {
     probed += Must(text, "adpro_twin_choice_total{outcome=\"" + outcome + "\"}");
   }
   EXPECT_EQ(probed, inc_outcome == "used" ? 1 : 0);

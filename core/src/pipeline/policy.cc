@@ -34,6 +34,7 @@ Status PolicyOptions::Validate(int train_timesteps) const {
   if (Status s = guidance.Validate(); !s.ok()) return s;
   if (Status s = inc_self_filter.Validate(); !s.ok()) return s;
   if (Status s = twin_choice.Validate(); !s.ok()) return s;
+  if (Status s = inc_probe_start.Validate(); !s.ok()) return s;
   return registration.Validate();
 }
 
@@ -134,6 +135,10 @@ StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, cons
         out.x_start = schedule.AddNoise(a_init, noise, first_t);
         out.inc_used = true;
         out.inc_outcome = IncOutcome::kUsed;
+        if (out.twin_choice.probe_refined) {
+          out.inc_note = "probe start: the model's probe placement, refined on the scene around it, is the start "
+                         "(no global registration)";
+        }
         if (out.twin_choice.switched) {
           out.inc_note = "twin choice: the model's probe disagreed with the first registration; the one "
                          "registered again near the probe is used";

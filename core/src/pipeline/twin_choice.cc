@@ -1,6 +1,7 @@
 #include "adpro/pipeline/twin_choice.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <optional>
 #include <random>
@@ -120,6 +121,29 @@ std::optional<RegistrationResult> CheckTurn(const PolicyInput& input, const Poin
   return best;
 }
 
+// The probe: the request's observation encoded (kept in out->context for the denoising),
+// then probe_steps DDIM steps from pure noise seeded by options.seed; the placement its last
+// horizon step stands for. nullopt when the network fails or the rotation is degenerate.
+std::optional<Pose> RunProbe(const PolicyInput& input, const PolicyOptions& options, const NoisePredictor& predictor,
+                             const NoiseSchedule& schedule, const PointCloud& scene_input,
+                             const PointCloud& gripper_input, TwinChoiceReport* out) {
+  const auto start = std::chrono::steady_clock::now();
+  auto contexts = predictor.Encode({{&scene_input, &gripper_input, &input.instruction}});
+  if (!contexts.ok()) return std::nullopt;
+  out->context = (*contexts)[0];
+  const PredictorConfig& config = predictor.config();
+  std::mt19937_64 rng(options.seed ^ 0xC2B2AE3D27D4EB4Full);
+  const SamplerOptions ddim{SamplerKind::kDdim, options.twin_choice.probe_steps, /*ddim_eta=*/0.0, /*start_step=*/0};
+  DenoiseJob probe(&schedule, ddim, out->context,
+                   GaussianNoise(static_cast<std::size_t>(config.horizon * config.action_dim), rng), options.seed);
+  if (!RunToCompletion(predictor, {&probe}).ok()) return std::nullopt;
+  const auto guess = PoseFromAction(config.workspace, probe.sample().data() + (config.horizon - 1) * config.action_dim);
+  if (!guess.ok()) return std::nullopt;
+  out->probed = true;
+  out->probe_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return *guess;
+}
+
 }  // namespace
 
 const char* TwinChoiceOutcomeName(TwinChoiceOutcome outcome) {
@@ -128,6 +152,7 @@ const char* TwinChoiceOutcomeName(TwinChoiceOutcome outcome) {
     case TwinChoiceOutcome::kKept: return "kept";
     case TwinChoiceOutcome::kSwitched: return "switched";
     case TwinChoiceOutcome::kTurned: return "turned";
+    case TwinChoiceOutcome::kProbeRefined: return "probe_refined";
     case TwinChoiceOutcome::kNotProbed: break;
   }
   return "not_probed";
@@ -160,28 +185,30 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
   TwinChoiceReport local;
   TwinChoiceReport& out = report != nullptr ? *report : local;
   out = TwinChoiceReport{};
-  StatusOr<RegistrationResult> first = RegisterForInc(input, options, cache);
   const TwinChoiceOptions& o = options.twin_choice;
-  if (!o.enabled || !first.ok() || first->fitness < options.inc_min_fitness) return first;
-
-  auto contexts = predictor.Encode({{&scene_input, &gripper_input, &input.instruction}});
-  if (!contexts.ok()) return first;
-  out.context = (*contexts)[0];
-  const PredictorConfig& config = predictor.config();
-  std::mt19937_64 rng(options.seed ^ 0xC2B2AE3D27D4EB4Full);
-  const SamplerOptions ddim{SamplerKind::kDdim, o.probe_steps, /*ddim_eta=*/0.0, /*start_step=*/0};
-  DenoiseJob probe(&schedule, ddim, out.context,
-                   GaussianNoise(static_cast<std::size_t>(config.horizon * config.action_dim), rng), options.seed);
-  if (!RunToCompletion(predictor, {&probe}).ok()) return first;
-  // The last horizon step is the placement the registration stands for.
-  const auto guess = PoseFromAction(config.workspace, probe.sample().data() + (config.horizon - 1) * config.action_dim);
-  if (!guess.ok()) return first;
-  out.probed = true;
-
   const PointCloud held =
       HeldObjectPoints(input.gripper, input.world_T_gripper_current, input.gripper_width_m, options.inc_self_filter);
   RegistrationOptions registration = options.registration;
   registration.seed = options.seed;
+  std::optional<Pose> guess;
+  if (o.enabled && options.inc_probe_start.enabled) {
+    guess = RunProbe(input, options, predictor, schedule, scene_input, gripper_input, &out);
+    if (guess && held.size() >= registration.limits.min_points) {
+      StatusOr<RegistrationResult> refined = RefineFromProbe(held, input.scene, *guess, input.world_T_gripper_current,
+                                                             registration, options.inc_probe_start);
+      if (refined.ok() && refined->fitness >= options.inc_probe_start.min_fitness &&
+          refined->fitness >= options.inc_min_fitness) {
+        out.probe_refined = true;
+        return refined;
+      }
+    }
+  }
+  StatusOr<RegistrationResult> first = RegisterForInc(input, options, cache);
+  if (!o.enabled || !first.ok() || first->fitness < options.inc_min_fitness) return first;
+  if (!out.probed) guess = RunProbe(input, options, predictor, schedule, scene_input, gripper_input, &out);
+  if (!guess) return first;
+  out.compared = true;
+
   RegistrationResult answer = *first;
   if (std::optional<RegistrationResult> twin = SearchNearProbe(input, held, *first, *guess, registration, o, &out)) {
     answer = *std::move(twin);

@@ -236,11 +236,14 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
     return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
   };
   auto phase_start = Clock::now();
-  const internal::RadiusGrid grid(cloud, std::max(out.feature_radius_m, out.normal_radius_m));
   const Eigen::Vector3f centroid = Centroid(cloud).cast<float>();
   const float normal_r2 = static_cast<float>(out.normal_radius_m * out.normal_radius_m);
   out.smoothing_radius_m = options.smoothing_radius_m > 0.0 ? options.smoothing_radius_m
                                                             : options.smoothing_radius_voxels * voxel;
+  // Without descriptors no pass reads beyond the normal and smoothing radii.
+  const double search_radius = options.descriptors ? std::max(out.feature_radius_m, out.normal_radius_m)
+                                                   : std::max(out.smoothing_radius_m, out.normal_radius_m);
+  const internal::RadiusGrid grid(cloud, search_radius);
   const float smoothing_r2 = static_cast<float>(out.smoothing_radius_m * out.smoothing_radius_m);
 
   // Pass 1: neighbourhoods and normals.
@@ -283,6 +286,14 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
   });
 
   const double search_ms = ms_since(phase_start);
+  if (!options.descriptors) {
+    spdlog::debug("features: {} points, surface only, scale+search+normals {:.1f} ms", n, search_ms);
+    if (out.ValidCount() == 0) {
+      return FailedPrecondition("features: no point has 3 neighbours within the normal radius " +
+                                std::to_string(out.normal_radius_m) + " m");
+    }
+    return out;
+  }
   phase_start = Clock::now();
   OrientNormalsConsistently(cloud, centroid, MstEdges(neighbors, n, normal_r2, out.valid, threads), out.valid,
                             &out.normals);

@@ -64,6 +64,7 @@ std::uint64_t FeatureKey(const PointCloud& prepared, const FeatureOptions& f) {
   k.Value(f.feature_radius_m);
   k.Value(f.max_feature_neighbors);
   k.Value(f.smoothing_radius_m);
+  k.Value(f.descriptors);  // an entry without descriptors must never serve a matching
   return k.h;
 }
 
@@ -233,6 +234,10 @@ StatusOr<PairFeatures> ComputePairFeatures(const PointCloud& source, const Point
 StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const PointCloud& target,
                                             const RegistrationOptions& options, FeatureCache* cache) {
   const auto start = Clock::now();
+  if (!options.features.descriptors) {
+    return InvalidArgument("registration: features.descriptors is off, and RegisterClouds matches descriptors "
+                           "(RefineRegistration needs none)");
+  }
   RegistrationResult result;
   StatusOr<PairFeatures> pair = ComputePairFeatures(source, target, options, cache, &result);
   if (!pair.ok()) return pair.status();

@@ -53,17 +53,24 @@ class TwinChoiceTest : public ::testing::Test {
   std::unique_ptr<NoiseSchedule> schedule_;
 };
 
+// The twin and turn choice as they run when the probe start does not fit (or is off).
+PolicyOptions WithoutProbeStart() {
+  PolicyOptions o;
+  o.inc_probe_start.enabled = false;
+  return o;
+}
+
 // Validation episode 3 with two twins: the registration alone lands on the other twin; the
 // probe, which reads the instruction, disagrees, and the second search finds the right one.
 TEST_F(TwinChoiceTest, TheProbeMovesTheRegistrationToTheInstructedTwin) {
-  PolicyOptions off;
+  PolicyOptions off = WithoutProbeStart();
   off.twin_choice.enabled = false;
   const Outcome alone = Register(2, 3, off);
   ASSERT_TRUE(alone.result.ok()) << alone.result.status().ToString();
   EXPECT_FALSE(alone.report.probed);
   EXPECT_GT(alone.placement.position_error_m, 0.04) << "expected the other twin";
 
-  const Outcome chosen = Register(2, 3, PolicyOptions{});
+  const Outcome chosen = Register(2, 3, WithoutProbeStart());
   ASSERT_TRUE(chosen.result.ok()) << chosen.result.status().ToString();
   EXPECT_TRUE(chosen.report.probed && chosen.report.searched && chosen.report.switched);
   EXPECT_GT(chosen.report.probe_distance_m, PolicyOptions{}.twin_choice.disagreement_m);
@@ -72,7 +79,7 @@ TEST_F(TwinChoiceTest, TheProbeMovesTheRegistrationToTheInstructedTwin) {
                                         << chosen.placement.rotation_error_rad << " rad";
 
   // A second answer that must fit far better than the first is never taken.
-  PolicyOptions strict;
+  PolicyOptions strict = WithoutProbeStart();
   strict.twin_choice.min_relative_fitness = 2.0;
   const Outcome kept = Register(2, 3, strict);
   ASSERT_TRUE(kept.result.ok());
@@ -83,10 +90,10 @@ TEST_F(TwinChoiceTest, TheProbeMovesTheRegistrationToTheInstructedTwin) {
 
 // One twin: whatever the probe says, the answer is the registration's own.
 TEST_F(TwinChoiceTest, WithOneTwinTheRegistrationStands) {
-  PolicyOptions off;
+  PolicyOptions off = WithoutProbeStart();
   off.twin_choice.enabled = false;
   const Outcome alone = Register(1, 0, off);
-  const Outcome chosen = Register(1, 0, PolicyOptions{});
+  const Outcome chosen = Register(1, 0, WithoutProbeStart());
   ASSERT_TRUE(alone.result.ok() && chosen.result.ok());
   EXPECT_TRUE(chosen.report.probed);
   EXPECT_FALSE(chosen.report.switched);
@@ -98,7 +105,7 @@ TEST_F(TwinChoiceTest, WithOneTwinTheRegistrationStands) {
 // turn from the truth (the block fits about as well either way); the probe's rotation
 // disagrees, and the answer refined from the turned start is taken.
 TEST_F(TwinChoiceTest, TheProbeTurnsAHalfTurnedRegistration) {
-  PolicyOptions off;
+  PolicyOptions off = WithoutProbeStart();
   off.twin_choice.turns = false;
   const Outcome alone = Register(1, 2, off);
   ASSERT_TRUE(alone.result.ok()) << alone.result.status().ToString();
@@ -108,11 +115,11 @@ TEST_F(TwinChoiceTest, TheProbeTurnsAHalfTurnedRegistration) {
   // With the cache the turned answers are refined from the features the registration left
   // there, and the answer is the one computed without it.
   FeatureCache cache;
-  const Outcome chosen = Register(1, 2, PolicyOptions{}, &cache);
+  const Outcome chosen = Register(1, 2, WithoutProbeStart(), &cache);
   ASSERT_TRUE(chosen.result.ok()) << chosen.result.status().ToString();
   EXPECT_TRUE(chosen.report.turn_checked && chosen.report.turned);
   EXPECT_TRUE(chosen.result->source_features_cached && chosen.result->target_features_cached);
-  const Outcome uncached = Register(1, 2, PolicyOptions{});
+  const Outcome uncached = Register(1, 2, WithoutProbeStart());
   ASSERT_TRUE(uncached.result.ok());
   EXPECT_FALSE(uncached.result->target_features_cached);
   EXPECT_EQ(uncached.result->target_T_source, chosen.result->target_T_source);
@@ -123,7 +130,7 @@ TEST_F(TwinChoiceTest, TheProbeTurnsAHalfTurnedRegistration) {
   EXPECT_GE(chosen.result->fitness, PolicyOptions{}.twin_choice.turn_min_relative_fitness * alone.result->fitness);
 
   // A turned answer that must fit far better than the answer is never taken.
-  PolicyOptions strict;
+  PolicyOptions strict = WithoutProbeStart();
   strict.twin_choice.turn_min_relative_fitness = 2.0;
   const Outcome kept = Register(1, 2, strict);
   ASSERT_TRUE(kept.result.ok());
@@ -131,6 +138,52 @@ TEST_F(TwinChoiceTest, TheProbeTurnsAHalfTurnedRegistration) {
   EXPECT_FALSE(kept.report.turned);
   EXPECT_EQ(kept.report.outcome(), TwinChoiceOutcome::kKept);
   EXPECT_EQ(kept.result->target_T_source, alone.result->target_T_source);
+}
+
+// The probe start: the probe's placement refined on the scene around it is the answer when
+// it fits well, with no global registration; when it must fit better than it does, the
+// answer is exactly the one without the probe start.
+TEST_F(TwinChoiceTest, TheProbeStartSkipsTheRegistrationWhenItFits) {
+  PolicyOptions on;
+  on.inc_probe_start.enabled = true;
+  const Outcome local = Register(2, 0, on);
+  ASSERT_TRUE(local.result.ok()) << local.result.status().ToString();
+  EXPECT_TRUE(local.report.probed && local.report.probe_refined);
+  EXPECT_EQ(local.report.outcome(), TwinChoiceOutcome::kProbeRefined);
+  EXPECT_FALSE(local.report.searched || local.report.turn_checked);
+  EXPECT_TRUE(local.report.context.valid());
+  EXPECT_EQ(local.result->fgr.mutual_matches, 0u) << "no matching ran";
+  EXPECT_GE(local.result->fitness, on.inc_probe_start.min_fitness);
+  ASSERT_LT(local.result->fitness, 1.0);
+  EXPECT_TRUE(local.placement.success) << local.placement.position_error_m << " m, "
+                                       << local.placement.rotation_error_rad << " rad";
+
+  PolicyOptions off;
+  off.inc_probe_start.enabled = false;
+  const Outcome global = Register(2, 0, off);
+  PolicyOptions unreachable = on;
+  unreachable.inc_probe_start.min_fitness = 1.0;
+  const Outcome fallback = Register(2, 0, unreachable);
+  ASSERT_TRUE(global.result.ok() && fallback.result.ok());
+  EXPECT_TRUE(fallback.report.probed);
+  EXPECT_FALSE(fallback.report.probe_refined);
+  EXPECT_NE(fallback.report.outcome(), TwinChoiceOutcome::kProbeRefined);
+  EXPECT_EQ(fallback.result->target_T_source, global.result->target_T_source);
+  EXPECT_EQ(fallback.report.outcome(), global.report.outcome());
+}
+
+// The episodes above, where the geometric registration lands on the other twin (episode 3,
+// two twins) or half a turn off (episode 2), succeed with the served policy too, whichever
+// way its probe start goes.
+TEST_F(TwinChoiceTest, TheServedPolicyPlacesTheHardEpisodes) {
+  for (const auto& [copies, index] : {std::pair{2, std::uint64_t{3}}, std::pair{1, std::uint64_t{2}}}) {
+    const Outcome served = Register(copies, index, PolicyOptions{});
+    ASSERT_TRUE(served.result.ok()) << served.result.status().ToString();
+    EXPECT_TRUE(served.placement.success) << "copies " << copies << ", episode " << index << ": "
+                                          << served.placement.position_error_m << " m, "
+                                          << served.placement.rotation_error_rad << " rad, "
+                                          << TwinChoiceOutcomeName(served.report.outcome());
+  }
 }
 
 TEST(TwinChoiceOptionsTest, ABadValueNamesTheField) {

@@ -110,6 +110,32 @@ TEST(FeaturesTest, SmoothedPointsLieOnTheSurfaceWithLessNoise) {
   EXPECT_LT(std::abs(smooth_mean), 0.15 * kNoise);
 }
 
+// Without descriptors the refinement's inputs are the same (normals up to their sign,
+// which a point-to-plane residual ignores), and there are no FPFH columns to match.
+TEST(FeaturesTest, WithoutDescriptorsTheSurfaceIsTheSameAndThereIsNoFpfh) {
+  const PointCloud shape = test::WithNoise(test::AsymmetricShape(3000, 4), 0.0005, 5);
+  FeatureOptions surface = FixedRadii();
+  surface.descriptors = false;
+  const auto full = ComputeFeatures(shape, FixedRadii());
+  const auto only = ComputeFeatures(shape, surface);
+  ASSERT_TRUE(full.ok() && only.ok()) << only.status().ToString();
+  EXPECT_EQ(only->fpfh.size(), 0);
+  EXPECT_EQ(full->fpfh.cols(), static_cast<Eigen::Index>(shape.size()));
+  ASSERT_EQ(only->size(), full->size());
+  EXPECT_DOUBLE_EQ(only->smoothing_radius_m, full->smoothing_radius_m);
+  std::size_t compared = 0;
+  for (std::size_t i = 0; i < shape.size(); ++i) {
+    // FPFH drops points whose neighbours give no pair feature; the surface keeps them.
+    if (!full->valid[i]) continue;
+    ASSERT_TRUE(only->valid[i]) << i;
+    EXPECT_GT(std::abs(only->normals[i].dot(full->normals[i])), 0.9999f) << i;
+    EXPECT_NEAR(only->surface_variation[i], full->surface_variation[i], 1e-5f) << i;
+    EXPECT_LT((only->smoothed_points[i] - full->smoothed_points[i]).norm(), 1e-6f) << i;
+    ++compared;
+  }
+  EXPECT_GT(compared, shape.size() * 9 / 10);
+}
+
 TEST(FeaturesTest, SmoothingRadiusIsValidated) {
   FeatureOptions options;
   options.smoothing_radius_voxels = 0.0;

@@ -162,6 +162,39 @@ TEST(RegistrationTest, RefineRegistrationRefinesTheGivenAlignmentOnly) {
   EXPECT_LT(from_turn->fitness, registered->fitness);
 }
 
+// A refinement from a known start needs no descriptors: it lands where the full one does,
+// and a cache entry made without them never serves a registration, which matches them.
+TEST(RegistrationTest, RefineRegistrationWithoutDescriptorsAndTheCacheKeepsThemApart) {
+  const PointCloud source = test::AsymmetricShape(5000, 31);
+  const Eigen::Matrix4d gt = test::MakeTransform(0.7, {0, 0, 1}, {0.2, 0.1, -0.05});
+  const PointCloud target = test::WithNoise(test::Transformed(test::AsymmetricShape(5000, 32), gt), 0.0005, 33);
+  RegistrationOptions o = TestOptions();
+  o.features.normal_radius_m = 0.012;
+  o.features.feature_radius_m = 0.02;
+  RegistrationOptions surface = o;
+  surface.features.descriptors = false;
+  const Eigen::Matrix4d near = test::MakeTransform(0.05, {1, 1, 0}, {0.004, 0, -0.003}) * gt;
+  FeatureCache cache;
+  const auto full = RefineRegistration(source, target, o, {near});
+  const auto local = RefineRegistration(source, target, surface, {near}, &cache);
+  ASSERT_TRUE(full.ok() && local.ok()) << local.status().ToString();
+  ASSERT_TRUE((*full)[0].ok() && (*local)[0].ok()) << (*local)[0].status().ToString();
+  EXPECT_LT(test::RotationErrorDeg((*local)[0]->target_T_source, (*full)[0]->target_T_source), 0.05);
+  EXPECT_LT(test::TranslationError((*local)[0]->target_T_source, (*full)[0]->target_T_source), 1e-4);
+  EXPECT_NEAR((*local)[0]->fitness, (*full)[0]->fitness, 0.01);
+  EXPECT_EQ(cache.Stats().entries, 2u);
+
+  const auto registered = RegisterClouds(source, target, o, &cache);
+  ASSERT_TRUE(registered.ok()) << registered.status().ToString();
+  EXPECT_FALSE(registered->source_features_cached || registered->target_features_cached);
+  EXPECT_LT(test::RotationErrorDeg(registered->target_T_source, gt), 1.0);
+
+  const auto refused = RegisterClouds(source, target, surface);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(refused.status().message().find("features.descriptors"), std::string::npos) << refused.status().message();
+}
+
 TEST(RegistrationTest, RefineRegistrationRejectsBadInputLikeRegisterClouds) {
   RegistrationOptions o = TestOptions();
   const auto empty = RefineRegistration(PointCloud{}, test::AsymmetricShape(500, 1), o, {Eigen::Matrix4d::Identity()});

@@ -16,6 +16,7 @@
 #include "adpro/geometry/pose.h"
 #include "adpro/pipeline/inc_registration.h"
 #include "adpro/pipeline/denoise_job.h"
+#include "adpro/pipeline/probe_start.h"
 #include "adpro/pipeline/twin_choice.h"
 #include "adpro/predictor/noise_predictor.h"
 #include "adpro/registration/registration.h"
@@ -43,6 +44,9 @@ struct PolicyOptions {
   // With two look-alike objects, a short DDIM probe of the network picks the one the
   // instruction means (twin_choice.h); needs the predictor (PrepareRequest's `predictor`).
   TwinChoiceOptions twin_choice;
+  // INC from the probe refined locally, the global registration only when that fits badly
+  // (probe_start.h); needs the twin choice's probe.
+  ProbeStartOptions inc_probe_start;
   CloudLimits gripper_limits{/*min_points=*/32, /*max_points=*/500'000, /*max_abs_coordinate_m=*/100};
   CloudLimits scene_limits{/*min_points=*/128, /*max_points=*/2'000'000, /*max_abs_coordinate_m=*/100};
   Status Validate(int train_timesteps) const;

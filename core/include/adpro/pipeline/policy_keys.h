@@ -41,6 +41,9 @@ void VisitPolicyKeys(Visit&& visit, Policy&... p) {
   visit("twin_choice_turns", p.twin_choice.turns...);
   visit("twin_choice_turn_disagreement_deg", p.twin_choice.turn_disagreement_deg...);
   visit("twin_choice_turn_min_relative_fitness", p.twin_choice.turn_min_relative_fitness...);
+  visit("probe_start", p.inc_probe_start.enabled...);
+  visit("probe_start_crop_margin_m", p.inc_probe_start.crop_margin_m...);
+  visit("probe_start_min_fitness", p.inc_probe_start.min_fitness...);
 }
 
 // The keys (those above, then the method's switches that no YAML key sets: sampler,

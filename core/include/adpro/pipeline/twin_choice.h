@@ -37,35 +37,43 @@ struct TwinChoiceOptions {
   Status Validate() const;
 };
 
-// How a request's choice ended: no probe (off, or no answer good enough to start from),
+// How a request's choice ended: no choice (off, or no answer good enough to start from, even
+// if the probe ran first for the probe start),
 // the probe agreed with the registration, it disagreed and the first answer was kept, the
-// other twin's answer was taken, or a turned answer was (after either of the others).
-enum class TwinChoiceOutcome { kNotProbed, kAgreed, kKept, kSwitched, kTurned };
-// "not_probed", "agreed", "kept", "switched", "turned"
+// other twin's answer was taken, a turned answer was (after either of the others), or the
+// probe's placement refined locally was INC's start (probe_start.h: no global registration).
+enum class TwinChoiceOutcome { kNotProbed, kAgreed, kKept, kSwitched, kTurned, kProbeRefined };
+// "not_probed", "agreed", "kept", "switched", "turned", "probe_refined"
 const char* TwinChoiceOutcomeName(TwinChoiceOutcome outcome);
 
 // What the choice did, for the reply's notes, the metrics and the evaluator.
 struct TwinChoiceReport {
   bool probed = false;      // the probe ran
+  bool compared = false;    // it was compared with a registration answer good enough to start from
   bool searched = false;    // it disagreed, and the second registration ran
   bool switched = false;    // the second answer is the one returned
   bool turn_checked = false;  // the probe's rotation disagreed, and the turned answers were refined
   bool turned = false;        // one of them is the one returned
+  bool probe_refined = false; // the probe's placement, refined locally, is the answer (no global registration)
   double probe_distance_m = 0.0;   // probe to the first answer's gripper position
   double probe_rotation_deg = 0.0; // probe to the (possibly switched) answer's gripper rotation (0 with turns off)
+  double probe_ms = 0.0;           // the probe's encode and steps
   EncodedObservation context;      // the request's observation, encoded for the probe (reusable)
 
   TwinChoiceOutcome outcome() const {
-    return turned     ? TwinChoiceOutcome::kTurned
+    return probe_refined ? TwinChoiceOutcome::kProbeRefined
+           : turned   ? TwinChoiceOutcome::kTurned
            : switched ? TwinChoiceOutcome::kSwitched
            : searched || turn_checked ? TwinChoiceOutcome::kKept
-           : probed   ? TwinChoiceOutcome::kAgreed
+           : compared ? TwinChoiceOutcome::kAgreed
                       : TwinChoiceOutcome::kNotProbed;
   }
 };
 
 // RegisterForInc, then the choice above when options.twin_choice.enabled and the first
-// answer reaches options.inc_min_fitness. `scene_input` and `gripper_input` are what the
+// answer reaches options.inc_min_fitness. With options.inc_probe_start on as well, the probe
+// runs first, and its placement refined locally is the answer when it fits well enough
+// (probe_start.h); only otherwise does the registration run. `scene_input` and `gripper_input` are what the
 // network sees (PrepareRequest's subsamples). The probe's noise is seeded by options.seed.
 StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, const PolicyOptions& options,
                                                    const NoisePredictor& predictor, const NoiseSchedule& schedule,

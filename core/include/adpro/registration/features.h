@@ -50,6 +50,11 @@ struct FeatureOptions {
   double smoothing_radius_voxels = 3.0;
   // Worker threads; 0 = one per hardware thread.
   int threads = 0;
+  // false: only what a refinement reads (normals, unoriented, surface variation and the
+  // smoothed points), from a search at the normal and smoothing radii; no orientation, no
+  // SPFH or FPFH (fpfh stays empty). A refinement from a known start needs no matching,
+  // and the descriptors are most of the cost.
+  bool descriptors = true;
 
   Status Validate() const;
 };
@@ -65,7 +70,7 @@ struct CloudFeatures {
   // alone would sit inside curved surfaces (1.1 -> 4.5 deg on bun0 -> bun4 at 3 voxels).
   std::vector<Eigen::Vector3f> smoothed_points;
   std::vector<std::uint8_t> valid;           // 0 where the neighbourhood was too small
-  Eigen::MatrixXf fpfh;                      // 33 x N, column i describes point i
+  Eigen::MatrixXf fpfh;                      // 33 x N, column i describes point i (0 x 0 without descriptors)
   CloudScale scale;
   double normal_radius_m = 0.0;
   double feature_radius_m = 0.0;

@@ -121,7 +121,8 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
 // (else they are computed, which is most of a registration's cost). One result per start,
 // in order (its own error when that refinement fails); the outer error is the shared
 // part's, as RegisterClouds' for bad input. In each result `fgr` stays empty, attempts is
-// 1 and coarse_target_T_source is its start.
+// 1 and coarse_target_T_source is its start. With options.features.descriptors off, the
+// features are only what the refinement reads (features.h), a fraction of their cost.
 StatusOr<std::vector<StatusOr<RegistrationResult>>> RefineRegistration(
     const PointCloud& source, const PointCloud& target, const RegistrationOptions& options,
     const std::vector<Eigen::Matrix4d>& starts, FeatureCache* cache = nullptr);

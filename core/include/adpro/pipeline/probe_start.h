@@ -1,0 +1,36 @@
+// INC from the network's probe. The twin choice's probe (a few DDIM steps from pure noise,
+// twin_choice.h) already places the held object near the instructed object and turn, only
+// not precisely. Refining that placement locally, against the scene around it, needs
+// neither descriptors nor matching, which are most of a registration's cost: when the
+// refined placement fits well, it is INC's start and the global registration is skipped;
+// when it does not (the probe was too far off for the refinement's basin), the global
+// registration and the twin choice run as before.
+#pragma once
+
+#include "adpro/cloud/point_cloud.h"
+#include "adpro/geometry/pose.h"
+#include "adpro/registration/registration.h"
+#include "adpro/status.h"
+
+namespace adpro {
+
+// Chosen on place-twin's validation split (docs/registration.md, "The probe start").
+struct ProbeStartOptions {
+  bool enabled = true;
+  double crop_margin_m = 0.03;  // the scene within this of the held object's box as the probe places it
+  double min_fitness = 0.75;    // the refined fitness that makes it INC's start
+  Status Validate() const;
+};
+
+// The scene points within margin_m of the axis-aligned box around `placed`.
+PointCloud SceneAround(const PointCloud& scene, const PointCloud& placed, double margin_m);
+
+// `held` (world frame, with the gripper at world_T_gripper_current) refined onto the scene
+// around where `probe` (a gripper pose) places it: RefineRegistration with the features
+// reduced to what the refinement reads (FeatureOptions::descriptors off) and no cache (the
+// crop is new each time). The caller compares the fitness with options.min_fitness.
+StatusOr<RegistrationResult> RefineFromProbe(const PointCloud& held, const PointCloud& scene, const Pose& probe,
+                                             const Pose& world_T_gripper_current,
+                                             const RegistrationOptions& registration, const ProbeStartOptions& options);
+
+}  // namespace adpro

@@ -1,0 +1,49 @@
+#include "adpro/pipeline/probe_start.h"
+
+#include <cmath>
+#include <vector>
+
+namespace adpro {
+
+Status ProbeStartOptions::Validate() const {
+  if (!(std::isfinite(crop_margin_m) && crop_margin_m > 0.0 && crop_margin_m <= 1.0)) {
+    return InvalidArgument("probe_start.crop_margin_m must be in (0, 1] m");
+  }
+  if (!(min_fitness >= 0.0 && min_fitness <= 1.0)) return InvalidArgument("probe_start.min_fitness must be in [0, 1]");
+  return Status::Ok();
+}
+
+PointCloud SceneAround(const PointCloud& scene, const PointCloud& placed, double margin_m) {
+  PointCloud out;
+  if (placed.points.empty()) return out;
+  Eigen::Vector3f lo = placed.points.front(), hi = lo;
+  for (const auto& p : placed.points) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const Eigen::Vector3f margin = Eigen::Vector3f::Constant(static_cast<float>(margin_m));
+  lo -= margin;
+  hi += margin;
+  for (const auto& p : scene.points) {
+    if ((p.array() >= lo.array()).all() && (p.array() <= hi.array()).all()) out.points.push_back(p);
+  }
+  return out;
+}
+
+StatusOr<RegistrationResult> RefineFromProbe(const PointCloud& held, const PointCloud& scene, const Pose& probe,
+                                             const Pose& world_T_gripper_current,
+                                             const RegistrationOptions& registration, const ProbeStartOptions& options) {
+  const Eigen::Matrix4d start = (probe * world_T_gripper_current.Inverse()).Matrix();
+  PointCloud placed;
+  placed.points.reserve(held.size());
+  const Eigen::Matrix4f t = start.cast<float>();
+  for (const auto& p : held.points) placed.points.push_back((t * p.homogeneous()).head<3>());
+  const PointCloud around = SceneAround(scene, placed, options.crop_margin_m);
+  RegistrationOptions local = registration;
+  local.features.descriptors = false;
+  auto refined = RefineRegistration(held, around, local, {start}, nullptr);
+  if (!refined.ok()) return refined.status();
+  return std::move((*refined)[0]);
+}
+
+}  // namespace adpro
