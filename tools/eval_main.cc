@@ -105,7 +105,7 @@ int main(int argc, char** argv) {
     std::optional<double> twin_disagreement, twin_crop_radius, twin_exclusion, twin_min_relative_fitness;
     std::optional<double> twin_turn_disagreement, twin_turn_min_relative_fitness;
     std::optional<bool> probe_start;
-    std::optional<double> probe_start_crop_margin, probe_start_min_fitness;
+    std::optional<double> probe_start_crop_margin, probe_start_min_fitness, probe_search_radius, probe_search_min_fitness;
     std::optional<std::size_t> registration_points;
   } over;
   std::string chamfer = "gripper-to-scene";
@@ -154,6 +154,10 @@ int main(int argc, char** argv) {
                  "override: the local refinement sees the scene within this (m) of the probe's placed object");
   app.add_option("--probe-start-min-fitness", over.probe_start_min_fitness,
                  "override: the locally refined fitness that makes it INC's start");
+  app.add_option("--probe-search-radius", over.probe_search_radius,
+                 "override: when it does not fit, register within this (m) of the probe first (0 = off)");
+  app.add_option("--probe-search-min-fitness", over.probe_search_min_fitness,
+                 "override: that registration's fitness that keeps it");
   app.add_option("--out", out_dir, "folder for results.csv, results.md and results.json");
   CLI11_PARSE(app, argc, argv);
   auto read_policy = adpro::ReadPolicyFromServerConfig(policy_config);
@@ -191,6 +195,8 @@ int main(int argc, char** argv) {
   apply(over.probe_start, &base.inc_probe_start.enabled);
   apply(over.probe_start_crop_margin, &base.inc_probe_start.crop_margin_m);
   apply(over.probe_start_min_fitness, &base.inc_probe_start.min_fitness);
+  apply(over.probe_search_radius, &base.inc_probe_start.search_radius_m);
+  apply(over.probe_search_min_fitness, &base.inc_probe_start.search_min_fitness);
   base.chamfer.variant = chamfer == "symmetric" ? adpro::ChamferVariant::kSymmetric
                          : chamfer == "robust"  ? adpro::ChamferVariant::kRobust
                                                 : adpro::ChamferVariant::kGripperToScene;
@@ -236,7 +242,8 @@ int main(int argc, char** argv) {
   int done = 0;
   const auto started = Clock::now();
   adpro::FeatureCache cache;
-  int twin_probed = 0, twin_searched = 0, twin_switched = 0, turn_checked = 0, turned = 0, probe_refined = 0;
+  int twin_probed = 0, twin_searched = 0, twin_switched = 0, turn_checked = 0, turned = 0, probe_refined = 0,
+      searched_near_probe = 0;
   for (const int copies : copies_list) {
     adpro::task::PlaceTwinOptions task_options;
     task_options.copies = copies;
@@ -267,6 +274,7 @@ int main(int argc, char** argv) {
         turn_checked += choice.turn_checked;
         turned += choice.turned;
         probe_refined += choice.probe_refined;
+        searched_near_probe += choice.searched_near_probe;
         registration_ms = Ms(t0);
       }
       for (const adpro::eval::Configuration& c : configs) {
@@ -314,8 +322,9 @@ int main(int argc, char** argv) {
   std::fprintf(stderr, "\n");
   if (any_inc) {
     std::printf("twin choice: probed %d, searched again %d, switched %d, turns tried %d, turned %d, probe start "
-                "taken %d of %d registrations\n",
-                twin_probed, twin_searched, twin_switched, turn_checked, turned, probe_refined, total);
+                "taken %d, registered near the probe %d, of %d registrations\n",
+                twin_probed, twin_searched, twin_switched, turn_checked, turned, probe_refined, searched_near_probe,
+                total);
   }
 
   // Summary per (copies, configuration).

@@ -10,7 +10,23 @@ Status ProbeStartOptions::Validate() const {
     return InvalidArgument("probe_start.crop_margin_m must be in (0, 1] m");
   }
   if (!(min_fitness >= 0.0 && min_fitness <= 1.0)) return InvalidArgument("probe_start.min_fitness must be in [0, 1]");
+  if (!(std::isfinite(search_radius_m) && search_radius_m >= 0.0 && search_radius_m <= 10.0)) {
+    return InvalidArgument("probe_start.search_radius_m must be in [0, 10] m (0 = off)");
+  }
+  if (!(search_min_fitness >= 0.0 && search_min_fitness <= 1.0)) {
+    return InvalidArgument("probe_start.search_min_fitness must be in [0, 1]");
+  }
   return Status::Ok();
+}
+
+PointCloud SceneNear(const PointCloud& scene, const Eigen::Vector3d& center, double radius_m) {
+  const float r2 = static_cast<float>(radius_m * radius_m);
+  PointCloud out;
+  for (const auto& p : scene.points) {
+    const float dx = p.x() - static_cast<float>(center.x()), dy = p.y() - static_cast<float>(center.y());
+    if (dx * dx + dy * dy <= r2) out.points.push_back(p);
+  }
+  return out;
 }
 
 PointCloud SceneAround(const PointCloud& scene, const PointCloud& placed, double margin_m) {

@@ -203,7 +203,17 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
       }
     }
   }
-  StatusOr<RegistrationResult> first = RegisterForInc(input, options, cache);
+  StatusOr<RegistrationResult> first = Internal("not run");
+  const ProbeStartOptions& ps = options.inc_probe_start;
+  if (guess && ps.enabled && ps.search_radius_m > 0.0 && held.size() >= registration.limits.min_points) {
+    const PointCloud near = SceneNear(input.scene, guess->position, ps.search_radius_m);
+    if (near.size() >= registration.limits.min_points) {
+      first = RegisterClouds(held, near, registration, nullptr);
+      out.searched_near_probe = true;
+      if (!first.ok() || first->fitness < ps.search_min_fitness) first = Internal("not run");
+    }
+  }
+  if (!first.ok()) first = RegisterForInc(input, options, cache);
   if (!o.enabled || !first.ok() || first->fitness < options.inc_min_fitness) return first;
   if (!out.probed) guess = RunProbe(input, options, predictor, schedule, scene_input, gripper_input, &out);
   if (!guess) return first;

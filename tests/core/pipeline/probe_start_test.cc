@@ -22,6 +22,15 @@ TEST(ProbeStartTest, SceneAroundKeepsTheBoxAndItsMargin) {
   EXPECT_EQ(SceneAround(scene, PointCloud{}, 0.03).size(), 0u);
 }
 
+TEST(ProbeStartTest, SceneNearIsHorizontal) {
+  PointCloud scene;
+  scene.points = {{0.05f, 0.f, 0.5f}, {0.f, 0.09f, -0.2f}, {0.08f, 0.08f, 0.f}};
+  const PointCloud near = SceneNear(scene, Eigen::Vector3d(0, 0, 0.1), 0.1);
+  ASSERT_EQ(near.size(), 2u);
+  EXPECT_EQ(near.points[0], scene.points[0]);
+  EXPECT_EQ(near.points[1], scene.points[1]);
+}
+
 TEST(ProbeStartTest, ABadValueNamesTheField) {
   ProbeStartOptions o;
   EXPECT_TRUE(o.Validate().ok());
@@ -30,6 +39,12 @@ TEST(ProbeStartTest, ABadValueNamesTheField) {
   o = ProbeStartOptions{};
   o.min_fitness = 1.5;
   EXPECT_NE(o.Validate().message().find("probe_start.min_fitness"), std::string::npos);
+  o = ProbeStartOptions{};
+  o.search_radius_m = -0.1;
+  EXPECT_NE(o.Validate().message().find("probe_start.search_radius_m"), std::string::npos);
+  o = ProbeStartOptions{};
+  o.search_min_fitness = 2.0;
+  EXPECT_NE(o.Validate().message().find("probe_start.search_min_fitness"), std::string::npos);
 }
 
 }  // namespace

@@ -141,8 +141,9 @@ TEST_F(TwinChoiceTest, TheProbeTurnsAHalfTurnedRegistration) {
 }
 
 // The probe start: the probe's placement refined on the scene around it is the answer when
-// it fits well, with no global registration; when it must fit better than it does, the
-// answer is exactly the one without the probe start.
+// it fits well, with no global registration. When it must fit better than it does, the
+// registration searches near the probe first; without that search the answer is exactly
+// the one without the probe start.
 TEST_F(TwinChoiceTest, TheProbeStartSkipsTheRegistrationWhenItFits) {
   PolicyOptions on;
   on.inc_probe_start.enabled = true;
@@ -163,10 +164,17 @@ TEST_F(TwinChoiceTest, TheProbeStartSkipsTheRegistrationWhenItFits) {
   const Outcome global = Register(2, 0, off);
   PolicyOptions unreachable = on;
   unreachable.inc_probe_start.min_fitness = 1.0;
+  const Outcome near = Register(2, 0, unreachable);
+  ASSERT_TRUE(near.result.ok()) << near.result.status().ToString();
+  EXPECT_TRUE(near.report.searched_near_probe && !near.report.probe_refined);
+  EXPECT_GT(near.result->fgr.mutual_matches, 0u) << "a registration ran";
+  EXPECT_TRUE(near.placement.success) << near.placement.position_error_m << " m, "
+                                      << near.placement.rotation_error_rad << " rad";
+  unreachable.inc_probe_start.search_radius_m = 0.0;
   const Outcome fallback = Register(2, 0, unreachable);
   ASSERT_TRUE(global.result.ok() && fallback.result.ok());
   EXPECT_TRUE(fallback.report.probed);
-  EXPECT_FALSE(fallback.report.probe_refined);
+  EXPECT_FALSE(fallback.report.probe_refined || fallback.report.searched_near_probe);
   EXPECT_NE(fallback.report.outcome(), TwinChoiceOutcome::kProbeRefined);
   EXPECT_EQ(fallback.result->target_T_source, global.result->target_T_source);
   EXPECT_EQ(fallback.report.outcome(), global.report.outcome());

@@ -19,8 +19,16 @@ struct ProbeStartOptions {
   bool enabled = true;
   double crop_margin_m = 0.03;  // the scene within this of the held object's box as the probe places it
   double min_fitness = 0.75;    // the refined fitness that makes it INC's start
+  // When the refinement does not fit: the registration searches the scene within this
+  // (horizontally) of the probe first, and keeps that answer when its fitness reaches
+  // search_min_fitness; the whole scene only otherwise. 0 = the whole scene at once.
+  double search_radius_m = 0.1;
+  double search_min_fitness = 0.7;
   Status Validate() const;
 };
+
+// The scene points within radius_m of `center`, horizontally.
+PointCloud SceneNear(const PointCloud& scene, const Eigen::Vector3d& center, double radius_m);
 
 // The scene points within margin_m of the axis-aligned box around `placed`.
 PointCloud SceneAround(const PointCloud& scene, const PointCloud& placed, double margin_m);

@@ -55,6 +55,7 @@ struct TwinChoiceReport {
   bool turn_checked = false;  // the probe's rotation disagreed, and the turned answers were refined
   bool turned = false;        // one of them is the one returned
   bool probe_refined = false; // the probe's placement, refined locally, is the answer (no global registration)
+  bool searched_near_probe = false;  // it did not fit, and the registration searched near the probe first
   double probe_distance_m = 0.0;   // probe to the first answer's gripper position
   double probe_rotation_deg = 0.0; // probe to the (possibly switched) answer's gripper rotation (0 with turns off)
   double probe_ms = 0.0;           // the probe's encode and steps
