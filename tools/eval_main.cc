@@ -105,6 +105,7 @@ int main(int argc, char** argv) {
     std::optional<double> twin_disagreement, twin_crop_radius, twin_exclusion, twin_min_relative_fitness;
     std::optional<double> twin_turn_disagreement, twin_turn_min_relative_fitness;
     std::optional<bool> probe_start;
+    std::optional<std::size_t> probe_start_points;
     std::optional<double> probe_start_crop_margin, probe_start_min_fitness, probe_search_radius, probe_search_min_fitness;
     std::optional<std::size_t> registration_points;
   } over;
@@ -154,6 +155,8 @@ int main(int argc, char** argv) {
                  "override: the local refinement sees the scene within this (m) of the probe's placed object");
   app.add_option("--probe-start-min-fitness", over.probe_start_min_fitness,
                  "override: the locally refined fitness that makes it INC's start");
+  app.add_option("--probe-start-points", over.probe_start_points,
+                 "override: points per cloud for the local refinement (0 = the registration's)");
   app.add_option("--probe-search-radius", over.probe_search_radius,
                  "override: when it does not fit, register within this (m) of the probe first (0 = off)");
   app.add_option("--probe-search-min-fitness", over.probe_search_min_fitness,
@@ -195,6 +198,7 @@ int main(int argc, char** argv) {
   apply(over.probe_start, &base.inc_probe_start.enabled);
   apply(over.probe_start_crop_margin, &base.inc_probe_start.crop_margin_m);
   apply(over.probe_start_min_fitness, &base.inc_probe_start.min_fitness);
+  apply(over.probe_start_points, &base.inc_probe_start.points);
   apply(over.probe_search_radius, &base.inc_probe_start.search_radius_m);
   apply(over.probe_search_min_fitness, &base.inc_probe_start.search_min_fitness);
   base.chamfer.variant = chamfer == "symmetric" ? adpro::ChamferVariant::kSymmetric

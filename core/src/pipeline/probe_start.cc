@@ -10,6 +10,7 @@ Status ProbeStartOptions::Validate() const {
     return InvalidArgument("probe_start.crop_margin_m must be in (0, 1] m");
   }
   if (!(min_fitness >= 0.0 && min_fitness <= 1.0)) return InvalidArgument("probe_start.min_fitness must be in [0, 1]");
+  if (points != 0 && points < 32) return InvalidArgument("probe_start.points must be 0 (the registration's) or >= 32");
   if (!(std::isfinite(search_radius_m) && search_radius_m >= 0.0 && search_radius_m <= 10.0)) {
     return InvalidArgument("probe_start.search_radius_m must be in [0, 10] m (0 = off)");
   }
@@ -57,6 +58,7 @@ StatusOr<RegistrationResult> RefineFromProbe(const PointCloud& held, const Point
   const PointCloud around = SceneAround(scene, placed, options.crop_margin_m);
   RegistrationOptions local = registration;
   local.features.descriptors = false;
+  if (options.points > 0) local.num_points = options.points;
   auto refined = RefineRegistration(held, around, local, {start}, nullptr);
   if (!refined.ok()) return refined.status();
   return std::move((*refined)[0]);

@@ -147,7 +147,7 @@ TEST_F(TwinChoiceTest, TheProbeTurnsAHalfTurnedRegistration) {
 TEST_F(TwinChoiceTest, TheProbeStartSkipsTheRegistrationWhenItFits) {
   PolicyOptions on;
   on.inc_probe_start.enabled = true;
-  const Outcome local = Register(2, 0, on);
+  const Outcome local = Register(2, 1, on);
   ASSERT_TRUE(local.result.ok()) << local.result.status().ToString();
   EXPECT_TRUE(local.report.probed && local.report.probe_refined);
   EXPECT_EQ(local.report.outcome(), TwinChoiceOutcome::kProbeRefined);
@@ -161,17 +161,17 @@ TEST_F(TwinChoiceTest, TheProbeStartSkipsTheRegistrationWhenItFits) {
 
   PolicyOptions off;
   off.inc_probe_start.enabled = false;
-  const Outcome global = Register(2, 0, off);
+  const Outcome global = Register(2, 1, off);
   PolicyOptions unreachable = on;
   unreachable.inc_probe_start.min_fitness = 1.0;
-  const Outcome near = Register(2, 0, unreachable);
+  const Outcome near = Register(2, 1, unreachable);
   ASSERT_TRUE(near.result.ok()) << near.result.status().ToString();
   EXPECT_TRUE(near.report.searched_near_probe && !near.report.probe_refined);
   EXPECT_GT(near.result->fgr.mutual_matches, 0u) << "a registration ran";
   EXPECT_TRUE(near.placement.success) << near.placement.position_error_m << " m, "
                                       << near.placement.rotation_error_rad << " rad";
   unreachable.inc_probe_start.search_radius_m = 0.0;
-  const Outcome fallback = Register(2, 0, unreachable);
+  const Outcome fallback = Register(2, 1, unreachable);
   ASSERT_TRUE(global.result.ok() && fallback.result.ok());
   EXPECT_TRUE(fallback.report.probed);
   EXPECT_FALSE(fallback.report.probe_refined || fallback.report.searched_near_probe);
