@@ -100,10 +100,11 @@ policy:                       # what a request leaves to the server
   twin_choice_turn_min_relative_fitness: 0.9
   # INC from the probe: its placement refined on the scene within probe_start_crop_margin_m
   # of the held object's box (no descriptors, no matching, probe_start_points per cloud) is
-  # the start when its fitness reaches probe_start_min_fitness. Otherwise the registration above runs on the scene
-  # within probe_start_search_radius_m (horizontally) of the probe and is kept when its
-  # fitness reaches probe_start_search_min_fitness; only then on the whole scene, with the
-  # twin and turn choice (docs/registration.md, "The probe start").
+  # the start when its fitness reaches probe_start_min_fitness. Otherwise the registration
+  # above runs on the scene within probe_start_search_radius_m (horizontally) of the probe,
+  # kept when its fitness reaches probe_start_search_min_fitness, else on the whole scene;
+  # the twin and turn choice follow either. Needs twin_choice (its probe);
+  # docs/registration.md, "The probe start".
   probe_start: true
   probe_start_crop_margin_m: 0.03
   probe_start_min_fitness: 0.75

@@ -151,7 +151,7 @@ int main(int argc, char** argv) {
     }
   }
   nlohmann::json summary = {{"episodes", n}, {"failed", failed}, {"retried", retried}, {"usable", usable},
-                            {"model", model_dir}, {"probe_start", options.inc_probe_start.enabled},
+                            {"model", model_dir}, {"probe_start", !model_dir.empty() && options.inc_probe_start.enabled},
                             {"probe_start_taken", probe_started},
                             {"threads", threads}, {"policy_config", policy_config},
                             {"voxel_m", options.registration.voxel_size_m},

@@ -247,7 +247,7 @@ int main(int argc, char** argv) {
   const auto started = Clock::now();
   adpro::FeatureCache cache;
   int twin_probed = 0, twin_searched = 0, twin_switched = 0, turn_checked = 0, turned = 0, probe_refined = 0,
-      searched_near_probe = 0;
+      searched_near_probe = 0, near_probe_kept = 0;
   for (const int copies : copies_list) {
     adpro::task::PlaceTwinOptions task_options;
     task_options.copies = copies;
@@ -279,6 +279,7 @@ int main(int argc, char** argv) {
         turned += choice.turned;
         probe_refined += choice.probe_refined;
         searched_near_probe += choice.searched_near_probe;
+        near_probe_kept += choice.near_probe_kept;
         registration_ms = Ms(t0);
       }
       for (const adpro::eval::Configuration& c : configs) {
@@ -326,9 +327,9 @@ int main(int argc, char** argv) {
   std::fprintf(stderr, "\n");
   if (any_inc) {
     std::printf("twin choice: probed %d, searched again %d, switched %d, turns tried %d, turned %d, probe start "
-                "taken %d, registered near the probe %d, of %d registrations\n",
+                "taken %d, registered near the probe %d (kept %d), of %d registrations\n",
                 twin_probed, twin_searched, twin_switched, turn_checked, turned, probe_refined, searched_near_probe,
-                total);
+                near_probe_kept, total);
   }
 
   // Summary per (copies, configuration).

@@ -1,6 +1,7 @@
 #include "adpro/pipeline/probe_start.h"
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 namespace adpro {
@@ -56,6 +57,10 @@ StatusOr<RegistrationResult> RefineFromProbe(const PointCloud& held, const Point
   const Eigen::Matrix4f t = start.cast<float>();
   for (const auto& p : held.points) placed.points.push_back((t * p.homogeneous()).head<3>());
   const PointCloud around = SceneAround(scene, placed, options.crop_margin_m);
+  if (around.size() < kProbeCropMinPoints) {
+    return FailedPrecondition("probe start: " + std::to_string(around.size()) + " scene points around the probe's "
+                              "placement, need " + std::to_string(kProbeCropMinPoints));
+  }
   RegistrationOptions local = registration;
   local.features.descriptors = false;
   if (options.points > 0) local.num_points = options.points;

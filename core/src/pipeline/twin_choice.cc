@@ -138,9 +138,9 @@ std::optional<Pose> RunProbe(const PolicyInput& input, const PolicyOptions& opti
                    GaussianNoise(static_cast<std::size_t>(config.horizon * config.action_dim), rng), options.seed);
   if (!RunToCompletion(predictor, {&probe}).ok()) return std::nullopt;
   const auto guess = PoseFromAction(config.workspace, probe.sample().data() + (config.horizon - 1) * config.action_dim);
+  out->probe_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   if (!guess.ok()) return std::nullopt;
   out->probed = true;
-  out->probe_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return *guess;
 }
 
@@ -191,8 +191,10 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
   RegistrationOptions registration = options.registration;
   registration.seed = options.seed;
   std::optional<Pose> guess;
+  bool probe_tried = false;  // a failed probe fails again (it is deterministic): run it once
   if (o.enabled && options.inc_probe_start.enabled) {
     guess = RunProbe(input, options, predictor, schedule, scene_input, gripper_input, &out);
+    probe_tried = true;
     if (guess && held.size() >= registration.limits.min_points) {
       StatusOr<RegistrationResult> refined = RefineFromProbe(held, input.scene, *guess, input.world_T_gripper_current,
                                                              registration, options.inc_probe_start);
@@ -203,19 +205,24 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
       }
     }
   }
+  // The probe did not fit: the registration near the probe first, kept when it fits well
+  // enough to start from (no crop is searched twice: the twin choice below then agrees).
   StatusOr<RegistrationResult> first = Internal("not run");
   const ProbeStartOptions& ps = options.inc_probe_start;
   if (guess && ps.enabled && ps.search_radius_m > 0.0 && held.size() >= registration.limits.min_points) {
     const PointCloud near = SceneNear(input.scene, guess->position, ps.search_radius_m);
-    if (near.size() >= registration.limits.min_points) {
-      first = RegisterClouds(held, near, registration, nullptr);
+    if (near.size() >= kProbeCropMinPoints) {
       out.searched_near_probe = true;
-      if (!first.ok() || first->fitness < ps.search_min_fitness) first = Internal("not run");
+      StatusOr<RegistrationResult> near_answer = RegisterClouds(held, near, registration, nullptr);
+      if (near_answer.ok() && near_answer->fitness >= std::max(ps.search_min_fitness, options.inc_min_fitness)) {
+        first = std::move(near_answer);
+        out.near_probe_kept = true;
+      }
     }
   }
-  if (!first.ok()) first = RegisterForInc(input, options, cache);
+  if (!out.near_probe_kept) first = RegisterForInc(input, options, cache);
   if (!o.enabled || !first.ok() || first->fitness < options.inc_min_fitness) return first;
-  if (!out.probed) guess = RunProbe(input, options, predictor, schedule, scene_input, gripper_input, &out);
+  if (!probe_tried) guess = RunProbe(input, options, predictor, schedule, scene_input, gripper_input, &out);
   if (!guess) return first;
   out.compared = true;
 

@@ -153,7 +153,7 @@ TEST_F(TwinChoiceTest, TheProbeStartSkipsTheRegistrationWhenItFits) {
   EXPECT_EQ(local.report.outcome(), TwinChoiceOutcome::kProbeRefined);
   EXPECT_FALSE(local.report.searched || local.report.turn_checked);
   EXPECT_TRUE(local.report.context.valid());
-  EXPECT_EQ(local.result->fgr.mutual_matches, 0u) << "no matching ran";
+  EXPECT_LE(local.result->target_points, on.inc_probe_start.points) << "the crop, not the scene, was the target";
   EXPECT_GE(local.result->fitness, on.inc_probe_start.min_fitness);
   ASSERT_LT(local.result->fitness, 1.0);
   EXPECT_TRUE(local.placement.success) << local.placement.position_error_m << " m, "
@@ -162,12 +162,14 @@ TEST_F(TwinChoiceTest, TheProbeStartSkipsTheRegistrationWhenItFits) {
   PolicyOptions off;
   off.inc_probe_start.enabled = false;
   const Outcome global = Register(2, 1, off);
+  ASSERT_TRUE(global.result.ok()) << global.result.status().ToString();
   PolicyOptions unreachable = on;
   unreachable.inc_probe_start.min_fitness = 1.0;
   const Outcome near = Register(2, 1, unreachable);
   ASSERT_TRUE(near.result.ok()) << near.result.status().ToString();
-  EXPECT_TRUE(near.report.searched_near_probe && !near.report.probe_refined);
+  EXPECT_TRUE(near.report.searched_near_probe && near.report.near_probe_kept && !near.report.probe_refined);
   EXPECT_GT(near.result->fgr.mutual_matches, 0u) << "a registration ran";
+  EXPECT_LT(near.result->target_points, global.result->target_points) << "on the scene near the probe";
   EXPECT_TRUE(near.placement.success) << near.placement.position_error_m << " m, "
                                       << near.placement.rotation_error_rad << " rad";
   unreachable.inc_probe_start.search_radius_m = 0.0;
@@ -178,6 +180,14 @@ TEST_F(TwinChoiceTest, TheProbeStartSkipsTheRegistrationWhenItFits) {
   EXPECT_NE(fallback.report.outcome(), TwinChoiceOutcome::kProbeRefined);
   EXPECT_EQ(fallback.result->target_T_source, global.result->target_T_source);
   EXPECT_EQ(fallback.report.outcome(), global.report.outcome());
+
+  // Without the twin choice there is no probe, and so no probe start.
+  PolicyOptions no_twin = on;
+  no_twin.twin_choice.enabled = false;
+  const Outcome plain = Register(2, 1, no_twin);
+  ASSERT_TRUE(plain.result.ok());
+  EXPECT_FALSE(plain.report.probed || plain.report.probe_refined);
+  EXPECT_GT(plain.result->fgr.mutual_matches, 0u);
 }
 
 // The episodes above, where the geometric registration lands on the other twin (episode 3,

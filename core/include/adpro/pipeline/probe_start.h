@@ -2,9 +2,11 @@
 // twin_choice.h) already places the held object near the instructed object and turn, only
 // not precisely. Refining that placement locally, against the scene around it, needs
 // neither descriptors nor matching, which are most of a registration's cost: when the
-// refined placement fits well, it is INC's start and the global registration is skipped;
-// when it does not (the probe was too far off for the refinement's basin), the global
-// registration and the twin choice run as before.
+// refined placement fits well, it is INC's start and the global registration is skipped.
+// When it does not (the probe was too far off for the refinement's basin), the
+// registration searches the scene near the probe, then the whole scene if that does not
+// fit either, and the twin choice follows (RegisterAndChooseTwin). It needs the twin
+// choice's probe: with twin_choice off, the probe start is off too.
 #pragma once
 
 #include "adpro/cloud/point_cloud.h"
@@ -28,6 +30,11 @@ struct ProbeStartOptions {
   Status Validate() const;
 };
 
+// Fewer scene points than this in a crop and the probe start does not use it: the
+// refinement's inlier distance is one voxel of the target's own spacing, so a sparse crop
+// would score a poor placement as a good fit.
+inline constexpr std::size_t kProbeCropMinPoints = 128;
+
 // The scene points within radius_m of `center`, horizontally.
 PointCloud SceneNear(const PointCloud& scene, const Eigen::Vector3d& center, double radius_m);
 
@@ -37,7 +44,8 @@ PointCloud SceneAround(const PointCloud& scene, const PointCloud& placed, double
 // `held` (world frame, with the gripper at world_T_gripper_current) refined onto the scene
 // around where `probe` (a gripper pose) places it: RefineRegistration with the features
 // reduced to what the refinement reads (FeatureOptions::descriptors off) and no cache (the
-// crop is new each time). The caller compares the fitness with options.min_fitness.
+// crop is new each time). kFailedPrecondition when the crop holds fewer than
+// kProbeCropMinPoints. The caller compares the fitness with options.min_fitness.
 StatusOr<RegistrationResult> RefineFromProbe(const PointCloud& held, const PointCloud& scene, const Pose& probe,
                                              const Pose& world_T_gripper_current,
                                              const RegistrationOptions& registration, const ProbeStartOptions& options);

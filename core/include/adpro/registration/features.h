@@ -53,7 +53,8 @@ struct FeatureOptions {
   // false: only what a refinement reads (normals, unoriented, surface variation and the
   // smoothed points), from a search at the normal and smoothing radii; no orientation, no
   // SPFH or FPFH (fpfh stays empty). A refinement from a known start needs no matching,
-  // and the descriptors are most of the cost.
+  // and the descriptors are most of the cost. The surface is the full path's as long as
+  // the smoothing radius is within the feature radius (the full path searches that far).
   bool descriptors = true;
 
   Status Validate() const;
