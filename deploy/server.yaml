@@ -107,7 +107,7 @@ policy:                       # what a request leaves to the server
   # docs/registration.md, "The probe start".
   probe_start: true
   probe_start_crop_margin_m: 0.03
-  probe_start_min_fitness: 0.75
+  probe_start_min_fitness: 0.8
   probe_start_points: 512
   probe_start_search_radius_m: 0.1
   probe_start_search_min_fitness: 0.7

@@ -20,7 +20,7 @@ namespace adpro {
 struct ProbeStartOptions {
   bool enabled = true;
   double crop_margin_m = 0.03;  // the scene within this of the held object's box as the probe places it
-  double min_fitness = 0.75;    // the refined fitness that makes it INC's start
+  double min_fitness = 0.8;     // the refined fitness that makes it INC's start
   std::size_t points = 512;     // points kept per cloud for the refinement (0: the registration's num_points)
   // When the refinement does not fit: the registration searches the scene within this
   // (horizontally) of the probe first, and keeps that answer when its fitness reaches
