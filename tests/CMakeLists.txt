@@ -30,6 +30,7 @@ adpro_add_test(core_geometry_test
 adpro_add_test(core_cloud_test
   SOURCES
     core/cloud/cloud_validation_test.cc
+    core/cloud/point_cloud_test.cc
     core/cloud/subsample_test.cc
     core/cloud/kdtree_test.cc
     core/cloud/pcd_io_test.cc

@@ -25,6 +25,14 @@ std::vector<float> XyzFromCloud(const PointCloud& cloud) {
   return xyz;
 }
 
+PointCloud TransformedCloud(const PointCloud& cloud, const Eigen::Matrix4d& t) {
+  const Eigen::Matrix4f tf = t.cast<float>();
+  PointCloud out;
+  out.points.reserve(cloud.size());
+  for (const auto& p : cloud.points) out.points.push_back((tf * p.homogeneous()).head<3>());
+  return out;
+}
+
 double BoundingBoxDiagonal(const PointCloud& cloud) {
   if (cloud.empty()) return 0.0;
   Eigen::Vector3f lo = cloud.points.front();

@@ -52,11 +52,7 @@ StatusOr<RegistrationResult> RefineFromProbe(const PointCloud& held, const Point
                                              const Pose& world_T_gripper_current,
                                              const RegistrationOptions& registration, const ProbeStartOptions& options) {
   const Eigen::Matrix4d start = (probe * world_T_gripper_current.Inverse()).Matrix();
-  PointCloud placed;
-  placed.points.reserve(held.size());
-  const Eigen::Matrix4f t = start.cast<float>();
-  for (const auto& p : held.points) placed.points.push_back((t * p.homogeneous()).head<3>());
-  const PointCloud around = SceneAround(scene, placed, options.crop_margin_m);
+  const PointCloud around = SceneAround(scene, TransformedCloud(held, start), options.crop_margin_m);
   if (around.size() < kProbeCropMinPoints) {
     return FailedPrecondition("probe start: " + std::to_string(around.size()) + " scene points around the probe's "
                               "placement, need " + std::to_string(kProbeCropMinPoints));

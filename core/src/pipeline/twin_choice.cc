@@ -21,25 +21,17 @@ namespace {
 PointCloud SearchRegion(const PointCloud& scene, const Eigen::Vector3d& center, const PointCloud& placed,
                         const TwinChoiceOptions& o) {
   const PointKdTree placed_tree(placed);
-  const float r2 = static_cast<float>(o.crop_radius_m * o.crop_radius_m);
   const float e2 = static_cast<float>(o.exclusion_m * o.exclusion_m);
   PointCloud out;
-  for (const auto& p : scene.points) {
-    const float dx = p.x() - static_cast<float>(center.x()), dy = p.y() - static_cast<float>(center.y());
-    if (dx * dx + dy * dy > r2) continue;
-    if (placed_tree.Nearest1Within(p, e2).squared_distance <= e2) continue;
-    out.points.push_back(p);
+  for (const auto& p : SceneNear(scene, center, o.crop_radius_m).points) {
+    if (placed_tree.Nearest1Within(p, e2).squared_distance > e2) out.points.push_back(p);
   }
   return out;
 }
 
 // The held object as `answer` places it.
 PointCloud Placed(const PointCloud& held, const RegistrationResult& answer) {
-  const Eigen::Matrix4f t = answer.target_T_source.cast<float>();
-  PointCloud placed;
-  placed.points.reserve(held.size());
-  for (const auto& p : held.points) placed.points.push_back((t * p.homogeneous()).head<3>());
-  return placed;
+  return TransformedCloud(held, answer.target_T_source);
 }
 
 // The other twin: when the probe's gripper position is far from the registered one, the held
@@ -190,15 +182,16 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
       HeldObjectPoints(input.gripper, input.world_T_gripper_current, input.gripper_width_m, options.inc_self_filter);
   RegistrationOptions registration = options.registration;
   registration.seed = options.seed;
+  const ProbeStartOptions& ps = options.inc_probe_start;
+  // Too few held points for any registration: RegisterForInc below says so.
+  const bool probe_start = o.enabled && ps.enabled && held.size() >= registration.limits.min_points;
   std::optional<Pose> guess;
-  bool probe_tried = false;  // a failed probe fails again (it is deterministic): run it once
-  if (o.enabled && options.inc_probe_start.enabled) {
+  if (probe_start) {
     guess = RunProbe(input, options, predictor, schedule, scene_input, gripper_input, &out);
-    probe_tried = true;
-    if (guess && held.size() >= registration.limits.min_points) {
+    if (guess) {
       StatusOr<RegistrationResult> refined = RefineFromProbe(held, input.scene, *guess, input.world_T_gripper_current,
-                                                             registration, options.inc_probe_start);
-      if (refined.ok() && refined->fitness >= options.inc_probe_start.min_fitness &&
+                                                             registration, ps);
+      if (refined.ok() && refined->fitness >= ps.min_fitness &&
           refined->fitness >= options.inc_min_fitness) {
         out.probe_refined = true;
         return refined;
@@ -206,10 +199,9 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
     }
   }
   // The probe did not fit: the registration near the probe first, kept when it fits well
-  // enough to start from (no crop is searched twice: the twin choice below then agrees).
+  // enough to start from; the whole scene only otherwise.
   StatusOr<RegistrationResult> first = Internal("not run");
-  const ProbeStartOptions& ps = options.inc_probe_start;
-  if (guess && ps.enabled && ps.search_radius_m > 0.0 && held.size() >= registration.limits.min_points) {
+  if (guess && ps.search_radius_m > 0.0) {
     const PointCloud near = SceneNear(input.scene, guess->position, ps.search_radius_m);
     if (near.size() >= kProbeCropMinPoints) {
       out.searched_near_probe = true;
@@ -222,7 +214,8 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
   }
   if (!out.near_probe_kept) first = RegisterForInc(input, options, cache);
   if (!o.enabled || !first.ok() || first->fitness < options.inc_min_fitness) return first;
-  if (!probe_tried) guess = RunProbe(input, options, predictor, schedule, scene_input, gripper_input, &out);
+  // A probe that ran and failed would fail again (it is deterministic): it runs once.
+  if (!probe_start) guess = RunProbe(input, options, predictor, schedule, scene_input, gripper_input, &out);
   if (!guess) return first;
   out.compared = true;
 

@@ -24,6 +24,9 @@ struct PointCloud {
 PointCloud CloudFromXyz(const std::vector<float>& xyz);
 std::vector<float> XyzFromCloud(const PointCloud& cloud);
 
+// Every point mapped by the rigid transform `t` (4 x 4, homogeneous).
+PointCloud TransformedCloud(const PointCloud& cloud, const Eigen::Matrix4d& t);
+
 // Axis-aligned bounding box diagonal, in the cloud's units; 0 for an empty cloud.
 double BoundingBoxDiagonal(const PointCloud& cloud);
 Eigen::Vector3d Centroid(const PointCloud& cloud);

@@ -59,7 +59,7 @@ struct TwinChoiceReport {
   bool near_probe_kept = false;      // ... and that answer was kept (the whole scene was not searched)
   double probe_distance_m = 0.0;   // probe to the first answer's gripper position
   double probe_rotation_deg = 0.0; // probe to the (possibly switched) answer's gripper rotation (0 with turns off)
-  double probe_ms = 0.0;           // the probe's encode and steps (when it ran, even if it failed)
+  double probe_ms = 0.0;           // the probe's encode and steps (also when its pose was degenerate)
   EncodedObservation context;      // the request's observation, encoded for the probe (reusable)
 
   TwinChoiceOutcome outcome() const {
@@ -76,8 +76,9 @@ struct TwinChoiceReport {
 // answer reaches options.inc_min_fitness. With options.inc_probe_start on as well, the probe
 // runs first, and its placement refined locally is the answer when it fits well enough
 // (probe_start.h); otherwise the registration runs near the probe, then, if that does not
-// fit either, on the whole scene, and the choice above follows either. `scene_input` and `gripper_input` are what the
-// network sees (PrepareRequest's subsamples). The probe's noise is seeded by options.seed.
+// fit either, on the whole scene, and the choice above follows either. `scene_input` and
+// `gripper_input` are what the network sees (PrepareRequest's subsamples). The probe's
+// noise is seeded by options.seed.
 StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, const PolicyOptions& options,
                                                    const NoisePredictor& predictor, const NoiseSchedule& schedule,
                                                    const PointCloud& scene_input, const PointCloud& gripper_input,

@@ -11,11 +11,10 @@
 // reuses its features.
 #pragma once
 
-#include <vector>
-
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
