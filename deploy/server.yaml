@@ -103,11 +103,17 @@ policy:                       # what a request leaves to the server
   # the start when its fitness reaches probe_start_min_fitness. Otherwise the registration
   # above runs on the scene within probe_start_search_radius_m (horizontally) of the probe,
   # kept when its fitness reaches probe_start_search_min_fitness, else on the whole scene;
-  # the twin and turn choice follow either. Needs twin_choice (its probe);
-  # docs/registration.md, "The probe start".
+  # the twin and turn choice follow either. Before that search, with probe_start_turns > 0,
+  # the placement is also tried turned about the vertical (that many turns, evenly spaced),
+  # and the best is the start when it reaches probe_start_turn_min_fitness. Needs
+  # twin_choice (its probe); docs/registration.md, "The probe start".
   probe_start: true
   probe_start_crop_margin_m: 0.03
   probe_start_min_fitness: 0.8
   probe_start_points: 512
   probe_start_search_radius_m: 0.1
   probe_start_search_min_fitness: 0.7
+  probe_start_turns: 7
+  probe_start_turn_min_fitness: 0.75
+  probe_start_turn_screen_points: 128
+  probe_start_turn_screen_iterations: 4

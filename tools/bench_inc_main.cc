@@ -147,7 +147,9 @@ int main(int argc, char** argv) {
       rows.push_back({{"seed", episode->seed}, {"copies", copies}, {"features_ms", t[0]}, {"matching_ms", t[1]},
                       {"fgr_ms", t[2]}, {"refine_ms", t[3]}, {"total_ms", t[4]}, {"probe_ms", t[5]}, {"inc_ms", t[6]},
                       {"twin_choice", adpro::TwinChoiceOutcomeName(report.outcome())}, {"attempts", r->attempts},
-                      {"fitness", r->fitness}, {"source_points", r->source_points}, {"target_points", r->target_points}});
+                      {"fitness", r->fitness}, {"source_points", r->source_points}, {"target_points", r->target_points},
+                      {"probe_turned", report.probe_turned}, {"probe_start_fitness", report.probe_start_fitness},
+                      {"probe_turns_fitness", report.probe_turns_fitness}});
     }
   }
   nlohmann::json summary = {{"episodes", n}, {"failed", failed}, {"retried", retried}, {"usable", usable},

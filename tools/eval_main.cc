@@ -79,6 +79,11 @@ struct Outcome {
   std::uint64_t seed = 0;
   double position_error_m = 0, rotation_error_deg = 0, time_ms = 0;
   bool success = false, inc_used = false;
+  // The episode's INC registration (shared by its configurations): how the twin choice ended,
+  // the answer's fitness, and the probe start's (< 0 when not run).
+  std::string twin_choice = "not_probed";
+  double inc_fitness = 0.0, probe_start_fitness = -1.0;
+  double probe_position_error_m = -1.0, probe_rotation_error_deg = -1.0;  // the probe's placement (< 0: no probe)
 };
 
 }  // namespace
@@ -107,6 +112,9 @@ int main(int argc, char** argv) {
     std::optional<bool> probe_start;
     std::optional<std::size_t> probe_start_points;
     std::optional<double> probe_start_crop_margin, probe_start_min_fitness, probe_search_radius, probe_search_min_fitness;
+    std::optional<int> probe_start_turns, probe_start_turn_screen_iterations;
+    std::optional<std::size_t> probe_start_turn_screen_points;
+    std::optional<double> probe_start_turn_min_fitness;
     std::optional<std::size_t> registration_points;
   } over;
   std::string chamfer = "gripper-to-scene";
@@ -161,6 +169,14 @@ int main(int argc, char** argv) {
                  "override: when it does not fit, register within this (m) of the probe first (0 = off)");
   app.add_option("--probe-search-min-fitness", over.probe_search_min_fitness,
                  "override: that registration's fitness that keeps it");
+  app.add_option("--probe-start-turns", over.probe_start_turns,
+                 "override: when it does not fit, try the placement turned about the vertical at this many angles (0 = off)");
+  app.add_option("--probe-start-turn-min-fitness", over.probe_start_turn_min_fitness,
+                 "override: the best turn's fitness that makes it INC's start");
+  app.add_option("--probe-start-turn-screen-points", over.probe_start_turn_screen_points,
+                 "override: source points per screening of a turned start");
+  app.add_option("--probe-start-turn-screen-iterations", over.probe_start_turn_screen_iterations,
+                 "override: outer iterations per screening of a turned start");
   app.add_option("--out", out_dir, "folder for results.csv, results.md and results.json");
   CLI11_PARSE(app, argc, argv);
   auto read_policy = adpro::ReadPolicyFromServerConfig(policy_config);
@@ -201,6 +217,10 @@ int main(int argc, char** argv) {
   apply(over.probe_start_points, &base.inc_probe_start.points);
   apply(over.probe_search_radius, &base.inc_probe_start.search_radius_m);
   apply(over.probe_search_min_fitness, &base.inc_probe_start.search_min_fitness);
+  apply(over.probe_start_turns, &base.inc_probe_start.turns);
+  apply(over.probe_start_turn_min_fitness, &base.inc_probe_start.turn_min_fitness);
+  apply(over.probe_start_turn_screen_points, &base.inc_probe_start.turn_screen_points);
+  apply(over.probe_start_turn_screen_iterations, &base.inc_probe_start.turn_screen_iterations);
   base.chamfer.variant = chamfer == "symmetric" ? adpro::ChamferVariant::kSymmetric
                          : chamfer == "robust"  ? adpro::ChamferVariant::kRobust
                                                 : adpro::ChamferVariant::kGripperToScene;
@@ -246,7 +266,7 @@ int main(int argc, char** argv) {
   int done = 0;
   const auto started = Clock::now();
   adpro::FeatureCache cache;
-  int twin_probed = 0, twin_searched = 0, twin_switched = 0, turn_checked = 0, turned = 0, probe_refined = 0,
+  int twin_probed = 0, twin_searched = 0, twin_switched = 0, turn_checked = 0, turned = 0, probe_refined = 0, probe_turned = 0,
       searched_near_probe = 0, near_probe_kept = 0;
   for (const int copies : copies_list) {
     adpro::task::PlaceTwinOptions task_options;
@@ -278,6 +298,7 @@ int main(int argc, char** argv) {
         turn_checked += choice.turn_checked;
         turned += choice.turned;
         probe_refined += choice.probe_refined;
+        probe_turned += choice.probe_turned;
         searched_near_probe += choice.searched_near_probe;
         near_probe_kept += choice.near_probe_kept;
         registration_ms = Ms(t0);
@@ -309,6 +330,14 @@ int main(int argc, char** argv) {
         }
         const double elapsed = Ms(t0) + (options.use_inc ? registration_ms : 0.0);
         Outcome o{c.name, copies, episode->seed, INFINITY, 180, elapsed, false, prepared->inc_used};
+        o.twin_choice = adpro::TwinChoiceOutcomeName(registration.twin_choice.outcome());
+        o.inc_fitness = registration.result.ok() ? registration.result->fitness : 0.0;
+        o.probe_start_fitness = registration.twin_choice.probe_start_fitness;
+        if (registration.twin_choice.probed) {
+          const auto p = adpro::task::EvaluatePlacement(*episode, registration.twin_choice.probe);
+          o.probe_position_error_m = p.position_error_m;
+          o.probe_rotation_error_deg = p.rotation_error_rad * 180 / M_PI;
+        }
         if (actions.ok()) {
           const auto r = adpro::task::EvaluatePlacement(*episode, (*actions)[0].world_T_gripper);
           o.position_error_m = r.position_error_m;
@@ -327,8 +356,9 @@ int main(int argc, char** argv) {
   std::fprintf(stderr, "\n");
   if (any_inc) {
     std::printf("twin choice: probed %d, searched again %d, switched %d, turns tried %d, turned %d, probe start "
-                "taken %d, registered near the probe %d (kept %d), of %d registrations\n",
-                twin_probed, twin_searched, twin_switched, turn_checked, turned, probe_refined, searched_near_probe,
+                "taken %d (of them turned %d), registered near the probe %d (kept %d), of %d registrations\n",
+                twin_probed, twin_searched, twin_switched, turn_checked, turned, probe_refined, probe_turned,
+                searched_near_probe,
                 near_probe_kept, total);
   }
 
@@ -371,10 +401,13 @@ int main(int argc, char** argv) {
   if (!out_dir.empty()) {
     std::filesystem::create_directories(out_dir);
     std::ofstream csv(std::filesystem::path(out_dir) / "results.csv");
-    csv << "config,copies,seed,position_error_m,rotation_error_deg,success,inc_used,time_ms\n";
+    csv << "config,copies,seed,position_error_m,rotation_error_deg,success,inc_used,time_ms,twin_choice,inc_fitness,"
+           "probe_start_fitness,probe_position_error_m,probe_rotation_error_deg\n";
     for (const Outcome& o : outcomes) {
       csv << o.config << "," << o.copies << "," << o.seed << "," << o.position_error_m << "," << o.rotation_error_deg
-          << "," << o.success << "," << o.inc_used << "," << o.time_ms << "\n";
+          << "," << o.success << "," << o.inc_used << "," << o.time_ms << "," << o.twin_choice << "," << o.inc_fitness
+          << "," << o.probe_start_fitness << "," << o.probe_position_error_m << "," << o.probe_rotation_error_deg
+          << "\n";
     }
     std::ofstream(std::filesystem::path(out_dir) / "results.md") << md.str();
     nlohmann::json settings = {{"model", model_dir}, {"split", split_name}, {"first", first}, {"episodes", episodes},

@@ -133,6 +133,7 @@ std::optional<Pose> RunProbe(const PolicyInput& input, const PolicyOptions& opti
   out->probe_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   if (!guess.ok()) return std::nullopt;
   out->probed = true;
+  out->probe = *guess;
   return *guess;
 }
 
@@ -191,10 +192,21 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
     if (guess) {
       StatusOr<RegistrationResult> refined = RefineFromProbe(held, input.scene, *guess, input.world_T_gripper_current,
                                                              registration, ps);
+      if (refined.ok()) out.probe_start_fitness = refined->fitness;
       if (refined.ok() && refined->fitness >= ps.min_fitness &&
           refined->fitness >= options.inc_min_fitness) {
         out.probe_refined = true;
         return refined;
+      }
+      if (ps.turns > 0) {
+        StatusOr<RegistrationResult> turned = RefineFromProbeTurns(held, input.scene, *guess,
+                                                                   input.world_T_gripper_current, registration, ps);
+        if (turned.ok()) out.probe_turns_fitness = turned->fitness;
+        if (turned.ok() && turned->fitness >= ps.turn_min_fitness && turned->fitness >= options.inc_min_fitness) {
+          out.probe_refined = true;
+          out.probe_turned = true;
+          return turned;
+        }
       }
     }
   }

@@ -1,6 +1,11 @@
 #include "adpro/pipeline/probe_start.h"
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+
+#include "adpro/pipeline/inc_registration.h"
+#include "adpro/pipeline/policy.h"
+#include "adpro/task/place_twin.h"
 
 namespace adpro {
 namespace {
@@ -31,6 +36,54 @@ TEST(ProbeStartTest, SceneNearIsHorizontal) {
   EXPECT_EQ(near.points[1], scene.points[1]);
 }
 
+// A probe placed a quarter turn off about the vertical (the refinement's basin does not
+// reach that far) is found again by the turned starts: validation episode `index`, one
+// twin, the truth turned about the vertical through the held object as placed there.
+TEST(ProbeStartTest, TheTurnedStartsFindAProbeAQuarterTurnOff) {
+  task::PlaceTwinOptions task_options;
+  task_options.copies = 1;
+  const std::uint64_t index = 0;
+  auto episode = task::GeneratePlaceTwin(task_options, 1'000'000 + index);
+  ASSERT_TRUE(episode.ok());
+  const PointCloud held = HeldObjectPoints(episode->gripper, episode->world_T_gripper_current,
+                                           episode->gripper_width_current_m, PolicyOptions{}.inc_self_filter);
+  const Pose& truth = episode->world_T_gripper_target;
+  const PointCloud placed = TransformedCloud(held, (truth * episode->world_T_gripper_current.Inverse()).Matrix());
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  for (const auto& p : placed.points) center += p.cast<double>();
+  center /= static_cast<double>(placed.size());
+  Eigen::Matrix4d turn = Eigen::Matrix4d::Identity();
+  turn.topLeftCorner<3, 3>() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  turn.topRightCorner<3, 1>() = center - turn.topLeftCorner<3, 3>() * center;
+  const Pose probe = Pose::FromMatrix(turn) * truth;
+  const RegistrationOptions registration = PolicyOptions{}.registration;
+  ProbeStartOptions options;
+  options.turns = 3;  // a quarter turn apart: the probe's own placement and three more
+
+  const auto placement = [&](const RegistrationResult& r) {
+    return task::EvaluatePlacement(*episode,
+                                   Pose::FromMatrix(r.target_T_source) * episode->world_T_gripper_current);
+  };
+  const StatusOr<RegistrationResult> alone =
+      RefineFromProbe(held, episode->scene, probe, episode->world_T_gripper_current, registration, options);
+  ASSERT_TRUE(alone.ok()) << alone.status().ToString();
+  EXPECT_FALSE(placement(*alone).success) << "the refinement alone should stay a quarter turn off";
+  const StatusOr<RegistrationResult> turned =
+      RefineFromProbeTurns(held, episode->scene, probe, episode->world_T_gripper_current, registration, options);
+  ASSERT_TRUE(turned.ok()) << turned.status().ToString();
+  const task::PlacementResult found = placement(*turned);
+  EXPECT_TRUE(found.success) << found.position_error_m << " m, " << found.rotation_error_rad << " rad";
+  EXPECT_GT(turned->fitness, alone->fitness);
+  EXPECT_GE(turned->fitness, options.turn_min_fitness);
+  EXPECT_LE(turned->target_points, options.points) << "the crop, not the scene, was the target";
+
+  options.turns = 0;
+  EXPECT_EQ(RefineFromProbeTurns(held, episode->scene, probe, episode->world_T_gripper_current, registration, options)
+                .status()
+                .code(),
+            StatusCode::kInvalidArgument);
+}
+
 TEST(ProbeStartTest, ABadValueNamesTheField) {
   ProbeStartOptions o;
   EXPECT_TRUE(o.Validate().ok());
@@ -45,6 +98,12 @@ TEST(ProbeStartTest, ABadValueNamesTheField) {
   o = ProbeStartOptions{};
   o.search_min_fitness = 2.0;
   EXPECT_NE(o.Validate().message().find("probe_start.search_min_fitness"), std::string::npos);
+  o = ProbeStartOptions{};
+  o.turns = -1;
+  EXPECT_NE(o.Validate().message().find("probe_start.turns"), std::string::npos);
+  o = ProbeStartOptions{};
+  o.turn_min_fitness = 1.5;
+  EXPECT_NE(o.Validate().message().find("probe_start.turn_min_fitness"), std::string::npos);
 }
 
 }  // namespace

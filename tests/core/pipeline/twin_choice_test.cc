@@ -165,6 +165,7 @@ TEST_F(TwinChoiceTest, TheProbeStartSkipsTheRegistrationWhenItFits) {
   ASSERT_TRUE(global.result.ok()) << global.result.status().ToString();
   PolicyOptions unreachable = on;
   unreachable.inc_probe_start.min_fitness = 1.0;
+  unreachable.inc_probe_start.turn_min_fitness = 1.0;
   const Outcome near = Register(2, 1, unreachable);
   ASSERT_TRUE(near.result.ok()) << near.result.status().ToString();
   EXPECT_TRUE(near.report.searched_near_probe && near.report.near_probe_kept && !near.report.probe_refined);

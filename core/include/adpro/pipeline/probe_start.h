@@ -27,6 +27,15 @@ struct ProbeStartOptions {
   // search_min_fitness; the whole scene only otherwise. 0 = the whole scene at once.
   double search_radius_m = 0.1;
   double search_min_fitness = 0.7;
+  // When the refinement does not fit, the probe's placement turned about the vertical
+  // through the placed object, at `turns` angles evenly spaced over the full turn besides
+  // its own, is tried before any search: each start is screened (turn_screen_points source
+  // points, turn_screen_iterations outer iterations), the best fully refined, and taken when
+  // it reaches turn_min_fitness (and inc_min_fitness). 0 = off.
+  int turns = 7;
+  double turn_min_fitness = 0.75;
+  std::size_t turn_screen_points = 128;
+  int turn_screen_iterations = 4;
   Status Validate() const;
 };
 
@@ -49,5 +58,13 @@ PointCloud SceneAround(const PointCloud& scene, const PointCloud& placed, double
 StatusOr<RegistrationResult> RefineFromProbe(const PointCloud& held, const PointCloud& scene, const Pose& probe,
                                              const Pose& world_T_gripper_current,
                                              const RegistrationOptions& registration, const ProbeStartOptions& options);
+
+// The probe's placement and the turned starts above, all refined against the scene around
+// the union of their boxes (crop_margin_m), with the features computed once: the best
+// screened start, fully refined. kFailedPrecondition as RefineFromProbe.
+StatusOr<RegistrationResult> RefineFromProbeTurns(const PointCloud& held, const PointCloud& scene, const Pose& probe,
+                                                  const Pose& world_T_gripper_current,
+                                                  const RegistrationOptions& registration,
+                                                  const ProbeStartOptions& options);
 
 }  // namespace adpro

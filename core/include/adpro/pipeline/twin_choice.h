@@ -55,11 +55,15 @@ struct TwinChoiceReport {
   bool turn_checked = false;  // the probe's rotation disagreed, and the turned answers were refined
   bool turned = false;        // one of them is the one returned
   bool probe_refined = false; // the probe's placement, refined locally, is the answer (no global registration)
+  bool probe_turned = false;  // ... after the probe's placement was tried turned (ProbeStartOptions::turns)
   bool searched_near_probe = false;  // it did not fit, and the registration searched near the probe first
   bool near_probe_kept = false;      // ... and that answer was kept (the whole scene was not searched)
   double probe_distance_m = 0.0;   // probe to the first answer's gripper position
   double probe_rotation_deg = 0.0; // probe to the (possibly switched) answer's gripper rotation (0 with turns off)
   double probe_ms = 0.0;           // the probe's encode and steps (also when its pose was degenerate)
+  Pose probe;                      // the probe's gripper pose (when probed)
+  double probe_start_fitness = -1.0;  // the probe's placement refined locally: its fitness, also when not taken (< 0: not refined)
+  double probe_turns_fitness = -1.0;  // the best of its turns (< 0: not tried)
   EncodedObservation context;      // the request's observation, encoded for the probe (reusable)
 
   TwinChoiceOutcome outcome() const {
