@@ -10,6 +10,7 @@ add_library(adpro_core
   src/geometry/pose.cc
   src/geometry/interpolation.cc
   src/geometry/action_normalization.cc
+  src/geometry/vertical_turn.cc
   src/cloud/point_cloud.cc
   src/cloud/cloud_validation.cc
   src/cloud/subsample.cc

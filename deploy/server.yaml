@@ -104,9 +104,11 @@ policy:                       # what a request leaves to the server
   # above runs on the scene within probe_start_search_radius_m (horizontally) of the probe,
   # kept when its fitness reaches probe_start_search_min_fitness, else on the whole scene;
   # the twin and turn choice follow either. Before that search, with probe_start_turns > 0,
-  # the placement is also tried turned about the vertical (that many turns, evenly spaced),
-  # and the best is the start when it reaches probe_start_turn_min_fitness. Needs
-  # twin_choice (its probe); docs/registration.md, "The probe start".
+  # the placement and its turns about the vertical (that many, evenly spaced) are refined on
+  # one crop around them all, each first screened on probe_start_turn_screen_points points
+  # for probe_start_turn_screen_iterations outer iterations; the best, fully refined, is the
+  # start when it reaches probe_start_turn_min_fitness. Needs twin_choice (its probe);
+  # docs/registration.md, "The probe start" and "The probe start turned".
   probe_start: true
   probe_start_crop_margin_m: 0.03
   probe_start_min_fitness: 0.8

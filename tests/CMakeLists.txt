@@ -25,6 +25,7 @@ adpro_add_test(core_geometry_test
     core/geometry/pose_test.cc
     core/geometry/interpolation_test.cc
     core/geometry/action_normalization_test.cc
+    core/geometry/vertical_turn_test.cc
   LIBS adpro::core)
 
 adpro_add_test(core_cloud_test

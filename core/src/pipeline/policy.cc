@@ -136,11 +136,9 @@ StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, cons
         out.inc_used = true;
         out.inc_outcome = IncOutcome::kUsed;
         if (out.twin_choice.probe_refined) {
-          out.inc_note = out.twin_choice.probe_turned
-                             ? "probe start: the model's probe placement, turned about the vertical and refined on "
-                               "the scene around it, is the start (no global registration)"
-                             : "probe start: the model's probe placement, refined on the scene around it, is the start "
-                               "(no global registration)";
+          out.inc_note = std::string("probe start: the model's probe placement, ") +
+                         (out.twin_choice.probe_turned ? "turned about the vertical and " : "") +
+                         "refined on the scene around it, is the start (no global registration)";
         }
         if (out.twin_choice.switched) {
           out.inc_note = "twin choice: the model's probe disagreed with the first registration; the one "

@@ -1,12 +1,14 @@
 #include "adpro/pipeline/probe_start.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <string>
 #include <vector>
 
 #include <Eigen/Geometry>
 
+#include "adpro/geometry/vertical_turn.h"
 #include "adpro/registration/feature_cache.h"
 
 namespace adpro {
@@ -44,21 +46,25 @@ PointCloud SceneNear(const PointCloud& scene, const Eigen::Vector3d& center, dou
   return out;
 }
 
-PointCloud SceneAround(const PointCloud& scene, const PointCloud& placed, double margin_m) {
+Eigen::AlignedBox3f BoundingBox(const PointCloud& cloud) {
+  Eigen::AlignedBox3f box;  // empty
+  for (const auto& p : cloud.points) box.extend(p);
+  return box;
+}
+
+PointCloud SceneInBox(const PointCloud& scene, const Eigen::AlignedBox3f& box, double margin_m) {
   PointCloud out;
-  if (placed.points.empty()) return out;
-  Eigen::Vector3f lo = placed.points.front(), hi = lo;
-  for (const auto& p : placed.points) {
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
+  if (box.isEmpty()) return out;
   const Eigen::Vector3f margin = Eigen::Vector3f::Constant(static_cast<float>(margin_m));
-  lo -= margin;
-  hi += margin;
+  const Eigen::Vector3f lo = box.min() - margin, hi = box.max() + margin;
   for (const auto& p : scene.points) {
     if ((p.array() >= lo.array()).all() && (p.array() <= hi.array()).all()) out.points.push_back(p);
   }
   return out;
+}
+
+PointCloud SceneAround(const PointCloud& scene, const PointCloud& placed, double margin_m) {
+  return SceneInBox(scene, BoundingBox(placed), margin_m);
 }
 
 namespace {
@@ -90,47 +96,55 @@ StatusOr<RegistrationResult> RefineFromProbe(const PointCloud& held, const Point
   return std::move((*refined)[0]);
 }
 
-StatusOr<RegistrationResult> RefineFromProbeTurns(const PointCloud& held, const PointCloud& scene, const Pose& probe,
-                                                  const Pose& world_T_gripper_current,
-                                                  const RegistrationOptions& registration,
-                                                  const ProbeStartOptions& options) {
-  if (options.turns < 1) return InvalidArgument("probe start: turns is 0");
+StatusOr<ProbeTurnsResult> RefineFromProbeTurns(const PointCloud& held, const PointCloud& scene, const Pose& probe,
+                                                const Pose& world_T_gripper_current,
+                                                const RegistrationOptions& registration,
+                                                const ProbeStartOptions& options) {
+  if (options.turns < 1) return InvalidArgument("probe start: turns must be >= 1 to refine turned starts");
+  const auto begin = std::chrono::steady_clock::now();
   const Eigen::Matrix4d start = (probe * world_T_gripper_current.Inverse()).Matrix();
-  const PointCloud placed = TransformedCloud(held, start);
-  Eigen::Vector3d center = Eigen::Vector3d::Zero();
-  for (const auto& p : placed.points) center += p.cast<double>();
-  center /= static_cast<double>(std::max<std::size_t>(placed.size(), 1));
+  const Eigen::Vector3d center = Centroid(TransformedCloud(held, start));
   std::vector<Eigen::Matrix4d> starts;
-  PointCloud all_placed;  // every turned placement, for the crop's box
+  Eigen::AlignedBox3f box;  // around every start's placement: one crop holds them all
   for (int k = 0; k <= options.turns; ++k) {  // k = 0: the probe's own, compared on the same crop
-    const double angle = 2.0 * M_PI * k / (options.turns + 1);
-    const Eigen::Matrix3d r = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    Eigen::Matrix4d turn = Eigen::Matrix4d::Identity();
-    turn.topLeftCorner<3, 3>() = r;
-    turn.topRightCorner<3, 1>() = center - r * center;
-    starts.push_back(turn * start);
-    const PointCloud turned = TransformedCloud(held, starts.back());
-    all_placed.points.insert(all_placed.points.end(), turned.points.begin(), turned.points.end());
+    starts.push_back(TurnAboutVertical(center, 2.0 * M_PI * k / (options.turns + 1)) * start);
+    box.extend(BoundingBox(TransformedCloud(held, starts.back())));
   }
-  const PointCloud around = SceneAround(scene, all_placed, options.crop_margin_m);
+  const PointCloud around = SceneInBox(scene, box, options.crop_margin_m);
   if (around.size() < kProbeCropMinPoints) return TooFewAround(around.size());
   // Screen every start, then refine the best fully from where its screening left it; the
   // features are computed once (a cache of this call's two clouds).
+  FeatureCache features(FeatureCacheOptions{/*max_entries=*/2});
   RegistrationOptions screening = LocalRefinementOptions(registration, options);
   screening.refinement.max_points = options.turn_screen_points;
   screening.refinement.outer_iterations = options.turn_screen_iterations;
-  FeatureCache features(FeatureCacheOptions{/*max_entries=*/2});
   auto screened = RefineRegistration(held, around, screening, starts, &features);
   if (!screened.ok()) return screened.status();
-  const RegistrationResult* best = nullptr;
-  for (const StatusOr<RegistrationResult>& r : *screened) {
-    if (r.ok() && (best == nullptr || r->fitness > best->fitness)) best = &*r;
+  int best = -1;
+  double screening_refine_ms = 0.0;
+  for (std::size_t k = 0; k < screened->size(); ++k) {
+    const StatusOr<RegistrationResult>& r = (*screened)[k];
+    if (!r.ok()) continue;
+    screening_refine_ms += r->time_ms.refine;
+    if (best < 0 || r->fitness > (*screened)[static_cast<std::size_t>(best)]->fitness) best = static_cast<int>(k);
   }
-  if (best == nullptr) return (*screened)[0].status();
+  if (best < 0) return (*screened)[0].status();
+  const RegistrationResult& winner = *(*screened)[static_cast<std::size_t>(best)];
   auto refined =
-      RefineRegistration(held, around, LocalRefinementOptions(registration, options), {best->target_T_source}, &features);
+      RefineRegistration(held, around, LocalRefinementOptions(registration, options), {winner.target_T_source}, &features);
   if (!refined.ok()) return refined.status();
-  return std::move((*refined)[0]);
+  if (!(*refined)[0].ok()) return (*refined)[0].status();
+  ProbeTurnsResult out{std::move(*(*refined)[0]), best};
+  out.refined.coarse_target_T_source = starts[static_cast<std::size_t>(best)];
+  out.refined.attempts = static_cast<int>(starts.size());
+  out.refined.answer_attempt = best + 1;
+  out.refined.source_features_cached = winner.source_features_cached;
+  out.refined.target_features_cached = winner.target_features_cached;
+  out.refined.time_ms.features += winner.time_ms.features;
+  out.refined.time_ms.refine += screening_refine_ms;
+  out.refined.time_ms.total =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - begin).count();
+  return out;
 }
 
 }  // namespace adpro

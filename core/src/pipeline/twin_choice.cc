@@ -9,6 +9,7 @@
 
 #include "adpro/cloud/kdtree.h"
 #include "adpro/geometry/action_normalization.h"
+#include "adpro/geometry/vertical_turn.h"
 #include "adpro/pipeline/denoise_job.h"
 #include "adpro/pipeline/inc_registration.h"
 #include "adpro/pipeline/policy.h"
@@ -80,15 +81,8 @@ std::optional<RegistrationResult> CheckTurn(const PolicyInput& input, const Poin
   out->probe_rotation_deg = RotationDeg(answer_pose, probe);
   if (out->probe_rotation_deg <= o.turn_disagreement_deg) return std::nullopt;
   out->turn_checked = true;
-  const PointCloud placed = Placed(held, answer);
-  Eigen::Vector3d center = Eigen::Vector3d::Zero();
-  for (const auto& p : placed.points) center += p.cast<double>();
-  center /= static_cast<double>(std::max<std::size_t>(placed.size(), 1));
-  const Eigen::Matrix3d half_turn = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  Eigen::Matrix4d turn = Eigen::Matrix4d::Identity();
-  turn.topLeftCorner<3, 3>() = half_turn;
-  turn.topRightCorner<3, 1>() = center - half_turn * center;
-  const std::vector<Eigen::Matrix4d> starts = {turn * answer.target_T_source,
+  const Eigen::Matrix4d half_turn = TurnAboutVertical(Centroid(Placed(held, answer)), M_PI);
+  const std::vector<Eigen::Matrix4d> starts = {half_turn * answer.target_T_source,
                                                 (probe * input.world_T_gripper_current.Inverse()).Matrix()};
   // The cache usually still holds both clouds' features from the registration moments
   // before (else RefineRegistration computes them again).
@@ -199,13 +193,16 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
         return refined;
       }
       if (ps.turns > 0) {
-        StatusOr<RegistrationResult> turned = RefineFromProbeTurns(held, input.scene, *guess,
-                                                                   input.world_T_gripper_current, registration, ps);
-        if (turned.ok()) out.probe_turns_fitness = turned->fitness;
-        if (turned.ok() && turned->fitness >= ps.turn_min_fitness && turned->fitness >= options.inc_min_fitness) {
+        StatusOr<ProbeTurnsResult> turns = RefineFromProbeTurns(held, input.scene, *guess, input.world_T_gripper_current,
+                                                                registration, ps);
+        if (turns.ok()) out.probe_turns_fitness = turns->refined.fitness;
+        // The probe's own placement may win here, on the larger crop and at the lower
+        // threshold that validation chose for this comparison (docs/registration.md).
+        if (turns.ok() && turns->refined.fitness >= ps.turn_min_fitness &&
+            turns->refined.fitness >= options.inc_min_fitness) {
           out.probe_refined = true;
-          out.probe_turned = true;
-          return turned;
+          out.probe_turned = turns->turn != 0;
+          return std::move(turns->refined);
         }
       }
     }

@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include "adpro/geometry/vertical_turn.h"
 #include "adpro/pipeline/inc_registration.h"
 #include "adpro/pipeline/policy.h"
 #include "adpro/task/place_twin.h"
@@ -49,13 +50,7 @@ TEST(ProbeStartTest, TheTurnedStartsFindAProbeAQuarterTurnOff) {
                                            episode->gripper_width_current_m, PolicyOptions{}.inc_self_filter);
   const Pose& truth = episode->world_T_gripper_target;
   const PointCloud placed = TransformedCloud(held, (truth * episode->world_T_gripper_current.Inverse()).Matrix());
-  Eigen::Vector3d center = Eigen::Vector3d::Zero();
-  for (const auto& p : placed.points) center += p.cast<double>();
-  center /= static_cast<double>(placed.size());
-  Eigen::Matrix4d turn = Eigen::Matrix4d::Identity();
-  turn.topLeftCorner<3, 3>() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  turn.topRightCorner<3, 1>() = center - turn.topLeftCorner<3, 3>() * center;
-  const Pose probe = Pose::FromMatrix(turn) * truth;
+  const Pose probe = Pose::FromMatrix(TurnAboutVertical(Centroid(placed), M_PI / 2)) * truth;
   const RegistrationOptions registration = PolicyOptions{}.registration;
   ProbeStartOptions options;
   options.turns = 3;  // a quarter turn apart: the probe's own placement and three more
@@ -68,14 +63,27 @@ TEST(ProbeStartTest, TheTurnedStartsFindAProbeAQuarterTurnOff) {
       RefineFromProbe(held, episode->scene, probe, episode->world_T_gripper_current, registration, options);
   ASSERT_TRUE(alone.ok()) << alone.status().ToString();
   EXPECT_FALSE(placement(*alone).success) << "the refinement alone should stay a quarter turn off";
-  const StatusOr<RegistrationResult> turned =
+  const StatusOr<ProbeTurnsResult> turns =
       RefineFromProbeTurns(held, episode->scene, probe, episode->world_T_gripper_current, registration, options);
-  ASSERT_TRUE(turned.ok()) << turned.status().ToString();
-  const task::PlacementResult found = placement(*turned);
+  ASSERT_TRUE(turns.ok()) << turns.status().ToString();
+  const RegistrationResult& turned = turns->refined;
+  const task::PlacementResult found = placement(turned);
   EXPECT_TRUE(found.success) << found.position_error_m << " m, " << found.rotation_error_rad << " rad";
-  EXPECT_GT(turned->fitness, alone->fitness);
-  EXPECT_GE(turned->fitness, options.turn_min_fitness);
-  EXPECT_LE(turned->target_points, options.points) << "the crop, not the scene, was the target";
+  // The probe is the truth turned a quarter turn counter-clockwise: turning it back is
+  // three quarters more, the third of the four starts.
+  EXPECT_EQ(turns->turn, 3);
+  EXPECT_EQ(turned.attempts, 4);
+  EXPECT_EQ(turned.answer_attempt, 4);
+  EXPECT_GE(turned.fitness, options.turn_min_fitness);
+  EXPECT_GT(turned.time_ms.total, turned.time_ms.refine);
+
+  // With all points kept, the target is still the crop around the starts, not the scene.
+  options.points = 0;
+  const StatusOr<ProbeTurnsResult> all_points =
+      RefineFromProbeTurns(held, episode->scene, probe, episode->world_T_gripper_current, registration, options);
+  ASSERT_TRUE(all_points.ok()) << all_points.status().ToString();
+  EXPECT_LT(all_points->refined.target_points, episode->scene.size());
+  EXPECT_GT(all_points->refined.target_points, ProbeStartOptions{}.points);
 
   options.turns = 0;
   EXPECT_EQ(RefineFromProbeTurns(held, episode->scene, probe, episode->world_T_gripper_current, registration, options)
@@ -102,8 +110,21 @@ TEST(ProbeStartTest, ABadValueNamesTheField) {
   o.turns = -1;
   EXPECT_NE(o.Validate().message().find("probe_start.turns"), std::string::npos);
   o = ProbeStartOptions{};
+  o.turns = 36;
+  EXPECT_NE(o.Validate().message().find("probe_start.turns must be in [0, 35]"), std::string::npos);
+  o.turns = 0;
+  EXPECT_TRUE(o.Validate().ok()) << "0 turns is off, not an error";
+  o = ProbeStartOptions{};
   o.turn_min_fitness = 1.5;
   EXPECT_NE(o.Validate().message().find("probe_start.turn_min_fitness"), std::string::npos);
+  o = ProbeStartOptions{};
+  o.turn_screen_points = 15;
+  EXPECT_NE(o.Validate().message().find("probe_start.turn_screen_points must be >= 16"), std::string::npos);
+  o = ProbeStartOptions{};
+  o.turn_screen_iterations = 0;
+  EXPECT_NE(o.Validate().message().find("probe_start.turn_screen_iterations must be in [1, 100]"), std::string::npos);
+  o.turn_screen_iterations = 101;
+  EXPECT_NE(o.Validate().message().find("probe_start.turn_screen_iterations"), std::string::npos);
 }
 
 }  // namespace

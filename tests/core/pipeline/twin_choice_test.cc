@@ -153,7 +153,7 @@ TEST_F(TwinChoiceTest, TheProbeStartSkipsTheRegistrationWhenItFits) {
   EXPECT_EQ(local.report.outcome(), TwinChoiceOutcome::kProbeRefined);
   EXPECT_FALSE(local.report.searched || local.report.turn_checked);
   EXPECT_TRUE(local.report.context.valid());
-  EXPECT_LE(local.result->target_points, on.inc_probe_start.points) << "the crop, not the scene, was the target";
+  EXPECT_LE(local.result->target_points, on.inc_probe_start.points);
   EXPECT_GE(local.result->fitness, on.inc_probe_start.min_fitness);
   ASSERT_LT(local.result->fitness, 1.0);
   EXPECT_TRUE(local.placement.success) << local.placement.position_error_m << " m, "
@@ -189,6 +189,35 @@ TEST_F(TwinChoiceTest, TheProbeStartSkipsTheRegistrationWhenItFits) {
   ASSERT_TRUE(plain.result.ok());
   EXPECT_FALSE(plain.report.probed || plain.report.probe_refined);
   EXPECT_GT(plain.result->fgr.mutual_matches, 0u);
+}
+
+// When the probe's placement is refused as it stands (here: a threshold no fit reaches),
+// it and its turns are refined before any registration; the placement itself, which fits,
+// wins that comparison, so the answer is the probe start and is not counted as turned.
+// Without turns the registration near the probe runs instead.
+TEST_F(TwinChoiceTest, TheProbeStartTriesTheTurnsBeforeAnySearch) {
+  PolicyOptions strict;
+  strict.inc_probe_start.enabled = true;
+  strict.inc_probe_start.min_fitness = 1.0;
+  const Outcome turns = Register(2, 1, strict);
+  ASSERT_TRUE(turns.result.ok()) << turns.result.status().ToString();
+  EXPECT_GE(turns.report.probe_start_fitness, 0.0);
+  EXPECT_GE(turns.report.probe_turns_fitness, strict.inc_probe_start.turn_min_fitness);
+  EXPECT_TRUE(turns.report.probe_refined);
+  EXPECT_FALSE(turns.report.probe_turned) << "the placement itself fits best";
+  EXPECT_FALSE(turns.report.searched_near_probe);
+  EXPECT_EQ(turns.result->attempts, strict.inc_probe_start.turns + 1);
+  EXPECT_EQ(turns.result->answer_attempt, 1);
+  EXPECT_EQ(turns.result->fgr.mutual_matches, 0u) << "no registration ran";
+  EXPECT_TRUE(turns.placement.success) << turns.placement.position_error_m << " m, "
+                                       << turns.placement.rotation_error_rad << " rad";
+
+  strict.inc_probe_start.turns = 0;
+  const Outcome no_turns = Register(2, 1, strict);
+  ASSERT_TRUE(no_turns.result.ok()) << no_turns.result.status().ToString();
+  EXPECT_LT(no_turns.report.probe_turns_fitness, 0.0) << "not tried";
+  EXPECT_FALSE(no_turns.report.probe_refined);
+  EXPECT_TRUE(no_turns.report.searched_near_probe);
 }
 
 // The episodes above, where the geometric registration lands on the other twin (episode 3,

@@ -3,11 +3,14 @@
 // not precisely. Refining that placement locally, against the scene around it, needs
 // neither descriptors nor matching, which are most of a registration's cost: when the
 // refined placement fits well, it is INC's start and the global registration is skipped.
-// When it does not (the probe was too far off for the refinement's basin), the
-// registration searches the scene near the probe, then the whole scene if that does not
-// fit either, and the twin choice follows (RegisterAndChooseTwin). It needs the twin
-// choice's probe: with twin_choice off, the probe start is off too.
+// When it does not (the probe was too far off for the refinement's basin, most often by a
+// turn about the vertical), the placement is tried turned; only when none of those fits
+// does the registration search the scene near the probe, then the whole scene, and the twin
+// choice follows (RegisterAndChooseTwin). It needs the twin choice's probe: with
+// twin_choice off, the probe start is off too.
 #pragma once
+
+#include <Eigen/Geometry>
 
 #include "adpro/cloud/point_cloud.h"
 #include "adpro/geometry/pose.h"
@@ -31,7 +34,8 @@ struct ProbeStartOptions {
   // through the placed object, at `turns` angles evenly spaced over the full turn besides
   // its own, is tried before any search: each start is screened (turn_screen_points source
   // points, turn_screen_iterations outer iterations), the best fully refined, and taken when
-  // it reaches turn_min_fitness (and inc_min_fitness). 0 = off.
+  // it reaches turn_min_fitness (and inc_min_fitness). 0 = off; at most 35 (10 deg apart:
+  // each start costs a screening, and 11 did no better than 7 on validation).
   int turns = 7;
   double turn_min_fitness = 0.75;
   std::size_t turn_screen_points = 128;
@@ -47,24 +51,41 @@ inline constexpr std::size_t kProbeCropMinPoints = 128;
 // The scene points within radius_m of `center`, horizontally.
 PointCloud SceneNear(const PointCloud& scene, const Eigen::Vector3d& center, double radius_m);
 
+// The axis-aligned box around `cloud` (empty for an empty cloud).
+Eigen::AlignedBox3f BoundingBox(const PointCloud& cloud);
+
+// The scene points within margin_m of `box`.
+PointCloud SceneInBox(const PointCloud& scene, const Eigen::AlignedBox3f& box, double margin_m);
+
 // The scene points within margin_m of the axis-aligned box around `placed`.
 PointCloud SceneAround(const PointCloud& scene, const PointCloud& placed, double margin_m);
 
 // `held` (world frame, with the gripper at world_T_gripper_current) refined onto the scene
 // around where `probe` (a gripper pose) places it: RefineRegistration with the features
 // reduced to what the refinement reads (FeatureOptions::descriptors off) and no cache (the
-// crop is new each time). kFailedPrecondition when the crop holds fewer than
-// kProbeCropMinPoints. The caller compares the fitness with options.min_fitness.
+// crop is new each time, and the held object's features depend on it: radii not set are
+// derived from the coarser of the two clouds). kFailedPrecondition when the crop holds
+// fewer than kProbeCropMinPoints. The caller compares the fitness with options.min_fitness.
 StatusOr<RegistrationResult> RefineFromProbe(const PointCloud& held, const PointCloud& scene, const Pose& probe,
                                              const Pose& world_T_gripper_current,
                                              const RegistrationOptions& registration, const ProbeStartOptions& options);
 
+struct ProbeTurnsResult {
+  // The winner, fully refined. Its attempts count every start screened, answer_attempt is
+  // turn + 1, coarse_target_T_source is the winning start, time_ms covers the screening.
+  RegistrationResult refined;
+  // Which start won: 0 the probe's own placement (on the larger crop of all the turns),
+  // k > 0 the placement turned by k / (turns + 1) of a full turn.
+  int turn = 0;
+};
+
 // The probe's placement and the turned starts above, all refined against the scene around
 // the union of their boxes (crop_margin_m), with the features computed once: the best
-// screened start, fully refined. kFailedPrecondition as RefineFromProbe.
-StatusOr<RegistrationResult> RefineFromProbeTurns(const PointCloud& held, const PointCloud& scene, const Pose& probe,
-                                                  const Pose& world_T_gripper_current,
-                                                  const RegistrationOptions& registration,
-                                                  const ProbeStartOptions& options);
+// screened start, fully refined. kInvalidArgument when options.turns < 1;
+// kFailedPrecondition as RefineFromProbe.
+StatusOr<ProbeTurnsResult> RefineFromProbeTurns(const PointCloud& held, const PointCloud& scene, const Pose& probe,
+                                                const Pose& world_T_gripper_current,
+                                                const RegistrationOptions& registration,
+                                                const ProbeStartOptions& options);
 
 }  // namespace adpro

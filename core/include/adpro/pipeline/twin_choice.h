@@ -55,7 +55,7 @@ struct TwinChoiceReport {
   bool turn_checked = false;  // the probe's rotation disagreed, and the turned answers were refined
   bool turned = false;        // one of them is the one returned
   bool probe_refined = false; // the probe's placement, refined locally, is the answer (no global registration)
-  bool probe_turned = false;  // ... after the probe's placement was tried turned (ProbeStartOptions::turns)
+  bool probe_turned = false;  // ... and it was one of its turns (ProbeStartOptions::turns), not the placement itself
   bool searched_near_probe = false;  // it did not fit, and the registration searched near the probe first
   bool near_probe_kept = false;      // ... and that answer was kept (the whole scene was not searched)
   double probe_distance_m = 0.0;   // probe to the first answer's gripper position
@@ -78,8 +78,9 @@ struct TwinChoiceReport {
 
 // RegisterForInc, then the choice above when options.twin_choice.enabled and the first
 // answer reaches options.inc_min_fitness. With options.inc_probe_start on as well, the probe
-// runs first, and its placement refined locally is the answer when it fits well enough
-// (probe_start.h); otherwise the registration runs near the probe, then, if that does not
+// runs first, and its placement refined locally is the answer when it fits well enough,
+// or, failing that, the best of it and its turns about the vertical (probe_start.h);
+// otherwise the registration runs near the probe, then, if that does not
 // fit either, on the whole scene, and the choice above follows either. `scene_input` and
 // `gripper_input` are what the network sees (PrepareRequest's subsamples). The probe's
 // noise is seeded by options.seed.
