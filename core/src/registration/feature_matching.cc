@@ -1,15 +1,32 @@
 #include "adpro/registration/feature_matching.h"
 
+#include <atomic>
 #include <cstring>
 #include <limits>
 #include <random>
 #include <thread>
 
 #include "adpro/random.h"
+#include "matching_kernel.h"
 #include "parallel_for.h"
 #include "simd_clones.h"
 
 namespace adpro {
+namespace internal {
+namespace {
+std::atomic<bool> avx512_disabled{false};
+}  // namespace
+void DisableMatchingAvx512(bool disabled) { avx512_disabled.store(disabled); }
+bool MatchingAvx512Disabled() { return avx512_disabled.load(); }
+bool MatchingUsesAvx512() {
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+  return !MatchingAvx512Disabled() && __builtin_cpu_supports("avx512f");
+#else
+  return false;
+#endif
+}
+}  // namespace internal
+
 namespace {
 
 // Columns of `features` at the valid points, and their original indices.
@@ -26,10 +43,12 @@ void CompactValid(const CloudFeatures& f, Eigen::MatrixXf* columns, std::vector<
 
 constexpr int kQueriesPerPass = 4;
 constexpr int kTargetsPerTile = 16;
+// Rows of the dimension-major targets are padded to a multiple of the widest tile.
+constexpr int kTargetRowAlignment = 32;
 
 // out_q[t] = ||targets[:, t] - query_q||^2 for kQueriesPerPass queries at once, targets
 // stored dimension-major (row k holds coordinate k of every target, stride `stride`, a
-// multiple of kTargetsPerTile; the padding is computed and never read). Tiles of 16
+// multiple of kTargetRowAlignment; the padding is computed and never read). Tiles of 16
 // targets x 4 queries keep their sums in registers across all dimensions: the earlier
 // form, one pass over every target per dimension, spent its time streaming the four
 // output rows through the cache (47 -> ~15 ms for 4096 x 4096 on 2 threads). The sum
@@ -68,9 +87,78 @@ void SquaredDistances(const float* targets, int dims, int stride, const float* c
   }
 }
 
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+// The same sums on AVX-512: tiles of 32 targets x 4 queries, sixteen floats per register,
+// half the instructions of the AVX2 clone. Contraction into fused multiply-adds is off (an
+// AVX-512 target would otherwise fuse d * d + a), so every element is the same IEEE
+// subtract, multiply and add in the same order as in the other variants: identical bits,
+// identical matches on every CPU.
+typedef float Float16 __attribute__((vector_size(64)));
+
+__attribute__((target("avx512f"), optimize("O3", "fp-contract=off")))
+void SquaredDistancesAvx512(const float* targets, int dims, int stride, const float* const* queries,
+                            float* const* out) {
+  static_assert(kQueriesPerPass == 4 && kTargetRowAlignment == 32, "the tile below is written out for 4 x 32");
+  const float* __restrict q0 = queries[0];
+  const float* __restrict q1 = queries[1];
+  const float* __restrict q2 = queries[2];
+  const float* __restrict q3 = queries[3];
+  for (int t0 = 0; t0 < stride; t0 += 32) {
+    Float16 a0 = {}, b0 = {}, a1 = {}, b1 = {}, a2 = {}, b2 = {}, a3 = {}, b3 = {};
+    const float* row = targets + t0;
+    for (int k = 0; k < dims; ++k, row += stride) {
+      Float16 lo, hi;
+      std::memcpy(&lo, row, sizeof lo);
+      std::memcpy(&hi, row + 16, sizeof hi);
+      Float16 d;
+      d = lo - q0[k]; a0 += d * d; d = hi - q0[k]; b0 += d * d;
+      d = lo - q1[k]; a1 += d * d; d = hi - q1[k]; b1 += d * d;
+      d = lo - q2[k]; a2 += d * d; d = hi - q2[k]; b2 += d * d;
+      d = lo - q3[k]; a3 += d * d; d = hi - q3[k]; b3 += d * d;
+    }
+    std::memcpy(out[0] + t0, &a0, sizeof a0); std::memcpy(out[0] + t0 + 16, &b0, sizeof b0);
+    std::memcpy(out[1] + t0, &a1, sizeof a1); std::memcpy(out[1] + t0 + 16, &b1, sizeof b1);
+    std::memcpy(out[2] + t0, &a2, sizeof a2); std::memcpy(out[2] + t0 + 16, &b2, sizeof b2);
+    std::memcpy(out[3] + t0, &a3, sizeof a3); std::memcpy(out[3] + t0 + 16, &b3, sizeof b3);
+  }
+}
+#endif
+
+// The scans over one query's distances are comparisons only (no rounding), so they may also
+// run 16 floats wide where the CPU can.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define ADPRO_EXACT_SCAN_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define ADPRO_EXACT_SCAN_CLONES
+#endif
+
+using SquaredDistancesKernel = void (*)(const float*, int, int, const float* const*, float* const*);
+
+// The widest kernel this CPU (and OS) runs, unless a test asked for the portable one.
+SquaredDistancesKernel ChosenKernel() {
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+  if (!internal::MatchingAvx512Disabled() && __builtin_cpu_supports("avx512f")) return SquaredDistancesAvx512;
+#endif
+  return SquaredDistances;
+}
+
+// Dimension-major copy of the given feature columns, each row padded to whole tiles.
+std::vector<float> PaddedTargets(const Eigen::MatrixXf& features, const std::vector<std::uint32_t>& columns,
+                                 int stride) {
+  const int dims = kFpfhDimension;
+  std::vector<float> padded(static_cast<std::size_t>(dims) * static_cast<std::size_t>(stride), 0.f);
+  for (std::size_t t = 0; t < columns.size(); ++t) {
+    const float* feature = features.col(columns[t]).data();
+    for (int k = 0; k < dims; ++k) padded[static_cast<std::size_t>(k) * static_cast<std::size_t>(stride) + t] = feature[k];
+  }
+  return padded;
+}
+
+int PaddedStride(int count) { return (count + kTargetRowAlignment - 1) / kTargetRowAlignment * kTargetRowAlignment; }
+
 // best[t] = min(best[t], d[t]), remembering `source` where d wins (strictly, so the lower
 // source index keeps ties).
-ADPRO_SIMD_CLONES __attribute__((optimize("O3")))
+ADPRO_EXACT_SCAN_CLONES __attribute__((optimize("O3")))
 void UpdateMinima(const float* __restrict d, int nt, int source, float* __restrict best, int* __restrict best_source) {
   for (int t = 0; t < nt; ++t) {
     const bool better = d[t] < best[t];
@@ -81,7 +169,7 @@ void UpdateMinima(const float* __restrict d, int nt, int source, float* __restri
 
 // argmin_t d[t], the first on ties. The values are finite squared distances, so the
 // min reduction may be reordered (finite-math lets the compiler vectorize it).
-ADPRO_SIMD_CLONES __attribute__((optimize("O3", "finite-math-only", "no-signed-zeros")))
+ADPRO_EXACT_SCAN_CLONES __attribute__((optimize("O3", "finite-math-only", "no-signed-zeros")))
 int ArgMin(const float* d, int nt) {
   float m = d[0];
   for (int t = 0; t < nt; ++t) m = d[t] < m ? d[t] : m;
@@ -91,6 +179,22 @@ int ArgMin(const float* d, int nt) {
 }
 
 }  // namespace
+
+std::vector<float> internal::MatchingDistances(const Eigen::MatrixXf& targets, const Eigen::VectorXf& query) {
+  std::vector<std::uint32_t> columns(static_cast<std::size_t>(targets.cols()));
+  for (std::size_t t = 0; t < columns.size(); ++t) columns[t] = static_cast<std::uint32_t>(t);
+  const int stride = PaddedStride(static_cast<int>(columns.size()));
+  const std::vector<float> padded = PaddedTargets(targets, columns, stride);
+  std::vector<float> buffer(static_cast<std::size_t>(kQueriesPerPass) * static_cast<std::size_t>(stride));
+  float* out[kQueriesPerPass];
+  const float* queries[kQueriesPerPass];
+  for (int q = 0; q < kQueriesPerPass; ++q) {
+    out[q] = buffer.data() + static_cast<std::ptrdiff_t>(q) * stride;
+    queries[q] = query.data();
+  }
+  ChosenKernel()(padded.data(), kFpfhDimension, stride, queries, out);
+  return std::vector<float>(buffer.begin(), buffer.begin() + targets.cols());
+}
 
 std::vector<Correspondence> MutualFeatureMatches(const CloudFeatures& source,
                                                  const CloudFeatures& target, int threads) {
@@ -104,21 +208,14 @@ std::vector<Correspondence> MutualFeatureMatches(const CloudFeatures& source,
   const int nt = static_cast<int>(target_index.size());
   if (ns == 0 || nt == 0) return {};
   const int dims = kFpfhDimension;
-  // Dimension-major targets, each row padded to whole tiles: row k holds coordinate k of
-  // every target.
-  const int stride = (nt + kTargetsPerTile - 1) / kTargetsPerTile * kTargetsPerTile;
-  std::vector<float> padded_targets(static_cast<std::size_t>(dims) * static_cast<std::size_t>(stride), 0.f);
-  for (int t = 0; t < nt; ++t) {
-    const float* feature = target.fpfh.col(target_index[static_cast<std::size_t>(t)]).data();
-    for (int k = 0; k < dims; ++k) {
-      padded_targets[static_cast<std::size_t>(k) * static_cast<std::size_t>(stride) + static_cast<std::size_t>(t)] = feature[k];
-    }
-  }
+  const int stride = PaddedStride(nt);
+  const std::vector<float> padded_targets = PaddedTargets(target.fpfh, target_index, stride);
 
   // Each thread scans a contiguous range of sources and keeps its own per-target minima.
   const int workers_count =
       std::max(1, std::min(internal::ResolveThreadCount(threads), ns / kQueriesPerPass + 1));
   const std::size_t unt = static_cast<std::size_t>(nt);
+  const SquaredDistancesKernel squared_distances = ChosenKernel();
   std::vector<std::vector<float>> thread_best(static_cast<std::size_t>(workers_count),
                                               std::vector<float>(unt, std::numeric_limits<float>::infinity()));
   std::vector<std::vector<int>> thread_best_source(static_cast<std::size_t>(workers_count), std::vector<int>(unt, -1));
@@ -136,7 +233,7 @@ std::vector<Correspondence> MutualFeatureMatches(const CloudFeatures& source,
       const int count = std::min(kQueriesPerPass, end - s);
       const float* queries[kQueriesPerPass];
       for (int q = 0; q < kQueriesPerPass; ++q) queries[q] = fs.col(s + std::min(q, count - 1)).data();
-      SquaredDistances(padded_targets.data(), dims, stride, queries, out);
+      squared_distances(padded_targets.data(), dims, stride, queries, out);
       for (int q = 0; q < count; ++q) {
         UpdateMinima(out[q], nt, s + q, best, best_source);
         target_of_source[static_cast<std::size_t>(s + q)] = ArgMin(out[q], nt);

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "matching_kernel.h"
 #include "registration_test_util.h"
 
 namespace adpro {
@@ -62,6 +63,41 @@ TEST(FeatureMatchingTest, MutualMatchesEqualANaiveSearch) {
   }
   EXPECT_GE(matches.size(), 50u);
 }
+
+#if defined(__x86_64__)
+// Every distance kernel sums the dimensions in increasing order, each term one IEEE subtract,
+// multiply and add (no fused multiply-add), so each variant gives the bits of the plain loop
+// below, and the matches cannot depend on the CPU. 1037 targets: not a multiple of any tile.
+TEST(FeatureMatchingTest, EveryDistanceKernelGivesThePlainLoopsBits) {
+  const CloudFeatures t = RandomFeatures(1037, 6);
+  const CloudFeatures s = RandomFeatures(9, 5);
+  const auto plain = [&](Eigen::Index q, Eigen::Index c) {
+    float sum = 0.f;
+    for (int k = 0; k < kFpfhDimension; ++k) {
+      const float d = t.fpfh(k, c) - s.fpfh(k, q);
+      const float square = d * d;  // rounded on its own, as the kernels do
+      sum = sum + square;
+    }
+    return sum;
+  };
+  for (const bool disable_avx512 : {false, true}) {
+    internal::DisableMatchingAvx512(disable_avx512);
+    for (Eigen::Index q = 0; q < s.fpfh.cols(); ++q) {
+      const std::vector<float> d = internal::MatchingDistances(t.fpfh, s.fpfh.col(q));
+      ASSERT_EQ(d.size(), 1037u);
+      for (Eigen::Index c = 0; c < t.fpfh.cols(); ++c) {
+        ASSERT_EQ(d[static_cast<std::size_t>(c)], plain(q, c))
+            << "query " << q << " target " << c << (disable_avx512 ? " (portable kernel)" : " (chosen kernel)");
+      }
+    }
+  }
+  internal::DisableMatchingAvx512(false);
+}
+
+TEST(FeatureMatchingTest, TheAvx512KernelIsChosenWhereTheCpuHasIt) {
+  EXPECT_EQ(internal::MatchingUsesAvx512(), static_cast<bool>(__builtin_cpu_supports("avx512f")));
+}
+#endif
 
 TEST(FeatureMatchingTest, TupleTestKeepsRigidMatchesAndDropsRandomOnes) {
   const PointCloud shape = test::AsymmetricShape(500, 3);

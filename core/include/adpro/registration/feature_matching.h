@@ -19,7 +19,8 @@ struct Correspondence {
 // of t (exact search; points without a valid feature take no part). Brute force over all
 // pairs, which gives both directions in one pass. On 4096 x 4096 FPFH features, 2 threads:
 // a 33-D kd-tree (nanoflann, exact) and an Eigen GEMM both took ~60 ms; the vectorized
-// register-tiled kernel used now takes 31-32 ms (the one-pass-per-dimension one before it: 44-48).
+// register-tiled kernel used now takes 31-32 ms with AVX2 (the one-pass-per-dimension one
+// before it: 44-48); its AVX-512 variant runs where the CPU has it (docs/registration.md).
 std::vector<Correspondence> MutualFeatureMatches(const CloudFeatures& source,
                                                  const CloudFeatures& target, int threads);
 
