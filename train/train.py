@@ -131,6 +131,10 @@ def main():
     ap.add_argument("--min-snr-gamma", type=float, default=5.0, help="loss weighting; inf = plain MSE")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--step-layers", type=int, default=None,
+                    help="with --init-from: grow the step network to this many layers; the new "
+                         "layers are appended as identities (their residual projections zero), so "
+                         "training starts from exactly the loaded model's predictions")
     args = ap.parse_args()
 
     torch.manual_seed(args.seed)
@@ -140,6 +144,16 @@ def main():
     train, workspace = data_lib.load_shards(args.train, args.train_limit)
     val, _ = data_lib.load_shards(args.validation)
     config = model_lib.default_config()
+    if args.init_from:
+        # The architecture is the loaded model's (grown where --step-layers says so).
+        with open(os.path.join(args.init_from, "config.json")) as f:
+            loaded = json.load(f)
+        config = {k: loaded[k] for k in config}
+    if args.step_layers is not None:
+        if not args.init_from or args.step_layers < config["step_layers"]:
+            sys.exit("--step-layers grows a loaded model: needs --init-from and at least its step_layers")
+        grown_from = config["step_layers"]
+        config["step_layers"] = args.step_layers
     model = model_lib.NoisePredictor(config, workspace["min"], workspace["max"])
     print(f"parameters: {sum(p.numel() for p in model.parameters())}", flush=True)
     groups = lambda data: (
@@ -160,7 +174,11 @@ def main():
     if args.init_from:
         # Continue a finished run: its exported EMA weights start both the model and the EMA.
         start = model_lib.load(args.init_from)
-        model.load_state_dict(start.state_dict())
+        missing, _ = model.load_state_dict(start.state_dict(), strict=args.step_layers is None)
+        if args.step_layers is not None:
+            model_lib.zero_new_step_layers(model, grown_from)
+            print(f"grew the step network from {grown_from} to {args.step_layers} layers "
+                  f"({len(missing)} new tensors)", flush=True)
         with open(os.path.join(args.init_from, "config.json")) as f:
             previous = json.load(f)["training"]
         with open(os.path.join(args.init_from, "training_history.json")) as f:
@@ -237,6 +255,7 @@ def main():
         "validation_episodes": int(val["scene"].shape[0]), "iterations": iteration,
         "batch_episodes": args.batch, "noise_draws": args.noise_draws, "lr": args.lr,
         "min_snr_gamma": args.min_snr_gamma,
+        **({"step_layers_grown_from": grown_from} if args.step_layers is not None else {}),
         "minutes": round((time.time() - started) / 60, 1), "torch": torch.__version__,
         "final_validation": final}
     if previous is not None:

@@ -220,6 +220,17 @@ class NoisePredictor(nn.Module):
         return self.eps_head(out), self.width_head(out).squeeze(-1)
 
 
+def zero_new_step_layers(model, first_new):
+    """Step layers from first_new on become identities: their attention output and second FFN
+    projections are zero, so the residual stream passes through them unchanged until training
+    moves those projections (the rest of each new layer keeps its random initialization, which
+    is what lets the gradient reach it)."""
+    with torch.no_grad():
+        for layer in model.step_layers[first_new:]:
+            for linear in (layer.attn.o, layer.ffn2):
+                linear.weight.zero_()
+                linear.bias.zero_()
+
 
 def load(model_dir):
     """A NoisePredictor from <model_dir>/{config.json, model.safetensors}."""
