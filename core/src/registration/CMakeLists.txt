@@ -21,3 +21,6 @@ target_link_libraries(adpro_registration
 adpro_set_warnings(adpro_registration)
 # The pair-feature loop vectorizes only with these (they change no value; pair_features.cc).
 set_source_files_properties(pair_features.cc PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-fno-trapping-math")
+# Every matching kernel must sum the same IEEE operations on every target (FMA is part of
+# aarch64's baseline and of x86-64-v3): no contraction anywhere in that file.
+set_source_files_properties(feature_matching.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

@@ -1,6 +1,7 @@
 #include "adpro/registration/feature_matching.h"
 
 #include <atomic>
+#include <cassert>
 #include <cstring>
 #include <limits>
 #include <random>
@@ -17,10 +18,9 @@ namespace {
 std::atomic<bool> avx512_disabled{false};
 }  // namespace
 void DisableMatchingAvx512(bool disabled) { avx512_disabled.store(disabled); }
-bool MatchingAvx512Disabled() { return avx512_disabled.load(); }
 bool MatchingUsesAvx512() {
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-  return !MatchingAvx512Disabled() && __builtin_cpu_supports("avx512f");
+#if defined(ADPRO_GCC_X86_64)
+  return !avx512_disabled.load() && __builtin_cpu_supports("avx512f");
 #else
   return false;
 #endif
@@ -43,8 +43,10 @@ void CompactValid(const CloudFeatures& f, Eigen::MatrixXf* columns, std::vector<
 
 constexpr int kQueriesPerPass = 4;
 constexpr int kTargetsPerTile = 16;
+constexpr int kTargetsPerWideTile = 32;  // the AVX-512 kernel's
 // Rows of the dimension-major targets are padded to a multiple of the widest tile.
-constexpr int kTargetRowAlignment = 32;
+constexpr int kTargetRowAlignment = kTargetsPerWideTile;
+static_assert(kTargetRowAlignment % kTargetsPerTile == 0, "both tiles must divide the padded rows");
 
 // out_q[t] = ||targets[:, t] - query_q||^2 for kQueriesPerPass queries at once, targets
 // stored dimension-major (row k holds coordinate k of every target, stride `stride`, a
@@ -87,46 +89,48 @@ void SquaredDistances(const float* targets, int dims, int stride, const float* c
   }
 }
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#if defined(ADPRO_GCC_X86_64)
 // The same sums on AVX-512: tiles of 32 targets x 4 queries, sixteen floats per register,
 // half the instructions of the AVX2 clone. Contraction into fused multiply-adds is off (an
 // AVX-512 target would otherwise fuse d * d + a), so every element is the same IEEE
-// subtract, multiply and add in the same order as in the other variants: identical bits,
+// subtract, multiply and add in the same order as in the other variants (the whole file is
+// also built with -ffp-contract=off, so no variant fuses on any target): identical bits,
 // identical matches on every CPU.
-typedef float Float16 __attribute__((vector_size(64)));
+typedef float Float32x16 __attribute__((vector_size(64)));
+constexpr int kWideLanes = 16;
 
 __attribute__((target("avx512f"), optimize("O3", "fp-contract=off")))
 void SquaredDistancesAvx512(const float* targets, int dims, int stride, const float* const* queries,
                             float* const* out) {
-  static_assert(kQueriesPerPass == 4 && kTargetRowAlignment == 32, "the tile below is written out for 4 x 32");
+  static_assert(kQueriesPerPass == 4 && kTargetsPerWideTile == 2 * kWideLanes, "the tile below is written out for 4 x 32");
   const float* __restrict q0 = queries[0];
   const float* __restrict q1 = queries[1];
   const float* __restrict q2 = queries[2];
   const float* __restrict q3 = queries[3];
-  for (int t0 = 0; t0 < stride; t0 += 32) {
-    Float16 a0 = {}, b0 = {}, a1 = {}, b1 = {}, a2 = {}, b2 = {}, a3 = {}, b3 = {};
+  for (int t0 = 0; t0 < stride; t0 += kTargetsPerWideTile) {
+    Float32x16 a0 = {}, b0 = {}, a1 = {}, b1 = {}, a2 = {}, b2 = {}, a3 = {}, b3 = {};
     const float* row = targets + t0;
     for (int k = 0; k < dims; ++k, row += stride) {
-      Float16 lo, hi;
+      Float32x16 lo, hi;
       std::memcpy(&lo, row, sizeof lo);
-      std::memcpy(&hi, row + 16, sizeof hi);
-      Float16 d;
+      std::memcpy(&hi, row + kWideLanes, sizeof hi);
+      Float32x16 d;
       d = lo - q0[k]; a0 += d * d; d = hi - q0[k]; b0 += d * d;
       d = lo - q1[k]; a1 += d * d; d = hi - q1[k]; b1 += d * d;
       d = lo - q2[k]; a2 += d * d; d = hi - q2[k]; b2 += d * d;
       d = lo - q3[k]; a3 += d * d; d = hi - q3[k]; b3 += d * d;
     }
-    std::memcpy(out[0] + t0, &a0, sizeof a0); std::memcpy(out[0] + t0 + 16, &b0, sizeof b0);
-    std::memcpy(out[1] + t0, &a1, sizeof a1); std::memcpy(out[1] + t0 + 16, &b1, sizeof b1);
-    std::memcpy(out[2] + t0, &a2, sizeof a2); std::memcpy(out[2] + t0 + 16, &b2, sizeof b2);
-    std::memcpy(out[3] + t0, &a3, sizeof a3); std::memcpy(out[3] + t0 + 16, &b3, sizeof b3);
+    std::memcpy(out[0] + t0, &a0, sizeof a0); std::memcpy(out[0] + t0 + kWideLanes, &b0, sizeof b0);
+    std::memcpy(out[1] + t0, &a1, sizeof a1); std::memcpy(out[1] + t0 + kWideLanes, &b1, sizeof b1);
+    std::memcpy(out[2] + t0, &a2, sizeof a2); std::memcpy(out[2] + t0 + kWideLanes, &b2, sizeof b2);
+    std::memcpy(out[3] + t0, &a3, sizeof a3); std::memcpy(out[3] + t0 + kWideLanes, &b3, sizeof b3);
   }
 }
 #endif
 
 // The scans over one query's distances are comparisons only (no rounding), so they may also
 // run 16 floats wide where the CPU can.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#if defined(ADPRO_GCC_X86_64)
 #define ADPRO_EXACT_SCAN_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
 #else
 #define ADPRO_EXACT_SCAN_CLONES
@@ -136,8 +140,8 @@ using SquaredDistancesKernel = void (*)(const float*, int, int, const float* con
 
 // The widest kernel this CPU (and OS) runs, unless a test asked for the portable one.
 SquaredDistancesKernel ChosenKernel() {
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-  if (!internal::MatchingAvx512Disabled() && __builtin_cpu_supports("avx512f")) return SquaredDistancesAvx512;
+#if defined(ADPRO_GCC_X86_64)
+  if (internal::MatchingUsesAvx512()) return SquaredDistancesAvx512;
 #endif
   return SquaredDistances;
 }
@@ -181,6 +185,7 @@ int ArgMin(const float* d, int nt) {
 }  // namespace
 
 std::vector<float> internal::MatchingDistances(const Eigen::MatrixXf& targets, const Eigen::VectorXf& query) {
+  assert(targets.rows() == kFpfhDimension && query.size() == kFpfhDimension);
   std::vector<std::uint32_t> columns(static_cast<std::size_t>(targets.cols()));
   for (std::size_t t = 0; t < columns.size(); ++t) columns[t] = static_cast<std::uint32_t>(t);
   const int stride = PaddedStride(static_cast<int>(columns.size()));

@@ -11,9 +11,9 @@ namespace adpro::internal {
 // True when the matching runs its AVX-512 kernel (the CPU and OS have AVX-512F and no test
 // has switched it off).
 bool MatchingUsesAvx512();
-// Tests only: false restores the default choice.
+// Tests only: true makes MutualFeatureMatches run the portable kernel; false restores the
+// default choice.
 void DisableMatchingAvx512(bool disabled);
-bool MatchingAvx512Disabled();
 // The squared distances of `query` to every column of `targets` (kFpfhDimension rows), as
 // the chosen kernel computes them for MutualFeatureMatches.
 std::vector<float> MatchingDistances(const Eigen::MatrixXf& targets, const Eigen::VectorXf& query);

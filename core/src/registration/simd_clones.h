@@ -5,6 +5,8 @@
 #pragma once
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+// GCC on x86-64: where the kernels below have x86 variants.
+#define ADPRO_GCC_X86_64 1
 #define ADPRO_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
 #else
 #define ADPRO_SIMD_CLONES

@@ -64,36 +64,48 @@ TEST(FeatureMatchingTest, MutualMatchesEqualANaiveSearch) {
   EXPECT_GE(matches.size(), 50u);
 }
 
-#if defined(__x86_64__)
+// Switches the AVX-512 kernel off for a scope, and back on however the scope is left.
+class PortableMatchingKernel {
+ public:
+  PortableMatchingKernel() { internal::DisableMatchingAvx512(true); }
+  ~PortableMatchingKernel() { internal::DisableMatchingAvx512(false); }
+  PortableMatchingKernel(const PortableMatchingKernel&) = delete;
+  PortableMatchingKernel& operator=(const PortableMatchingKernel&) = delete;
+};
+
 // Every distance kernel sums the dimensions in increasing order, each term one IEEE subtract,
-// multiply and add (no fused multiply-add), so each variant gives the bits of the plain loop
-// below, and the matches cannot depend on the CPU. 1037 targets: not a multiple of any tile.
-TEST(FeatureMatchingTest, EveryDistanceKernelGivesThePlainLoopsBits) {
+// multiply and add (no fused multiply-add), so the kernel this CPU runs and the portable one
+// both give the bits of the plain loop below (this file, like feature_matching.cc, is built
+// with -ffp-contract=off), and the matches cannot depend on the CPU. 1037 targets: not a
+// multiple of any tile. (On an AVX2 machine the portable kernel is the AVX2 clone; the
+// baseline clone runs only on CPUs without AVX2.)
+TEST(FeatureMatchingTest, TheChosenAndThePortableKernelGiveThePlainLoopsBits) {
   const CloudFeatures t = RandomFeatures(1037, 6);
   const CloudFeatures s = RandomFeatures(9, 5);
   const auto plain = [&](Eigen::Index q, Eigen::Index c) {
     float sum = 0.f;
     for (int k = 0; k < kFpfhDimension; ++k) {
       const float d = t.fpfh(k, c) - s.fpfh(k, q);
-      const float square = d * d;  // rounded on its own, as the kernels do
-      sum = sum + square;
+      sum = sum + d * d;
     }
     return sum;
   };
-  for (const bool disable_avx512 : {false, true}) {
-    internal::DisableMatchingAvx512(disable_avx512);
+  const auto check = [&](const char* kernel) {
     for (Eigen::Index q = 0; q < s.fpfh.cols(); ++q) {
       const std::vector<float> d = internal::MatchingDistances(t.fpfh, s.fpfh.col(q));
       ASSERT_EQ(d.size(), 1037u);
       for (Eigen::Index c = 0; c < t.fpfh.cols(); ++c) {
-        ASSERT_EQ(d[static_cast<std::size_t>(c)], plain(q, c))
-            << "query " << q << " target " << c << (disable_avx512 ? " (portable kernel)" : " (chosen kernel)");
+        ASSERT_EQ(d[static_cast<std::size_t>(c)], plain(q, c)) << "query " << q << " target " << c << ", " << kernel;
       }
     }
-  }
-  internal::DisableMatchingAvx512(false);
+  };
+  check("the chosen kernel");
+  PortableMatchingKernel portable;
+  ASSERT_FALSE(internal::MatchingUsesAvx512());
+  check("the portable kernel");
 }
 
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 TEST(FeatureMatchingTest, TheAvx512KernelIsChosenWhereTheCpuHasIt) {
   EXPECT_EQ(internal::MatchingUsesAvx512(), static_cast<bool>(__builtin_cpu_supports("avx512f")));
 }
