@@ -147,8 +147,8 @@ def main():
     if args.init_from:
         # The architecture is the loaded model's (grown where --step-layers says so).
         with open(os.path.join(args.init_from, "config.json")) as f:
-            loaded = json.load(f)
-        config = {k: loaded[k] for k in config}
+            loaded_config = json.load(f)
+        config = {k: loaded_config[k] for k in config}
     if args.step_layers is not None:
         if not args.init_from or args.step_layers < config["step_layers"]:
             sys.exit("--step-layers grows a loaded model: needs --init-from and at least its step_layers")
@@ -174,13 +174,16 @@ def main():
     if args.init_from:
         # Continue a finished run: its exported EMA weights start both the model and the EMA.
         start = model_lib.load(args.init_from)
-        missing, _ = model.load_state_dict(start.state_dict(), strict=args.step_layers is None)
+        missing, unexpected = model.load_state_dict(start.state_dict(), strict=args.step_layers is None)
         if args.step_layers is not None:
+            new_layers = tuple(f"step_layers.{i}." for i in range(grown_from, args.step_layers))
+            if unexpected or not all(k.startswith(new_layers) for k in missing):
+                sys.exit(f"--step-layers: the loaded weights do not fit the grown network "
+                         f"(missing {missing[:3]}, unexpected {unexpected[:3]})")
             model_lib.zero_new_step_layers(model, grown_from)
             print(f"grew the step network from {grown_from} to {args.step_layers} layers "
                   f"({len(missing)} new tensors)", flush=True)
-        with open(os.path.join(args.init_from, "config.json")) as f:
-            previous = json.load(f)["training"]
+        previous = loaded_config["training"]
         with open(os.path.join(args.init_from, "training_history.json")) as f:
             history = json.load(f)
         first_iteration = previous["iterations"] + previous.get("first_iteration", 0)

@@ -42,98 +42,70 @@ void CompactValid(const CloudFeatures& f, Eigen::MatrixXf* columns, std::vector<
 }
 
 constexpr int kQueriesPerPass = 4;
-constexpr int kTargetsPerTile = 16;
-constexpr int kTargetsPerWideTile = 32;  // the AVX-512 kernel's
-// Rows of the dimension-major targets are padded to a multiple of the widest tile.
-constexpr int kTargetRowAlignment = kTargetsPerWideTile;
-static_assert(kTargetRowAlignment % kTargetsPerTile == 0, "both tiles must divide the padded rows");
+// Rows of the dimension-major targets are padded to a multiple of the widest tile (two
+// AVX-512 vectors).
+constexpr int kTargetRowAlignment = 32;
 
 // out_q[t] = ||targets[:, t] - query_q||^2 for kQueriesPerPass queries at once, targets
 // stored dimension-major (row k holds coordinate k of every target, stride `stride`, a
-// multiple of kTargetRowAlignment; the padding is computed and never read). Tiles of 16
-// targets x 4 queries keep their sums in registers across all dimensions: the earlier
-// form, one pass over every target per dimension, spent its time streaming the four
-// output rows through the cache (47 -> ~15 ms for 4096 x 4096 on 2 threads). The sum
-// over dimensions runs in the same order as a plain loop. Plain loops the compiler
-// vectorizes, built for AVX2 and for the baseline and picked at run time (GCC function
-// multi-versioning). No Eigen in here: Eigen code compiled for two SIMD widths in one
-// binary would break the one-definition rule (FASTDDS.md, "Eigen, PCL and SIMD").
-// Eight floats as one value (GCC vector extension): the AVX2 clone keeps each in one
-// register, the baseline clone in two SSE registers.
-typedef float Float8 __attribute__((vector_size(32)));
+// multiple of kTargetRowAlignment; the padding is computed and never read). Tiles of two
+// vectors of targets x 4 queries keep their sums in registers across all dimensions: the
+// earlier form, one pass over every target per dimension, spent its time streaming the four
+// output rows through the cache (47 -> ~15 ms for 4096 x 4096 on 2 threads). The sum over
+// dimensions runs in the same order as a plain loop, each term one subtract, multiply and
+// add (the file is built with -ffp-contract=off, so no target fuses them): every variant
+// gives the same bits. `Vector` is a GCC vector of floats; the body is inlined into each
+// ISA's entry point below and compiled for it. No Eigen in here: Eigen code compiled for
+// several SIMD widths in one binary would break the one-definition rule (FASTDDS.md,
+// "Eigen, PCL and SIMD").
+template <typename Vector>
+__attribute__((always_inline)) inline void DistanceTiles(const float* targets, int dims, int stride,
+                                                         const float* const* queries, float* const* out) {
+  constexpr int kLanes = static_cast<int>(sizeof(Vector) / sizeof(float));
+  static_assert(kQueriesPerPass == 4, "the tile below is written out for 4 queries");
+  static_assert(kTargetRowAlignment % (2 * kLanes) == 0, "a tile must divide the padded rows");
+  const float* __restrict q0 = queries[0];
+  const float* __restrict q1 = queries[1];
+  const float* __restrict q2 = queries[2];
+  const float* __restrict q3 = queries[3];
+  for (int t0 = 0; t0 < stride; t0 += 2 * kLanes) {
+    Vector a0 = {}, b0 = {}, a1 = {}, b1 = {}, a2 = {}, b2 = {}, a3 = {}, b3 = {};
+    const float* row = targets + t0;
+    for (int k = 0; k < dims; ++k, row += stride) {
+      Vector lo, hi;
+      std::memcpy(&lo, row, sizeof lo);
+      std::memcpy(&hi, row + kLanes, sizeof hi);
+      Vector d;
+      d = lo - q0[k]; a0 += d * d; d = hi - q0[k]; b0 += d * d;
+      d = lo - q1[k]; a1 += d * d; d = hi - q1[k]; b1 += d * d;
+      d = lo - q2[k]; a2 += d * d; d = hi - q2[k]; b2 += d * d;
+      d = lo - q3[k]; a3 += d * d; d = hi - q3[k]; b3 += d * d;
+    }
+    std::memcpy(out[0] + t0, &a0, sizeof a0); std::memcpy(out[0] + t0 + kLanes, &b0, sizeof b0);
+    std::memcpy(out[1] + t0, &a1, sizeof a1); std::memcpy(out[1] + t0 + kLanes, &b1, sizeof b1);
+    std::memcpy(out[2] + t0, &a2, sizeof a2); std::memcpy(out[2] + t0 + kLanes, &b2, sizeof b2);
+    std::memcpy(out[3] + t0, &a3, sizeof a3); std::memcpy(out[3] + t0 + kLanes, &b3, sizeof b3);
+  }
+}
+
+// Eight floats as one value: the AVX2 clone keeps each in one register, the baseline clone
+// in two SSE registers (GCC function multi-versioning picks the clone at load time).
+typedef float Float32x8 __attribute__((vector_size(32)));
 
 ADPRO_SIMD_CLONES __attribute__((optimize("O3")))
 void SquaredDistances(const float* targets, int dims, int stride, const float* const* queries, float* const* out) {
-  static_assert(kQueriesPerPass == 4 && kTargetsPerTile == 16, "the tile below is written out for 4 x 16");
-  const float* __restrict q0 = queries[0];
-  const float* __restrict q1 = queries[1];
-  const float* __restrict q2 = queries[2];
-  const float* __restrict q3 = queries[3];
-  for (int t0 = 0; t0 < stride; t0 += kTargetsPerTile) {
-    Float8 a0 = {}, b0 = {}, a1 = {}, b1 = {}, a2 = {}, b2 = {}, a3 = {}, b3 = {};
-    const float* row = targets + t0;
-    for (int k = 0; k < dims; ++k, row += stride) {
-      Float8 lo, hi;
-      std::memcpy(&lo, row, sizeof lo);
-      std::memcpy(&hi, row + 8, sizeof hi);
-      Float8 d;
-      d = lo - q0[k]; a0 += d * d; d = hi - q0[k]; b0 += d * d;
-      d = lo - q1[k]; a1 += d * d; d = hi - q1[k]; b1 += d * d;
-      d = lo - q2[k]; a2 += d * d; d = hi - q2[k]; b2 += d * d;
-      d = lo - q3[k]; a3 += d * d; d = hi - q3[k]; b3 += d * d;
-    }
-    std::memcpy(out[0] + t0, &a0, sizeof a0); std::memcpy(out[0] + t0 + 8, &b0, sizeof b0);
-    std::memcpy(out[1] + t0, &a1, sizeof a1); std::memcpy(out[1] + t0 + 8, &b1, sizeof b1);
-    std::memcpy(out[2] + t0, &a2, sizeof a2); std::memcpy(out[2] + t0 + 8, &b2, sizeof b2);
-    std::memcpy(out[3] + t0, &a3, sizeof a3); std::memcpy(out[3] + t0 + 8, &b3, sizeof b3);
-  }
+  DistanceTiles<Float32x8>(targets, dims, stride, queries, out);
 }
 
 #if defined(ADPRO_GCC_X86_64)
-// The same sums on AVX-512: tiles of 32 targets x 4 queries, sixteen floats per register,
-// half the instructions of the AVX2 clone. Contraction into fused multiply-adds is off (an
-// AVX-512 target would otherwise fuse d * d + a), so every element is the same IEEE
-// subtract, multiply and add in the same order as in the other variants (the whole file is
-// also built with -ffp-contract=off, so no variant fuses on any target): identical bits,
-// identical matches on every CPU.
+// Sixteen floats per register on AVX-512: half the instructions of the AVX2 clone.
 typedef float Float32x16 __attribute__((vector_size(64)));
-constexpr int kWideLanes = 16;
 
-__attribute__((target("avx512f"), optimize("O3", "fp-contract=off")))
+__attribute__((target("avx512f"), optimize("O3")))
 void SquaredDistancesAvx512(const float* targets, int dims, int stride, const float* const* queries,
                             float* const* out) {
-  static_assert(kQueriesPerPass == 4 && kTargetsPerWideTile == 2 * kWideLanes, "the tile below is written out for 4 x 32");
-  const float* __restrict q0 = queries[0];
-  const float* __restrict q1 = queries[1];
-  const float* __restrict q2 = queries[2];
-  const float* __restrict q3 = queries[3];
-  for (int t0 = 0; t0 < stride; t0 += kTargetsPerWideTile) {
-    Float32x16 a0 = {}, b0 = {}, a1 = {}, b1 = {}, a2 = {}, b2 = {}, a3 = {}, b3 = {};
-    const float* row = targets + t0;
-    for (int k = 0; k < dims; ++k, row += stride) {
-      Float32x16 lo, hi;
-      std::memcpy(&lo, row, sizeof lo);
-      std::memcpy(&hi, row + kWideLanes, sizeof hi);
-      Float32x16 d;
-      d = lo - q0[k]; a0 += d * d; d = hi - q0[k]; b0 += d * d;
-      d = lo - q1[k]; a1 += d * d; d = hi - q1[k]; b1 += d * d;
-      d = lo - q2[k]; a2 += d * d; d = hi - q2[k]; b2 += d * d;
-      d = lo - q3[k]; a3 += d * d; d = hi - q3[k]; b3 += d * d;
-    }
-    std::memcpy(out[0] + t0, &a0, sizeof a0); std::memcpy(out[0] + t0 + kWideLanes, &b0, sizeof b0);
-    std::memcpy(out[1] + t0, &a1, sizeof a1); std::memcpy(out[1] + t0 + kWideLanes, &b1, sizeof b1);
-    std::memcpy(out[2] + t0, &a2, sizeof a2); std::memcpy(out[2] + t0 + kWideLanes, &b2, sizeof b2);
-    std::memcpy(out[3] + t0, &a3, sizeof a3); std::memcpy(out[3] + t0 + kWideLanes, &b3, sizeof b3);
-  }
+  DistanceTiles<Float32x16>(targets, dims, stride, queries, out);
 }
-#endif
-
-// The scans over one query's distances are comparisons only (no rounding), so they may also
-// run 16 floats wide where the CPU can.
-#if defined(ADPRO_GCC_X86_64)
-#define ADPRO_EXACT_SCAN_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
-#else
-#define ADPRO_EXACT_SCAN_CLONES
 #endif
 
 using SquaredDistancesKernel = void (*)(const float*, int, int, const float* const*, float* const*);

@@ -8,6 +8,9 @@
 // GCC on x86-64: where the kernels below have x86 variants.
 #define ADPRO_GCC_X86_64 1
 #define ADPRO_SIMD_CLONES __attribute__((target_clones("avx2", "default")))
+// For loops that only compare (no rounding, so any width gives the same result): AVX-512 too.
+#define ADPRO_EXACT_SCAN_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
 #else
 #define ADPRO_SIMD_CLONES
+#define ADPRO_EXACT_SCAN_CLONES
 #endif
