@@ -22,9 +22,38 @@ constexpr std::size_t kMstNeighbors = 10;
 // A quadric has 6 coefficients; fewer neighbours than this fit noise.
 constexpr std::size_t kQuadricMinNeighbors = 12;
 
+// Slots for one call. Up to kKeptScratchBytes they come from a buffer that the calling
+// thread keeps between calls and only grows, so a server worker reaches its working set on
+// its first requests and then allocates, frees and faults in nothing here: the neighbour
+// lists of a 4096-point cloud are 3.3 MB, and freed after every cloud they went back to the
+// kernel (malloc_trim) and were faulted in again, RSS moving by their size with the
+// registrations in flight. Larger calls (a configuration that keeps every point of a big
+// cloud) get their own slots, freed on return, so no thread holds more than the bound.
+constexpr std::size_t kKeptScratchBytes = std::size_t{4} << 20;
+
+template <typename T>
+class ScratchSlots {
+ public:
+  ScratchSlots(std::vector<T>* kept, std::size_t count) {
+    if (count * sizeof(T) <= kKeptScratchBytes) {
+      if (kept->size() < count) kept->resize(count);
+      data_ = kept->data();
+    } else {
+      own_.resize(count);
+      data_ = own_.data();
+    }
+  }
+  T* data() const { return data_; }
+
+ private:
+  std::vector<T> own_;
+  T* data_ = nullptr;
+};
+
 // Every point's neighbour list in one flat buffer of n x capacity slots: one allocation
 // instead of one growing vector per point (which, from two threads, made malloc the
-// bottleneck of the search pass).
+// bottleneck of the search pass). The slots are ScratchSlots: a slot is read only after
+// Set wrote it.
 class NeighborLists {
  public:
   struct Range {
@@ -33,17 +62,19 @@ class NeighborLists {
     const Neighbor* begin() const { return first; }
     const Neighbor* end() const { return last; }
   };
-  NeighborLists(std::size_t n, std::size_t capacity) : capacity_(capacity), flat_(n * capacity), count_(n, 0) {}
-  Range Of(std::size_t i) const { return {flat_.data() + i * capacity_, flat_.data() + i * capacity_ + count_[i]}; }
+  NeighborLists(std::size_t n, std::size_t capacity, std::vector<Neighbor>* kept)
+      : capacity_(capacity), slots_(kept, n * capacity), flat_(slots_.data()), count_(n, 0) {}
+  Range Of(std::size_t i) const { return {flat_ + i * capacity_, flat_ + i * capacity_ + count_[i]}; }
   void Set(std::size_t i, const std::vector<Neighbor>& found) {
     const std::size_t k = std::min(found.size(), capacity_);
-    std::copy(found.begin(), found.begin() + static_cast<std::ptrdiff_t>(k), flat_.begin() + static_cast<std::ptrdiff_t>(i * capacity_));
+    std::copy(found.begin(), found.begin() + static_cast<std::ptrdiff_t>(k), flat_ + i * capacity_);
     count_[i] = static_cast<std::uint32_t>(k);
   }
 
  private:
   std::size_t capacity_;
-  std::vector<Neighbor> flat_;
+  ScratchSlots<Neighbor> slots_;
+  Neighbor* flat_;
   std::vector<std::uint32_t> count_;
 };
 // The kMstNeighbors nearest valid neighbours of every valid point inside the normal
@@ -161,11 +192,18 @@ void SmoothOntoLocalSurface(const PointCloud& cloud, std::size_t i, float radius
   const Eigen::Vector3d p = frame.transpose() * -mean;
   double height = 0.0;  // h at the point's (x, y); the plane alone gives 0
   if (count >= kQuadricMinNeighbors) {
-    // Least squares for z = c . (1, x, y, x^2, xy, y^2) in the tangent frame.
-    thread_local Eigen::Matrix<double, 6, Eigen::Dynamic> basis;
-    thread_local Eigen::VectorXd heights;
-    basis.resize(6, static_cast<Eigen::Index>(count));
-    heights.resize(static_cast<Eigen::Index>(count));
+    // Least squares for z = c . (1, x, y, x^2, xy, y^2) in the tangent frame. The buffers
+    // only grow: an Eigen resize to another size reallocates, and the count changes from
+    // point to point (two allocations per point made this the server's busiest malloc user).
+    thread_local Eigen::Matrix<double, 6, Eigen::Dynamic> basis_storage;
+    thread_local Eigen::VectorXd heights_storage;
+    const auto columns = static_cast<Eigen::Index>(count);
+    if (basis_storage.cols() < columns) {
+      basis_storage.resize(6, columns);
+      heights_storage.resize(columns);
+    }
+    auto basis = basis_storage.leftCols(columns);
+    auto heights = heights_storage.head(columns);
     for (std::size_t j = 0; j < count; ++j) {
       const Eigen::Vector3d q = frame.transpose() * (local[j] - mean);
       basis.col(static_cast<Eigen::Index>(j)) << 1.0, q.y(), q.z(), q.y() * q.y(), q.y() * q.z(), q.z() * q.z();
@@ -247,7 +285,8 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
   const float smoothing_r2 = static_cast<float>(out.smoothing_radius_m * out.smoothing_radius_m);
 
   // Pass 1: neighbourhoods and normals.
-  NeighborLists neighbors(n, static_cast<std::size_t>(options.max_feature_neighbors));
+  thread_local std::vector<Neighbor> kept_neighbor_slots;
+  NeighborLists neighbors(n, static_cast<std::size_t>(options.max_feature_neighbors), &kept_neighbor_slots);
   out.normals.assign(n, Eigen::Vector3f::Zero());
   out.surface_variation.assign(n, 1.f);
   out.smoothed_points = cloud.points;
@@ -302,7 +341,10 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
 
   // Pass 2: SPFH of every valid point against its valid neighbours, whose positions and
   // normals are gathered into arrays first so that the pair features vectorize.
-  Eigen::MatrixXf spfh = Eigen::MatrixXf::Zero(kFpfhDimension, static_cast<Eigen::Index>(n));
+  thread_local std::vector<float> kept_spfh_slots;
+  const ScratchSlots<float> spfh_slots(&kept_spfh_slots, static_cast<std::size_t>(kFpfhDimension) * n);
+  Eigen::Map<Eigen::MatrixXf> spfh(spfh_slots.data(), kFpfhDimension, static_cast<Eigen::Index>(n));
+  spfh.setZero();
   std::vector<std::uint8_t> isolated(n, 0);
   internal::ParallelFor(n, threads, [&](std::size_t begin, std::size_t end) {
     std::vector<float> gathered(static_cast<std::size_t>(6 * options.max_feature_neighbors));

@@ -14,9 +14,10 @@ CloudScale EstimateCloudScale(const PointCloud& cloud, std::size_t sample_size, 
   if (cloud.size() < 2) return scale;
   const PointKdTree tree(cloud);
   std::vector<double> distances;
+  std::vector<Neighbor> nn;
   for (std::size_t i : RandomSubsampleIndices(cloud.size(), sample_size, seed)) {
     // k = 2: the first neighbour is the point itself.
-    const auto nn = tree.Nearest(cloud.points[i], 2);
+    tree.Nearest(cloud.points[i], 2, &nn);
     if (nn.size() == 2) distances.push_back(std::sqrt(static_cast<double>(nn[1].squared_distance)));
   }
   if (distances.empty()) return scale;

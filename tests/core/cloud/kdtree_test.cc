@@ -1,8 +1,10 @@
 #include "adpro/cloud/kdtree.h"
 
 #include <cmath>
+#include <algorithm>
 #include <limits>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -36,6 +38,56 @@ TEST(KdTreeTest, NearestWithinAgreesWithNearestAndTheLimit) {
   const Neighbor at = tree.Nearest1Within(cloud.points[5] + Eigen::Vector3f(0, 0, 0), 0.f);
   EXPECT_EQ(at.index, 5u);
   EXPECT_TRUE(std::isinf(PointKdTree(PointCloud{}).Nearest1Within(Eigen::Vector3f::Zero(), 1.f).squared_distance));
+}
+
+// The buffered Nearest: the k smallest distances of a brute-force scan, closest first, each
+// with a point at that distance; duplicates (equal distances) included; the same as the
+// allocating form; and the caller's storage reused once it has held k.
+TEST(KdTreeTest, BufferedNearestIsTheBruteForceKNearestAndReusesItsStorage) {
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<float> u(-0.1f, 0.1f);
+  PointCloud cloud;
+  for (int i = 0; i < 500; ++i) cloud.points.emplace_back(u(rng), u(rng), u(rng));
+  for (int i = 0; i < 50; ++i) cloud.points.push_back(cloud.points[static_cast<std::size_t>(i)]);  // duplicates
+  const PointKdTree tree(cloud);
+  std::vector<Neighbor> found;
+  const Neighbor* storage = nullptr;
+  for (int q = 0; q < 300; ++q) {
+    const Eigen::Vector3f query = q % 3 == 0 ? cloud.points[static_cast<std::size_t>(q % 50)]
+                                             : Eigen::Vector3f(u(rng), u(rng), u(rng));
+    const int k = 1 + q % 9;
+    tree.Nearest(query, k, &found);
+    if (k == 9) {
+      if (storage == nullptr) storage = found.data();
+      EXPECT_EQ(found.data(), storage) << "query " << q << ": the buffer was reallocated";
+    }
+    std::vector<float> brute;
+    for (const auto& p : cloud.points) brute.push_back((p - query).squaredNorm());
+    std::sort(brute.begin(), brute.end());
+    ASSERT_EQ(found.size(), static_cast<std::size_t>(k));
+    for (int j = 0; j < k; ++j) {
+      // nanoflann sums the squares in its own order: equal to a few ulps.
+      EXPECT_FLOAT_EQ(found[static_cast<std::size_t>(j)].squared_distance, brute[static_cast<std::size_t>(j)]) << q << " " << j;
+      EXPECT_FLOAT_EQ((cloud.points[found[static_cast<std::size_t>(j)].index] - query).squaredNorm(),
+                      found[static_cast<std::size_t>(j)].squared_distance);
+    }
+    const std::vector<Neighbor> allocated = tree.Nearest(query, k);
+    ASSERT_EQ(allocated.size(), found.size());
+    for (std::size_t j = 0; j < found.size(); ++j) {
+      EXPECT_EQ(allocated[j].index, found[j].index);
+      EXPECT_EQ(allocated[j].squared_distance, found[j].squared_distance);
+    }
+  }
+  // More than the cloud holds: all of it; none asked or none there: nothing.
+  tree.Nearest(Eigen::Vector3f::Zero(), 10000, &found);
+  EXPECT_EQ(found.size(), cloud.size());
+  EXPECT_TRUE(std::is_sorted(found.begin(), found.end(), [](const Neighbor& a, const Neighbor& b) {
+    return a.squared_distance < b.squared_distance;
+  }));
+  tree.Nearest(Eigen::Vector3f::Zero(), 0, &found);
+  EXPECT_TRUE(found.empty());
+  PointKdTree(PointCloud{}).Nearest(Eigen::Vector3f::Zero(), 3, &found);
+  EXPECT_TRUE(found.empty());
 }
 
 }  // namespace

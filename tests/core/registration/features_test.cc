@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <random>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -143,6 +144,38 @@ TEST(FeaturesTest, SmoothingRadiusIsValidated) {
   options = FeatureOptions{};
   options.smoothing_radius_m = -1.0;
   EXPECT_EQ(ComputeFeatures(test::AsymmetricShape(500, 1), options).status().code(), StatusCode::kInvalidArgument);
+}
+
+// The neighbour lists, the SPFH matrix and the quadric fit's buffers are kept by the calling
+// thread between clouds (up to a bound; larger clouds get slots of their own). What a larger
+// cloud left in them must not reach a smaller one's features: the small cloud computed
+// after a large one with more neighbours per point gives the same bits as on a thread that
+// never computed anything.
+TEST(FeaturesTest, BuffersKeptBetweenCloudsChangeNoResult) {
+  const PointCloud large = test::WithNoise(test::AsymmetricShape(4000, 7), 0.0004, 8);
+  const PointCloud small = test::WithNoise(test::AsymmetricShape(900, 9), 0.0004, 10);
+  FeatureOptions options = FixedRadii();
+  options.threads = 1;  // everything on the calling thread, whose buffers are the ones kept
+  FeatureOptions wide = options;
+  wide.feature_radius_m = 0.04;  // more neighbours per point: fuller slots
+  StatusOr<CloudFeatures> fresh = FailedPrecondition("not run");
+  std::thread([&] { fresh = ComputeFeatures(small, options); }).join();
+  ASSERT_TRUE(fresh.ok()) << fresh.status().ToString();
+  ASSERT_TRUE(ComputeFeatures(large, wide).ok());
+  // Past the kept buffers' bound (6000 x 100 neighbour slots): slots of its own.
+  const auto huge = ComputeFeatures(test::AsymmetricShape(6000, 11), options);
+  ASSERT_TRUE(huge.ok()) << huge.status().ToString();
+  EXPECT_GT(huge->ValidCount(), std::size_t{5400});
+  const auto reused = ComputeFeatures(small, options);
+  ASSERT_TRUE(reused.ok()) << reused.status().ToString();
+  ASSERT_EQ(reused->size(), fresh->size());
+  EXPECT_EQ(reused->valid, fresh->valid);
+  for (std::size_t i = 0; i < fresh->size(); ++i) {
+    ASSERT_EQ(reused->normals[i], fresh->normals[i]) << i;
+    ASSERT_EQ(reused->smoothed_points[i], fresh->smoothed_points[i]) << i;
+  }
+  EXPECT_TRUE(reused->fpfh == fresh->fpfh);
+  EXPECT_GT(fresh->ValidCount(), small.size() * 9 / 10);
 }
 
 }  // namespace

@@ -27,6 +27,9 @@ class PointKdTree {
 
   // The k nearest points, closest first.
   std::vector<Neighbor> Nearest(const Eigen::Vector3f& query, int k) const;
+  // The same into `out`, whose storage is reused: no allocation once it has held k, for
+  // loops of many queries.
+  void Nearest(const Eigen::Vector3f& query, int k, std::vector<Neighbor>* out) const;
   // The nearest point (squared distance infinity for an empty tree); no allocation.
   Neighbor Nearest1(const Eigen::Vector3f& query) const;
   // The nearest point at most sqrt(limit2) away, or squared distance infinity when there is
