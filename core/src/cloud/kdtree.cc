@@ -47,32 +47,6 @@ class NearestWithinResult {
   bool found_ = false;
 };
 
-// nanoflann's KNNResultSet (the same insertion, so the same order among equal distances)
-// writing into Neighbor slots the caller owns instead of two arrays of its own.
-class KNearestResult {
- public:
-  KNearestResult(Neighbor* slots, std::size_t capacity) : slots_(slots), capacity_(capacity) {
-    slots_[capacity_ - 1].squared_distance = std::numeric_limits<float>::max();
-  }
-  std::size_t size() const { return count_; }
-  bool full() const { return count_ == capacity_; }
-  bool addPoint(float distance, std::uint32_t index) {
-    std::size_t i = count_;
-    for (; i > 0 && slots_[i - 1].squared_distance > distance; --i) {
-      if (i < capacity_) slots_[i] = slots_[i - 1];
-    }
-    if (i < capacity_) slots_[i] = {index, distance};
-    if (count_ < capacity_) ++count_;
-    return true;
-  }
-  float worstDist() const { return slots_[capacity_ - 1].squared_distance; }
-
- private:
-  Neighbor* slots_;
-  std::size_t capacity_;
-  std::size_t count_ = 0;
-};
-
 using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, CloudAdaptor>, CloudAdaptor,
                                                  3, std::uint32_t>;
 
@@ -103,10 +77,17 @@ void PointKdTree::Nearest(const Eigen::Vector3f& query, int k, std::vector<Neigh
   out->clear();
   if (impl_->cloud.empty() || k <= 0) return;
   const std::size_t kk = std::min<std::size_t>(static_cast<std::size_t>(k), impl_->cloud.size());
-  out->resize(kk);
-  KNearestResult results(out->data(), kk);
+  // nanoflann's own result set over arrays that only grow with the largest k asked.
+  thread_local std::vector<std::uint32_t> idx;
+  thread_local std::vector<float> d2;
+  if (idx.size() < kk) {
+    idx.resize(kk);
+    d2.resize(kk);
+  }
+  nanoflann::KNNResultSet<float, std::uint32_t> results(kk);
+  results.init(idx.data(), d2.data());
   impl_->tree.findNeighbors(results, query.data(), nanoflann::SearchParams());
-  out->resize(results.size());
+  for (std::size_t i = 0; i < results.size(); ++i) out->push_back({idx[i], d2[i]});
 }
 
 Neighbor PointKdTree::Nearest1(const Eigen::Vector3f& query) const {

@@ -43,6 +43,8 @@ class ScratchSlots {
       data_ = own_.data();
     }
   }
+  ScratchSlots(const ScratchSlots&) = delete;
+  ScratchSlots& operator=(const ScratchSlots&) = delete;
   T* data() const { return data_; }
 
  private:
@@ -63,18 +65,20 @@ class NeighborLists {
     const Neighbor* end() const { return last; }
   };
   NeighborLists(std::size_t n, std::size_t capacity, std::vector<Neighbor>* kept)
-      : capacity_(capacity), slots_(kept, n * capacity), flat_(slots_.data()), count_(n, 0) {}
-  Range Of(std::size_t i) const { return {flat_ + i * capacity_, flat_ + i * capacity_ + count_[i]}; }
+      : capacity_(capacity), slots_(kept, n * capacity), count_(n, 0) {}
+  Range Of(std::size_t i) const {
+    const Neighbor* first = slots_.data() + i * capacity_;
+    return {first, first + count_[i]};
+  }
   void Set(std::size_t i, const std::vector<Neighbor>& found) {
     const std::size_t k = std::min(found.size(), capacity_);
-    std::copy(found.begin(), found.begin() + static_cast<std::ptrdiff_t>(k), flat_ + i * capacity_);
+    std::copy(found.begin(), found.begin() + static_cast<std::ptrdiff_t>(k), slots_.data() + i * capacity_);
     count_[i] = static_cast<std::uint32_t>(k);
   }
 
  private:
   std::size_t capacity_;
   ScratchSlots<Neighbor> slots_;
-  Neighbor* flat_;
   std::vector<std::uint32_t> count_;
 };
 // The kMstNeighbors nearest valid neighbours of every valid point inside the normal

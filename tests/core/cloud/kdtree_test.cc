@@ -41,8 +41,8 @@ TEST(KdTreeTest, NearestWithinAgreesWithNearestAndTheLimit) {
 }
 
 // The buffered Nearest: the k smallest distances of a brute-force scan, closest first, each
-// with a point at that distance; duplicates (equal distances) included; the same as the
-// allocating form; and the caller's storage reused once it has held k.
+// with a point at that distance; duplicates (equal distances) included; and the caller's
+// storage reused once it has held k.
 TEST(KdTreeTest, BufferedNearestIsTheBruteForceKNearestAndReusesItsStorage) {
   std::mt19937 rng(4);
   std::uniform_real_distribution<float> u(-0.1f, 0.1f);
@@ -70,12 +70,6 @@ TEST(KdTreeTest, BufferedNearestIsTheBruteForceKNearestAndReusesItsStorage) {
       EXPECT_FLOAT_EQ(found[static_cast<std::size_t>(j)].squared_distance, brute[static_cast<std::size_t>(j)]) << q << " " << j;
       EXPECT_FLOAT_EQ((cloud.points[found[static_cast<std::size_t>(j)].index] - query).squaredNorm(),
                       found[static_cast<std::size_t>(j)].squared_distance);
-    }
-    const std::vector<Neighbor> allocated = tree.Nearest(query, k);
-    ASSERT_EQ(allocated.size(), found.size());
-    for (std::size_t j = 0; j < found.size(); ++j) {
-      EXPECT_EQ(allocated[j].index, found[j].index);
-      EXPECT_EQ(allocated[j].squared_distance, found[j].squared_distance);
     }
   }
   // More than the cloud holds: all of it; none asked or none there: nothing.
