@@ -6,6 +6,7 @@ add_library(adpro_registration
   pair_features.cc
   features.cc
   feature_matching.cc
+  feature_screening.cc
   fgr.cc
   compatible_hypotheses.cc
   alignment_cost.cc
@@ -24,3 +25,6 @@ set_source_files_properties(pair_features.cc PROPERTIES COMPILE_OPTIONS "-O3;-fn
 # Every matching kernel must sum the same IEEE operations on every target (FMA is part of
 # aarch64's baseline and of x86-64-v3): no contraction anywhere in that file.
 set_source_files_properties(feature_matching.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# The screening's dot products may fuse (one FMA per term): its rounding is bounded, and
+# the matches are recomputed exactly (feature_screening.h).
+set_source_files_properties(feature_screening.cc PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast")

@@ -1,6 +1,8 @@
 #include "adpro/registration/feature_matching.h"
 
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cassert>
 #include <cstring>
 #include <limits>
@@ -8,6 +10,7 @@
 #include <thread>
 
 #include "adpro/random.h"
+#include "feature_screening.h"
 #include "matching_kernel.h"
 #include "parallel_for.h"
 #include "simd_clones.h"
@@ -29,16 +32,13 @@ bool MatchingUsesAvx512() {
 
 namespace {
 
-// Columns of `features` at the valid points, and their original indices.
-void CompactValid(const CloudFeatures& f, Eigen::MatrixXf* columns, std::vector<std::uint32_t>* index) {
-  index->clear();
+// The indices of the points with a valid feature.
+std::vector<std::uint32_t> ValidIndices(const CloudFeatures& f) {
+  std::vector<std::uint32_t> index;
   for (std::size_t i = 0; i < f.size(); ++i) {
-    if (f.valid[i]) index->push_back(static_cast<std::uint32_t>(i));
+    if (f.valid[i]) index.push_back(static_cast<std::uint32_t>(i));
   }
-  columns->resize(kFpfhDimension, static_cast<Eigen::Index>(index->size()));
-  for (std::size_t k = 0; k < index->size(); ++k) {
-    columns->col(static_cast<Eigen::Index>(k)) = f.fpfh.col((*index)[k]);
-  }
+  return index;
 }
 
 constexpr int kQueriesPerPass = 4;
@@ -173,21 +173,43 @@ std::vector<float> internal::MatchingDistances(const Eigen::MatrixXf& targets, c
   return std::vector<float>(buffer.begin(), buffer.begin() + targets.cols());
 }
 
-std::vector<Correspondence> MutualFeatureMatches(const CloudFeatures& source,
-                                                 const CloudFeatures& target, int threads) {
-  Eigen::MatrixXf fs;  // column s = source feature s
+namespace {
+
+// The valid features of both clouds, numbered in order of their points (no copy: feature
+// k of the source is column source_index[k] of its matrix).
+struct CompactFeatures {
+  const Eigen::MatrixXf* source_fpfh = nullptr;
+  const Eigen::MatrixXf* target_fpfh = nullptr;
   std::vector<std::uint32_t> source_index, target_index;
-  CompactValid(source, &fs, &source_index);
-  for (std::size_t i = 0; i < target.size(); ++i) {
-    if (target.valid[i]) target_index.push_back(static_cast<std::uint32_t>(i));
+  int sources() const { return static_cast<int>(source_index.size()); }
+  int targets() const { return static_cast<int>(target_index.size()); }
+  const float* source(int k) const { return source_fpfh->col(source_index[static_cast<std::size_t>(k)]).data(); }
+  const float* target(int k) const { return target_fpfh->col(target_index[static_cast<std::size_t>(k)]).data(); }
+};
+
+// What both searches return: for each compact source its nearest compact target, and for
+// each compact target its nearest compact source (-1 where a search did not need it).
+std::vector<Correspondence> MutualPairs(const CompactFeatures& c, const std::vector<int>& target_of_source,
+                                        const std::vector<int>& source_of_target) {
+  std::vector<Correspondence> matches;
+  for (std::size_t s = 0; s < target_of_source.size(); ++s) {
+    const int r = target_of_source[s];
+    if (r >= 0 && source_of_target[static_cast<std::size_t>(r)] == static_cast<int>(s)) {
+      matches.push_back({c.source_index[s], c.target_index[static_cast<std::size_t>(r)]});
+    }
   }
-  const int ns = static_cast<int>(fs.cols());
-  const int nt = static_cast<int>(target_index.size());
-  if (ns == 0 || nt == 0) return {};
+  return matches;
+}
+
+// Every pair's exact squared distance through the tiled kernel: the definition of the
+// matches, and the search for features the screening cannot bound (non-finite or huge).
+std::vector<Correspondence> ExhaustiveMutualMatches(const CompactFeatures& c, const CloudFeatures& target,
+                                                    int threads) {
+  const int ns = c.sources();
+  const int nt = c.targets();
   const int dims = kFpfhDimension;
   const int stride = PaddedStride(nt);
-  const std::vector<float> padded_targets = PaddedTargets(target.fpfh, target_index, stride);
-
+  const std::vector<float> padded_targets = PaddedTargets(target.fpfh, c.target_index, stride);
   // Each thread scans a contiguous range of sources and keeps its own per-target minima.
   const int workers_count =
       std::max(1, std::min(internal::ResolveThreadCount(threads), ns / kQueriesPerPass + 1));
@@ -209,7 +231,7 @@ std::vector<Correspondence> MutualFeatureMatches(const CloudFeatures& source,
     for (int s = begin; s < end; s += kQueriesPerPass) {
       const int count = std::min(kQueriesPerPass, end - s);
       const float* queries[kQueriesPerPass];
-      for (int q = 0; q < kQueriesPerPass; ++q) queries[q] = fs.col(s + std::min(q, count - 1)).data();
+      for (int q = 0; q < kQueriesPerPass; ++q) queries[q] = c.source(s + std::min(q, count - 1));
       squared_distances(padded_targets.data(), dims, stride, queries, out);
       for (int q = 0; q < count; ++q) {
         UpdateMinima(out[q], nt, s + q, best, best_source);
@@ -221,7 +243,6 @@ std::vector<Correspondence> MutualFeatureMatches(const CloudFeatures& source,
   for (int w = 1; w < workers_count; ++w) workers.emplace_back(work, w);
   work(0);
   for (auto& w : workers) w.join();
-
   // Merge the per-thread minima; workers scan increasing source ranges, so keeping the
   // earlier worker on ties matches one serial scan.
   std::vector<float> best = thread_best[0];
@@ -234,15 +255,229 @@ std::vector<Correspondence> MutualFeatureMatches(const CloudFeatures& source,
       }
     }
   }
+  return MutualPairs(c, target_of_source, source_of_target);
+}
 
-  std::vector<Correspondence> matches;
-  for (int s = 0; s < ns; ++s) {
-    const int r = target_of_source[static_cast<std::size_t>(s)];
-    if (r >= 0 && source_of_target[static_cast<std::size_t>(r)] == s) {
-      matches.push_back({source_index[static_cast<std::size_t>(s)], target_index[static_cast<std::size_t>(r)]});
-    }
+// The exact kernel's value for one pair, in its order: ascending dimensions, target minus
+// query, one subtract, multiply and add each (this file is built with -ffp-contract=off).
+float ExactSquaredDistance(const float* query, const float* target) {
+  float sum = 0.f;
+  for (int k = 0; k < kFpfhDimension; ++k) {
+    const float d = target[k] - query[k];
+    sum = sum + d * d;
   }
-  return matches;
+  return sum;
+}
+
+// Squared norms of the given columns, summed in double (their rounding is inside the bound).
+std::vector<float> SquaredNorms(const Eigen::MatrixXf& features, const std::vector<std::uint32_t>& columns) {
+  std::vector<float> norms(columns.size());
+  for (std::size_t i = 0; i < columns.size(); ++i) {
+    const float* f = features.col(columns[i]).data();
+    double sum = 0.0;
+    for (Eigen::Index k = 0; k < features.rows(); ++k) sum += static_cast<double>(f[k]) * f[k];
+    norms[i] = static_cast<float>(sum);
+  }
+  return norms;
+}
+
+// The screening's bound holds for finite features whose squared norms leave the sums far
+// from overflow.
+bool Screenable(const std::vector<float>& source_norms, const std::vector<float>& target_norms) {
+  const auto bounded = [](const std::vector<float>& norms) {
+    return std::all_of(norms.begin(), norms.end(), [](float v) { return std::isfinite(v) && v < 1e30f; });
+  };
+  return bounded(source_norms) && bounded(target_norms);
+}
+
+// The sources of one scan whose lower bound for one target came at or below that target's
+// least upper bound so far, in scan order (their lower bounds beside them). A target that
+// holds more than kColumnCandidates of them at once is resolved by an exact scan of its
+// column instead.
+constexpr std::size_t kColumnCandidates = 8;
+struct ColumnCandidate {
+  int source;
+  float lower;
+};
+
+struct ScanState {
+  // Per target: the least upper bound so far; from nt on (the padded row) -inf, which no
+  // lower bound reaches.
+  std::vector<float> limit;
+  std::vector<ColumnCandidate> candidates;  // kColumnCandidates slots per target
+  std::vector<std::uint8_t> count, overflow;
+  ScanState(std::size_t nt, std::size_t padded)
+      : limit(padded, -std::numeric_limits<float>::infinity()),
+        candidates(nt * kColumnCandidates),
+        count(nt, 0),
+        overflow(nt, 0) {
+    std::fill(limit.begin(), limit.begin() + static_cast<std::ptrdiff_t>(nt), std::numeric_limits<float>::infinity());
+  }
+
+  void Offer(std::size_t t, int source, float lower, float upper) {
+    if (upper < limit[t]) limit[t] = upper;
+    if (overflow[t]) return;
+    ColumnCandidate* slots = candidates.data() + t * kColumnCandidates;
+    if (count[t] == kColumnCandidates) {
+      std::size_t kept = 0;
+      for (std::size_t k = 0; k < kColumnCandidates; ++k) {
+        if (slots[k].lower <= limit[t]) slots[kept++] = slots[k];
+      }
+      count[t] = static_cast<std::uint8_t>(kept);
+      if (kept == kColumnCandidates) {
+        overflow[t] = 1;
+        return;
+      }
+    }
+    slots[count[t]++] = {source, lower};
+  }
+};
+
+// The exhaustive search's matches from about half of its arithmetic. Every pair's distance
+// is screened (feature_screening.h) into a lower and an upper bound of its exact value; a
+// pair can be a row's or a column's exact minimum, or tie with it, only if its lower bound
+// is at most the least upper bound in that row or column, and only those pairs are computed
+// exactly. Ties go to the lower index, as in the exhaustive scan.
+std::vector<Correspondence> ScreenedMutualMatches(const CompactFeatures& c, const CloudFeatures& target,
+                                                  const std::vector<float>& source_norms,
+                                                  const std::vector<float>& target_norms, int threads) {
+  const int ns = c.sources();
+  const int nt = c.targets();
+  const std::size_t unt = static_cast<std::size_t>(nt);
+  const int stride = PaddedStride(nt);
+  const std::vector<float> padded_targets = PaddedTargets(target.fpfh, c.target_index, stride);
+  const float relative_error = internal::ScreeningRelativeError(kFpfhDimension);
+  // Padding targets screen as +inf (feature_screening.h).
+  std::vector<float> padded_target_norms(static_cast<std::size_t>(stride), std::numeric_limits<float>::infinity());
+  std::copy(target_norms.begin(), target_norms.end(), padded_target_norms.begin());
+  const internal::ScreenKernels kernels = internal::ChosenScreenKernels(internal::MatchingUsesAvx512());
+  constexpr int kNearBlock = internal::kNearBlock;
+  constexpr int kQueries = internal::kScreenQueries;
+  const int workers_count = std::max(1, std::min(internal::ResolveThreadCount(threads), ns / kQueries + 1));
+  const int chunk = (ns + workers_count - 1) / workers_count;
+  std::vector<ScanState> states;
+  states.reserve(static_cast<std::size_t>(workers_count));
+  for (int w = 0; w < workers_count; ++w) states.emplace_back(unt, static_cast<std::size_t>(stride));
+  std::vector<int> target_of_source(static_cast<std::size_t>(ns), -1);
+  auto work = [&](int worker) {
+    ScanState& state = states[static_cast<std::size_t>(worker)];
+    const int begin = worker * chunk;
+    const int end = std::min(ns, begin + chunk);
+    std::vector<float> buffer(static_cast<std::size_t>(kQueries) * static_cast<std::size_t>(stride));
+    std::vector<int> blocks(static_cast<std::size_t>(stride / kNearBlock));
+    float* out[kQueries];
+    for (int q = 0; q < kQueries; ++q) out[q] = buffer.data() + static_cast<std::ptrdiff_t>(q) * stride;
+    for (int s0 = begin; s0 < end; s0 += kQueries) {
+      const int count = std::min(kQueries, end - s0);
+      const float* queries[kQueries];
+      float query_norms[kQueries];
+      float row_upper_minima[kQueries];
+      for (int q = 0; q < kQueries; ++q) {
+        const int s = s0 + std::min(q, count - 1);
+        queries[q] = c.source(s);
+        query_norms[q] = source_norms[static_cast<std::size_t>(s)];
+      }
+      kernels.screen_rows(padded_targets.data(), padded_target_norms.data(), kFpfhDimension, stride, queries,
+                          query_norms, relative_error, out, row_upper_minima);
+      for (int q = 0; q < count; ++q) {
+        const int s = s0 + q;
+        const float* lower = out[q];
+        const float row_limit = row_upper_minima[q];
+        const int near_blocks = kernels.near_blocks(lower, state.limit.data(), row_limit, stride, blocks.data());
+        float best = std::numeric_limits<float>::infinity();
+        int best_target = -1;
+        for (int b = 0; b < near_blocks; ++b) {
+          const int t_end = std::min(nt, blocks[static_cast<std::size_t>(b)] + kNearBlock);
+          for (int t = blocks[static_cast<std::size_t>(b)]; t < t_end; ++t) {
+            const std::size_t ut = static_cast<std::size_t>(t);
+            if (lower[t] <= row_limit) {
+              const float d = ExactSquaredDistance(queries[q], c.target(t));
+              if (d < best) {
+                best = d;
+                best_target = t;
+              }
+            }
+            if (lower[t] <= state.limit[ut]) {
+              const float upper = lower[t] + 2.f * relative_error * (query_norms[q] + target_norms[ut]);
+              state.Offer(ut, s, lower[t], upper);
+            }
+          }
+        }
+        target_of_source[static_cast<std::size_t>(s)] = best_target;
+      }
+    }
+  };
+  std::vector<std::thread> workers;
+  for (int w = 1; w < workers_count; ++w) workers.emplace_back(work, w);
+  work(0);
+  for (auto& w : workers) w.join();
+
+  // Each target that some source chose: its nearest source, exactly, among the candidates
+  // that every scan kept (in increasing source order: scans cover increasing ranges).
+  std::vector<int> source_of_target(unt, -1);
+  std::vector<std::uint8_t> chosen(unt, 0);
+  for (int t : target_of_source) {
+    if (t >= 0) chosen[static_cast<std::size_t>(t)] = 1;
+  }
+  for (std::size_t t = 0; t < unt; ++t) {
+    if (!chosen[t]) continue;
+    float limit = std::numeric_limits<float>::infinity();
+    bool overflow = false;
+    for (const ScanState& state : states) {
+      limit = std::min(limit, state.limit[t]);
+      overflow = overflow || state.overflow[t] != 0;
+    }
+    const float* target_feature = c.target(static_cast<int>(t));
+    float best = std::numeric_limits<float>::infinity();
+    int best_source = -1;
+    const auto consider = [&](int s) {
+      const float d = ExactSquaredDistance(c.source(s), target_feature);
+      if (d < best) {
+        best = d;
+        best_source = s;
+      }
+    };
+    if (overflow) {
+      for (int s = 0; s < ns; ++s) consider(s);
+    } else {
+      for (const ScanState& state : states) {
+        const ColumnCandidate* slots = state.candidates.data() + t * kColumnCandidates;
+        for (std::size_t k = 0; k < state.count[t]; ++k) {
+          if (slots[k].lower <= limit) consider(slots[k].source);
+        }
+      }
+    }
+    source_of_target[t] = best_source;
+  }
+  return MutualPairs(c, target_of_source, source_of_target);
+}
+
+CompactFeatures Compact(const CloudFeatures& source, const CloudFeatures& target) {
+  CompactFeatures c;
+  c.source_fpfh = &source.fpfh;
+  c.target_fpfh = &target.fpfh;
+  c.source_index = ValidIndices(source);
+  c.target_index = ValidIndices(target);
+  return c;
+}
+
+}  // namespace
+
+std::vector<Correspondence> internal::ExhaustiveMutualFeatureMatches(const CloudFeatures& source,
+                                                                     const CloudFeatures& target, int threads) {
+  const CompactFeatures c = Compact(source, target);
+  if (c.sources() == 0 || c.targets() == 0) return {};
+  return ExhaustiveMutualMatches(c, target, threads);
+}
+
+std::vector<Correspondence> MutualFeatureMatches(const CloudFeatures& source,
+                                                 const CloudFeatures& target, int threads) {
+  const CompactFeatures c = Compact(source, target);
+  if (c.sources() == 0 || c.targets() == 0) return {};
+  const std::vector<float> source_norms = SquaredNorms(source.fpfh, c.source_index);
+  const std::vector<float> target_norms = SquaredNorms(target.fpfh, c.target_index);
+  if (!Screenable(source_norms, target_norms)) return ExhaustiveMutualMatches(c, target, threads);
+  return ScreenedMutualMatches(c, target, source_norms, target_norms, threads);
 }
 
 std::vector<Correspondence> TupleTest(const std::vector<Correspondence>& matches,

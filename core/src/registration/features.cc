@@ -286,6 +286,7 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
   const double search_radius = options.descriptors ? std::max(out.feature_radius_m, out.normal_radius_m)
                                                    : std::max(out.smoothing_radius_m, out.normal_radius_m);
   const internal::RadiusGrid grid(cloud, search_radius);
+  const double grid_ms = ms_since(phase_start);
   const float smoothing_r2 = static_cast<float>(out.smoothing_radius_m * out.smoothing_radius_m);
 
   // Pass 1: neighbourhoods and normals.
@@ -425,8 +426,9 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
     }
   });
 
-  spdlog::debug("features: {} points, scale+search+normals {:.1f} ms, orient {:.1f} ms, spfh {:.1f} ms, fpfh {:.1f} ms",
-                n, search_ms, orient_ms, spfh_ms, ms_since(phase_start));
+  spdlog::debug("features: {} points, grid {:.1f} ms, search+normals+smoothing {:.1f} ms, orient {:.1f} ms, "
+                "spfh {:.1f} ms, fpfh {:.1f} ms",
+                n, grid_ms, search_ms - grid_ms, orient_ms, spfh_ms, ms_since(phase_start));
   if (out.ValidCount() == 0) {
     return FailedPrecondition("features: no point has 3 neighbours within the normal radius " +
                               std::to_string(out.normal_radius_m) + " m");

@@ -6,6 +6,8 @@
 
 #include <Eigen/Core>
 
+#include "adpro/registration/feature_matching.h"
+
 namespace adpro::internal {
 
 // True when the matching runs its AVX-512 kernel (the CPU and OS have AVX-512F and no test
@@ -17,5 +19,9 @@ void DisableMatchingAvx512(bool disabled);
 // The squared distances of `query` to every column of `targets` (kFpfhDimension rows), as
 // the chosen kernel computes them for MutualFeatureMatches.
 std::vector<float> MatchingDistances(const Eigen::MatrixXf& targets, const Eigen::VectorXf& query);
+// MutualFeatureMatches without the screening: every pair through the exact kernel (its
+// definition, for tests).
+std::vector<Correspondence> ExhaustiveMutualFeatureMatches(const CloudFeatures& source, const CloudFeatures& target,
+                                                           int threads);
 
 }  // namespace adpro::internal

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+
+#include <spdlog/spdlog.h>
 #include <cmath>
 #include <memory>
 #include <optional>
@@ -171,8 +173,11 @@ StatusOr<PairFeatures> ComputePairFeatures(const PointCloud& source, const Point
 
   // Shared radii: from the sparser of the two clouds, unless given.
   FeatureOptions feature_options = options.features;
+  const auto scale_start = Clock::now();
   const CloudScale source_scale = EstimateCloudScale(*source_prepared);
   const CloudScale target_scale = EstimateCloudScale(*target_prepared);
+  spdlog::debug("registration: preprocessing {:.1f} ms, both clouds' point spacing {:.1f} ms",
+                std::chrono::duration<double, std::milli>(scale_start - start).count(), MsSince(scale_start));
   if (feature_options.normal_radius_m == 0.0 || feature_options.feature_radius_m == 0.0 ||
       feature_options.smoothing_radius_m == 0.0) {
     const double voxel = std::max(source_scale.voxel_equivalent_m(), target_scale.voxel_equivalent_m());

@@ -1,7 +1,9 @@
 #include "adpro/registration/feature_matching.h"
 
+#include <cmath>
 #include <limits>
 #include <random>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -110,6 +112,99 @@ TEST(FeatureMatchingTest, TheAvx512KernelIsChosenWhereTheCpuHasIt) {
   EXPECT_EQ(internal::MatchingUsesAvx512(), static_cast<bool>(__builtin_cpu_supports("avx512f")));
 }
 #endif
+
+void ExpectSameMatches(const std::vector<Correspondence>& actual, const std::vector<Correspondence>& expected,
+                       const std::string& what) {
+  ASSERT_EQ(actual.size(), expected.size()) << what;
+  for (std::size_t k = 0; k < actual.size(); ++k) {
+    ASSERT_EQ(actual[k].source, expected[k].source) << what << ", match " << k;
+    ASSERT_EQ(actual[k].target, expected[k].target) << what << ", match " << k;
+  }
+}
+
+// The screened search must return the exhaustive search's matches on any input, with every
+// kernel and thread count: checked on the features of two noisy views of one shape.
+TEST(FeatureMatchingTest, TheScreenedSearchFindsTheExhaustiveSearchsMatchesOnRealFeatures) {
+  const PointCloud shape = test::AsymmetricShape(3000, 11);
+  const PointCloud moved =
+      test::WithNoise(test::Transformed(shape, test::MakeTransform(0.7, {1, 2, 3}, {0.05, 0, 0.1})), 0.001, 12);
+  const auto s = ComputeFeatures(shape, FeatureOptions{});
+  const auto t = ComputeFeatures(moved, FeatureOptions{});
+  ASSERT_TRUE(s.ok() && t.ok());
+  const auto expected = internal::ExhaustiveMutualFeatureMatches(*s, *t, 1);
+  EXPECT_GE(expected.size(), 30u);
+  for (int threads : {1, 2, 3}) {
+    ExpectSameMatches(MutualFeatureMatches(*s, *t, threads), expected, "threads " + std::to_string(threads));
+  }
+  PortableMatchingKernel portable;
+  ExpectSameMatches(MutualFeatureMatches(*s, *t, 2), expected, "portable kernels");
+}
+
+// Exact ties and pairs a few ulps apart: the screened distances cannot order them, so the
+// exact recomputation must, with ties to the lower index on both sides as in the
+// exhaustive scan. 40 identical sources exceed a column's candidate slots (the exact
+// column scan); targets repeat and come in near-twins.
+TEST(FeatureMatchingTest, TheScreenedSearchBreaksTiesAndNearTiesAsTheExhaustiveSearch) {
+  CloudFeatures s = RandomFeatures(600, 21);
+  CloudFeatures t = RandomFeatures(700, 22);
+  std::mt19937_64 rng(23);
+  for (int k = 0; k < 120; ++k) {
+    const Eigen::Index from = static_cast<Eigen::Index>(UniformIndex(rng, 600));
+    const Eigen::Index to = static_cast<Eigen::Index>(UniformIndex(rng, 700));
+    t.fpfh.col(to) = s.fpfh.col(from);
+    // A near-twin of that target, one coordinate a few ulps away, and a near-twin source.
+    const Eigen::Index twin = static_cast<Eigen::Index>(UniformIndex(rng, 700));
+    t.fpfh.col(twin) = s.fpfh.col(from);
+    const int dim = static_cast<int>(UniformIndex(rng, kFpfhDimension));
+    for (int ulp = 0; ulp < 1 + k % 3; ++ulp) {
+      t.fpfh(dim, twin) = std::nextafter(t.fpfh(dim, twin), k % 2 ? 1e9f : -1e9f);
+    }
+    const Eigen::Index near_source = static_cast<Eigen::Index>(UniformIndex(rng, 600));
+    s.fpfh.col(near_source) = t.fpfh.col(twin);
+    s.fpfh(dim, near_source) = std::nextafter(s.fpfh(dim, near_source), 1e9f);
+  }
+  // Features no other point has: one target and 40 equal sources, one source and 6 equal targets.
+  const CloudFeatures fresh = RandomFeatures(3, 24);
+  t.fpfh.col(7) = fresh.fpfh.col(0);
+  for (int k = 0; k < 40; ++k) s.fpfh.col(200 + k) = t.fpfh.col(7);
+  s.fpfh.col(9) = fresh.fpfh.col(1);
+  for (int k = 0; k < 6; ++k) t.fpfh.col(300 + k) = s.fpfh.col(9);
+  // 40 sources that approach one target an ulp at a time, the nearest last: only an exact
+  // scan of its column, after its candidate slots overflowed, finds it.
+  t.fpfh.col(8) = fresh.fpfh.col(2);
+  for (int k = 0; k < 40; ++k) {
+    s.fpfh.col(240 + k) = t.fpfh.col(8);
+    for (int ulp = 0; ulp < 40 - k; ++ulp) s.fpfh(0, 240 + k) = std::nextafter(s.fpfh(0, 240 + k), 1e9f);
+  }
+  s.valid[201] = 0;
+  const auto expected = internal::ExhaustiveMutualFeatureMatches(s, t, 1);
+  EXPECT_GE(expected.size(), 100u);
+  const auto has = [&](std::uint32_t source, std::uint32_t target) {
+    for (const auto& m : expected) {
+      if (m.source == source && m.target == target) return true;
+    }
+    return false;
+  };
+  EXPECT_TRUE(has(200, 7));  // the lowest of the equal sources
+  EXPECT_TRUE(has(9, 300));  // and of the equal targets
+  EXPECT_TRUE(has(279, 8));
+  for (int threads : {1, 2}) {
+    ExpectSameMatches(MutualFeatureMatches(s, t, threads), expected, "threads " + std::to_string(threads));
+  }
+  PortableMatchingKernel portable;
+  ExpectSameMatches(MutualFeatureMatches(s, t, 2), expected, "portable kernels");
+}
+
+// Features the screening's bound does not cover (non-finite) go through the exhaustive scan.
+TEST(FeatureMatchingTest, NonFiniteFeaturesAreMatchedByTheExhaustiveSearch) {
+  CloudFeatures s = RandomFeatures(100, 31);
+  CloudFeatures t = RandomFeatures(120, 32);
+  for (int k = 0; k < 30; ++k) t.fpfh.col(2 * k) = s.fpfh.col(3 * k);
+  s.fpfh(4, 50) = std::numeric_limits<float>::infinity();
+  const auto matches = MutualFeatureMatches(s, t, 2);
+  ExpectSameMatches(matches, internal::ExhaustiveMutualFeatureMatches(s, t, 2), "inf in a source");
+  EXPECT_GE(matches.size(), 30u);
+}
 
 TEST(FeatureMatchingTest, TupleTestKeepsRigidMatchesAndDropsRandomOnes) {
   const PointCloud shape = test::AsymmetricShape(500, 3);
