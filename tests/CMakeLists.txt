@@ -64,6 +64,8 @@ adpro_add_test(core_registration_test
     core/registration/registration_test.cc
     core/registration/pair_features_test.cc
     core/registration/radius_grid_test.cc
+    core/registration/nearest_selection_test.cc
+    core/registration/kept_scratch_test.cc
     core/registration/alignment_cost_test.cc
   LIBS adpro::registration Ceres::ceres)
 # Internal headers of the registration (pair_features.h, radius_grid.h, alignment_cost.h).

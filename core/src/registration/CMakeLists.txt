@@ -2,6 +2,8 @@
 # headers speak adpro types only.
 add_library(adpro_registration
   point_spacing.cc
+  kept_scratch.cc
+  nearest_selection.cc
   radius_grid.cc
   pair_features.cc
   features.cc

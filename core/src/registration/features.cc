@@ -10,6 +10,8 @@
 #include <Eigen/Eigenvalues>
 #include <spdlog/spdlog.h>
 
+#include "kept_scratch.h"
+#include "nearest_selection.h"
 #include "pair_features.h"
 #include "radius_grid.h"
 #include "parallel_for.h"
@@ -23,21 +25,21 @@ constexpr std::size_t kMstNeighbors = 10;
 constexpr std::size_t kQuadricMinNeighbors = 12;
 
 // Slots for one call. Up to kKeptScratchBytes they come from a buffer that the calling
-// thread keeps between calls and only grows, so a server worker reaches its working set on
-// its first requests and then allocates, frees and faults in nothing here: the neighbour
-// lists of a 4096-point cloud are 3.3 MB, and freed after every cloud they went back to the
-// kernel (malloc_trim) and were faulted in again, RSS moving by their size with the
-// registrations in flight. Larger calls (a configuration that keeps every point of a big
-// cloud) get their own slots, freed on return, so no thread holds more than the bound.
+// thread keeps between calls and only grows (on huge pages: kept_scratch.h), so a server
+// worker reaches its working set on its first requests and then allocates, frees and faults
+// in nothing here: the neighbour lists of a 4096-point cloud are 3.3 MB, and freed after
+// every cloud they went back to the kernel (malloc_trim) and were faulted in again, RSS
+// moving by their size with the registrations in flight. Larger calls (a configuration that
+// keeps every point of a big cloud) get their own slots, freed on return, so no thread holds
+// more than the bound (rounded up to whole 2 MiB pages).
 constexpr std::size_t kKeptScratchBytes = std::size_t{4} << 20;
 
 template <typename T>
 class ScratchSlots {
  public:
-  ScratchSlots(std::vector<T>* kept, std::size_t count) {
+  ScratchSlots(internal::KeptScratch<T>* kept, std::size_t count) {
     if (count * sizeof(T) <= kKeptScratchBytes) {
-      if (kept->size() < count) kept->resize(count);
-      data_ = kept->data();
+      data_ = kept->Reserve(count);
     } else {
       own_.resize(count);
       data_ = own_.data();
@@ -64,7 +66,7 @@ class NeighborLists {
     const Neighbor* begin() const { return first; }
     const Neighbor* end() const { return last; }
   };
-  NeighborLists(std::size_t n, std::size_t capacity, std::vector<Neighbor>* kept)
+  NeighborLists(std::size_t n, std::size_t capacity, internal::KeptScratch<Neighbor>* kept)
       : capacity_(capacity), slots_(kept, n * capacity), count_(n, 0) {}
   Range Of(std::size_t i) const {
     const Neighbor* first = slots_.data() + i * capacity_;
@@ -98,11 +100,7 @@ class MstEdges {
         for (const auto& nb : neighbors.Of(i)) {
           if (nb.squared_distance <= normal_r2 && nb.index != i && valid[nb.index]) near.push_back(nb);
         }
-        if (near.size() > kMstNeighbors) {
-          std::nth_element(near.begin(), near.begin() + kMstNeighbors, near.end(),
-                           [](const auto& a, const auto& b) { return a.squared_distance < b.squared_distance; });
-          near.resize(kMstNeighbors);
-        }
+        internal::KeepNearest(&near, kMstNeighbors);
         for (std::size_t k = 0; k < near.size(); ++k) to_[i * kMstNeighbors + k] = near[k].index;
         count_[i] = static_cast<std::uint8_t>(near.size());
       }
@@ -196,27 +194,21 @@ void SmoothOntoLocalSurface(const PointCloud& cloud, std::size_t i, float radius
   const Eigen::Vector3d p = frame.transpose() * -mean;
   double height = 0.0;  // h at the point's (x, y); the plane alone gives 0
   if (count >= kQuadricMinNeighbors) {
-    // Least squares for z = c . (1, x, y, x^2, xy, y^2) in the tangent frame. The buffers
-    // only grow: an Eigen resize to another size reallocates, and the count changes from
-    // point to point (two allocations per point made this the server's busiest malloc user).
-    thread_local Eigen::Matrix<double, 6, Eigen::Dynamic> basis_storage;
-    thread_local Eigen::VectorXd heights_storage;
-    const auto columns = static_cast<Eigen::Index>(count);
-    if (basis_storage.cols() < columns) {
-      basis_storage.resize(6, columns);
-      heights_storage.resize(columns);
-    }
-    auto basis = basis_storage.leftCols(columns);
-    auto heights = heights_storage.head(columns);
+    // Least squares for z = c . (1, x, y, x^2, xy, y^2) in the tangent frame, through its
+    // normal equations, summed point by point (the lower triangle, which the LDLT reads).
+    Eigen::Matrix<double, 6, 6> normal_matrix = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> moment = Eigen::Matrix<double, 6, 1>::Zero();
     for (std::size_t j = 0; j < count; ++j) {
       const Eigen::Vector3d q = frame.transpose() * (local[j] - mean);
-      basis.col(static_cast<Eigen::Index>(j)) << 1.0, q.y(), q.z(), q.y() * q.y(), q.y() * q.z(), q.z() * q.z();
-      heights[static_cast<Eigen::Index>(j)] = q.x();
+      const double b[6] = {1.0, q.y(), q.z(), q.y() * q.y(), q.y() * q.z(), q.z() * q.z()};
+      for (int r = 0; r < 6; ++r) {
+        for (int c = 0; c <= r; ++c) normal_matrix(r, c) += b[r] * b[c];
+        moment[r] += b[r] * q.x();
+      }
     }
-    const Eigen::Matrix<double, 6, 6> normal_matrix = basis * basis.transpose();
     const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(normal_matrix);
     if (ldlt.info() == Eigen::Success) {
-      const Eigen::Matrix<double, 6, 1> c = ldlt.solve(basis * heights);
+      const Eigen::Matrix<double, 6, 1> c = ldlt.solve(moment);
       Eigen::Matrix<double, 6, 1> at;
       at << 1.0, p.y(), p.z(), p.y() * p.y(), p.y() * p.z(), p.z() * p.z();
       const double h = c.dot(at);
@@ -290,7 +282,7 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
   const float smoothing_r2 = static_cast<float>(out.smoothing_radius_m * out.smoothing_radius_m);
 
   // Pass 1: neighbourhoods and normals.
-  thread_local std::vector<Neighbor> kept_neighbor_slots;
+  thread_local internal::KeptScratch<Neighbor> kept_neighbor_slots;
   NeighborLists neighbors(n, static_cast<std::size_t>(options.max_feature_neighbors), &kept_neighbor_slots);
   out.normals.assign(n, Eigen::Vector3f::Zero());
   out.surface_variation.assign(n, 1.f);
@@ -346,7 +338,7 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
 
   // Pass 2: SPFH of every valid point against its valid neighbours, whose positions and
   // normals are gathered into arrays first so that the pair features vectorize.
-  thread_local std::vector<float> kept_spfh_slots;
+  thread_local internal::KeptScratch<float> kept_spfh_slots;
   const ScratchSlots<float> spfh_slots(&kept_spfh_slots, static_cast<std::size_t>(kFpfhDimension) * n);
   Eigen::Map<Eigen::MatrixXf> spfh(spfh_slots.data(), kFpfhDimension, static_cast<Eigen::Index>(n));
   spfh.setZero();

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "nearest_selection.h"
 #include "simd_clones.h"
 
 namespace adpro::internal {
@@ -97,11 +98,7 @@ void RadiusGrid::Neighbors(const Eigen::Vector3f& query, int max_neighbors, std:
       out->resize(found);
     }
   }
-  if (max_neighbors > 0 && out->size() > static_cast<std::size_t>(max_neighbors)) {
-    std::nth_element(out->begin(), out->begin() + max_neighbors, out->end(),
-                     [](const Neighbor& a, const Neighbor& b) { return a.squared_distance < b.squared_distance; });
-    out->resize(static_cast<std::size_t>(max_neighbors));
-  }
+  if (max_neighbors > 0) KeepNearest(out, static_cast<std::size_t>(max_neighbors));
 }
 
 }  // namespace adpro::internal

@@ -20,8 +20,9 @@ class RadiusGrid {
   // `cloud` must outlive the grid; radius > 0.
   RadiusGrid(const PointCloud& cloud, double radius);
 
-  // Points within the radius of `query` (itself included when it is a cloud point), in no
-  // particular order; when more than max_neighbors (> 0), the closest max_neighbors.
+  // Points within the radius of `query` (itself included when it is a cloud point), in the
+  // grid's order; when more than max_neighbors (> 0), the closest max_neighbors in that order
+  // (KeepNearest).
   void Neighbors(const Eigen::Vector3f& query, int max_neighbors, std::vector<Neighbor>* out) const;
 
  private:

@@ -1,5 +1,7 @@
 #include "radius_grid.h"
 
+#include "nearest_selection.h"
+
 #include <algorithm>
 #include <random>
 #include <vector>
@@ -54,6 +56,27 @@ TEST(RadiusGridTest, KeepsTheClosestWhenCapped) {
   for (const auto& p : cloud.points) all.push_back((p - q).squaredNorm());
   std::sort(all.begin(), all.end());
   for (const Neighbor& n : found) EXPECT_LE(n.squared_distance, all[29]);
+}
+
+// The cap keeps what KeepNearest keeps of the whole list, in the grid's order: the order the
+// features' sums run in does not depend on a selection algorithm.
+TEST(RadiusGridTest, TheCappedListIsTheUncappedOnesNearestInItsOrder) {
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<float> u(0.f, 0.05f);
+  PointCloud cloud;
+  for (int i = 0; i < 3000; ++i) cloud.points.emplace_back(u(rng), u(rng), 0.2f * u(rng));
+  const RadiusGrid grid(cloud, 0.01);
+  std::vector<Neighbor> capped, all;
+  for (int i = 0; i < 200; ++i) {
+    grid.Neighbors(cloud.points[static_cast<std::size_t>(i)], 20, &capped);
+    grid.Neighbors(cloud.points[static_cast<std::size_t>(i)], 0, &all);
+    KeepNearest(&all, 20);
+    ASSERT_EQ(capped.size(), all.size());
+    for (std::size_t k = 0; k < all.size(); ++k) {
+      EXPECT_EQ(capped[k].index, all[k].index);
+      EXPECT_EQ(capped[k].squared_distance, all[k].squared_distance);
+    }
+  }
 }
 
 }  // namespace
