@@ -16,7 +16,7 @@ function(adpro_add_test name)
 endfunction()
 
 adpro_add_test(core_status_test
-  SOURCES core/logging_test.cc core/percentile_test.cc core/usable_cpus_test.cc
+  SOURCES core/logging_test.cc core/percentile_test.cc core/usable_cpus_test.cc core/random_test.cc
   LIBS adpro::core)
 
 adpro_add_test(core_geometry_test

@@ -19,6 +19,33 @@ inline std::uint64_t UniformIndex(std::mt19937_64& rng, std::uint64_t bound) {
   return x % bound;
 }
 
+// Draws what UniformIndex(rng, bound) draws, number for number, with the bound's divisions
+// done once: the rejection limit up front, and x % bound as x - q bound with q from a
+// multiply by floor((2^64 - 1) / bound), which is floor(x / bound) or one less (one
+// correction). A hot loop of draws (the tuple test's three per trial) spent most of its time
+// in the two 64-bit divisions per draw.
+class UniformIndexSampler {
+  // GCC and clang on 64-bit targets; __extension__ keeps -Wpedantic quiet about it.
+  __extension__ typedef unsigned __int128 Uint128;
+
+ public:
+  explicit UniformIndexSampler(std::uint64_t bound)
+      : bound_(bound), limit_(UINT64_MAX - UINT64_MAX % bound), inverse_(UINT64_MAX / bound) {}
+  std::uint64_t operator()(std::mt19937_64& rng) const {
+    std::uint64_t x;
+    do {
+      x = rng();
+    } while (x >= limit_);
+    const auto q = static_cast<std::uint64_t>((static_cast<Uint128>(x) * inverse_) >> 64);
+    std::uint64_t r = x - q * bound_;
+    if (r >= bound_) r -= bound_;
+    return r;
+  }
+
+ private:
+  std::uint64_t bound_, limit_, inverse_;
+};
+
 // Uniform double in [0, 1) with 53 random bits.
 inline double UniformUnit(std::mt19937_64& rng) {
   return static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0);

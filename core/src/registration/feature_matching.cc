@@ -487,22 +487,28 @@ std::vector<Correspondence> TupleTest(const std::vector<Correspondence>& matches
   const std::size_t n = matches.size();
   if (n == 0) return kept;
   std::mt19937_64 rng(options.seed);
+  const UniformIndexSampler draw(n);
+  // The matches' points side by side: the draws land anywhere in the list.
+  std::vector<Eigen::Vector3f> source_points(n), target_points(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    source_points[k] = source.points[matches[k].source];
+    target_points[k] = target.points[matches[k].target];
+  }
   const double tau = options.tuple_scale;
   const std::size_t trials = static_cast<std::size_t>(options.trials_per_match) * n;
   int accepted = 0;
   for (std::size_t trial = 0; trial < trials && accepted < options.maximum_tuple_count; ++trial) {
-    const Correspondence c[3] = {matches[UniformIndex(rng, n)], matches[UniformIndex(rng, n)],
-                                 matches[UniformIndex(rng, n)]};
+    const std::size_t c[3] = {draw(rng), draw(rng), draw(rng)};
     bool ok = true;
     for (int e = 0; e < 3 && ok; ++e) {
-      const Correspondence& a = c[e];
-      const Correspondence& b = c[(e + 1) % 3];
-      const double ls = (source.points[a.source] - source.points[b.source]).norm();
-      const double lt = (target.points[a.target] - target.points[b.target]).norm();
+      const std::size_t a = c[e];
+      const std::size_t b = c[(e + 1) % 3];
+      const double ls = (source_points[a] - source_points[b]).norm();
+      const double lt = (target_points[a] - target_points[b]).norm();
       ok = tau * ls < lt && lt < ls / tau;
     }
     if (!ok) continue;
-    kept.insert(kept.end(), {c[0], c[1], c[2]});
+    kept.insert(kept.end(), {matches[c[0]], matches[c[1]], matches[c[2]]});
     ++accepted;
   }
   return kept;
