@@ -11,6 +11,7 @@
 
 #include "adpro/random.h"
 #include "feature_screening.h"
+#include "kept_scratch.h"
 #include "matching_kernel.h"
 #include "parallel_for.h"
 #include "simd_clones.h"
@@ -128,6 +129,26 @@ std::vector<float> PaddedTargets(const Eigen::MatrixXf& features, const std::vec
     for (int k = 0; k < dims; ++k) padded[static_cast<std::size_t>(k) * static_cast<std::size_t>(stride) + t] = feature[k];
   }
   return padded;
+}
+
+// The same layout into `padded` (dims x stride floats), written a block of targets at a
+// time: whole runs of each row instead of one float per row per target (4096 targets x 33
+// rows of strided writes missed the TLB on every one). The padding columns are zero.
+void FillPaddedTargets(const Eigen::MatrixXf& features, const std::vector<std::uint32_t>& columns, int stride,
+                       float* padded) {
+  constexpr std::size_t kBlock = 64;
+  const std::size_t n = columns.size();
+  const std::size_t ustride = static_cast<std::size_t>(stride);
+  for (std::size_t t0 = 0; t0 < n; t0 += kBlock) {
+    const std::size_t t1 = std::min(n, t0 + kBlock);
+    for (int k = 0; k < kFpfhDimension; ++k) {
+      float* row = padded + static_cast<std::size_t>(k) * ustride;
+      for (std::size_t t = t0; t < t1; ++t) row[t] = features(k, columns[t]);
+    }
+  }
+  for (int k = 0; k < kFpfhDimension; ++k) {
+    std::fill(padded + static_cast<std::size_t>(k) * ustride + n, padded + static_cast<std::size_t>(k + 1) * ustride, 0.f);
+  }
 }
 
 int PaddedStride(int count) { return (count + kTargetRowAlignment - 1) / kTargetRowAlignment * kTargetRowAlignment; }
@@ -295,6 +316,9 @@ bool Screenable(const std::vector<float>& source_norms, const std::vector<float>
 // holds more than kColumnCandidates of them at once is resolved by an exact scan of its
 // column instead.
 constexpr std::size_t kColumnCandidates = 8;
+// The screened search's arrays come from the calling thread's kept buffer up to this size
+// (two 4096-point clouds at two workers need ~1.4 MB); larger calls allocate their own.
+constexpr std::size_t kKeptMatchingBytes = std::size_t{4} << 20;
 struct ColumnCandidate {
   int source;
   float lower;
@@ -303,21 +327,32 @@ struct ColumnCandidate {
 struct ScanState {
   // Per target: the least upper bound so far; from nt on (the padded row) -inf, which no
   // lower bound reaches.
-  std::vector<float> limit;
-  std::vector<ColumnCandidate> candidates;  // kColumnCandidates slots per target
-  std::vector<std::uint8_t> count, overflow;
-  ScanState(std::size_t nt, std::size_t padded)
-      : limit(padded, -std::numeric_limits<float>::infinity()),
-        candidates(nt * kColumnCandidates),
-        count(nt, 0),
-        overflow(nt, 0) {
-    std::fill(limit.begin(), limit.begin() + static_cast<std::ptrdiff_t>(nt), std::numeric_limits<float>::infinity());
+  float* limit = nullptr;
+  ColumnCandidate* candidates = nullptr;  // kColumnCandidates slots per target
+  std::uint8_t* count = nullptr;
+  std::uint8_t* overflow = nullptr;
+
+  static void Plan(std::size_t nt, std::size_t padded, internal::ScratchArena* arena) {
+    arena->Add<float>(padded);
+    arena->Add<ColumnCandidate>(nt * kColumnCandidates);
+    arena->Add<std::uint8_t>(nt);
+    arena->Add<std::uint8_t>(nt);
+  }
+  ScanState(std::size_t nt, std::size_t padded, internal::ScratchArena* arena)
+      : limit(arena->Take<float>(padded)),
+        candidates(arena->Take<ColumnCandidate>(nt * kColumnCandidates)),
+        count(arena->Take<std::uint8_t>(nt)),
+        overflow(arena->Take<std::uint8_t>(nt)) {
+    std::fill(limit, limit + nt, std::numeric_limits<float>::infinity());
+    std::fill(limit + nt, limit + padded, -std::numeric_limits<float>::infinity());
+    std::fill(count, count + nt, std::uint8_t{0});
+    std::fill(overflow, overflow + nt, std::uint8_t{0});
   }
 
   void Offer(std::size_t t, int source, float lower, float upper) {
     if (upper < limit[t]) limit[t] = upper;
     if (overflow[t]) return;
-    ColumnCandidate* slots = candidates.data() + t * kColumnCandidates;
+    ColumnCandidate* slots = candidates + t * kColumnCandidates;
     if (count[t] == kColumnCandidates) {
       std::size_t kept = 0;
       for (std::size_t k = 0; k < kColumnCandidates; ++k) {
@@ -345,28 +380,50 @@ std::vector<Correspondence> ScreenedMutualMatches(const CompactFeatures& c, cons
   const int nt = c.targets();
   const std::size_t unt = static_cast<std::size_t>(nt);
   const int stride = PaddedStride(nt);
-  const std::vector<float> padded_targets = PaddedTargets(target.fpfh, c.target_index, stride);
   const float relative_error = internal::ScreeningRelativeError(kFpfhDimension);
-  // Padding targets screen as +inf (feature_screening.h).
-  std::vector<float> padded_target_norms(static_cast<std::size_t>(stride), std::numeric_limits<float>::infinity());
-  std::copy(target_norms.begin(), target_norms.end(), padded_target_norms.begin());
   const internal::ScreenKernels kernels = internal::ChosenScreenKernels(internal::MatchingUsesAvx512());
   constexpr int kNearBlock = internal::kNearBlock;
   constexpr int kQueries = internal::kScreenQueries;
   const int workers_count = std::max(1, std::min(internal::ResolveThreadCount(threads), ns / kQueries + 1));
   const int chunk = (ns + workers_count - 1) / workers_count;
+  const std::size_t padded = static_cast<std::size_t>(stride);
+  const std::size_t row_buffer = static_cast<std::size_t>(kQueries) * padded;
+  // Every array of the call in one buffer that the calling thread keeps (~1.4 MB for 4096 x
+  // 4096 at two workers): fresh, its ~350 pages were a third of the matching's time in a new
+  // process.
+  thread_local internal::KeptScratch<unsigned char> kept;
+  internal::ScratchArena arena;
+  arena.Add<float>(static_cast<std::size_t>(kFpfhDimension) * padded);
+  arena.Add<float>(padded);
+  for (int w = 0; w < workers_count; ++w) {
+    ScanState::Plan(unt, padded, &arena);
+    arena.Add<float>(row_buffer);
+    arena.Add<int>(padded / kNearBlock);
+  }
+  arena.Allocate(&kept, kKeptMatchingBytes);
+  float* const padded_targets = arena.Take<float>(static_cast<std::size_t>(kFpfhDimension) * padded);
+  FillPaddedTargets(target.fpfh, c.target_index, stride, padded_targets);
+  // Padding targets screen as +inf (feature_screening.h).
+  float* const padded_target_norms = arena.Take<float>(padded);
+  std::copy(target_norms.begin(), target_norms.end(), padded_target_norms);
+  std::fill(padded_target_norms + nt, padded_target_norms + padded, std::numeric_limits<float>::infinity());
   std::vector<ScanState> states;
-  states.reserve(static_cast<std::size_t>(workers_count));
-  for (int w = 0; w < workers_count; ++w) states.emplace_back(unt, static_cast<std::size_t>(stride));
+  std::vector<float*> row_buffers;
+  std::vector<int*> block_buffers;
+  for (int w = 0; w < workers_count; ++w) {
+    states.emplace_back(unt, padded, &arena);
+    row_buffers.push_back(arena.Take<float>(row_buffer));
+    block_buffers.push_back(arena.Take<int>(padded / kNearBlock));
+  }
   std::vector<int> target_of_source(static_cast<std::size_t>(ns), -1);
   auto work = [&](int worker) {
     ScanState& state = states[static_cast<std::size_t>(worker)];
     const int begin = worker * chunk;
     const int end = std::min(ns, begin + chunk);
-    std::vector<float> buffer(static_cast<std::size_t>(kQueries) * static_cast<std::size_t>(stride));
-    std::vector<int> blocks(static_cast<std::size_t>(stride / kNearBlock));
+    float* const buffer = row_buffers[static_cast<std::size_t>(worker)];
+    int* const blocks = block_buffers[static_cast<std::size_t>(worker)];
     float* out[kQueries];
-    for (int q = 0; q < kQueries; ++q) out[q] = buffer.data() + static_cast<std::ptrdiff_t>(q) * stride;
+    for (int q = 0; q < kQueries; ++q) out[q] = buffer + static_cast<std::ptrdiff_t>(q) * stride;
     for (int s0 = begin; s0 < end; s0 += kQueries) {
       const int count = std::min(kQueries, end - s0);
       const float* queries[kQueries];
@@ -377,13 +434,13 @@ std::vector<Correspondence> ScreenedMutualMatches(const CompactFeatures& c, cons
         queries[q] = c.source(s);
         query_norms[q] = source_norms[static_cast<std::size_t>(s)];
       }
-      kernels.screen_rows(padded_targets.data(), padded_target_norms.data(), kFpfhDimension, stride, queries,
+      kernels.screen_rows(padded_targets, padded_target_norms, kFpfhDimension, stride, queries,
                           query_norms, relative_error, out, row_upper_minima);
       for (int q = 0; q < count; ++q) {
         const int s = s0 + q;
         const float* lower = out[q];
         const float row_limit = row_upper_minima[q];
-        const int near_blocks = kernels.near_blocks(lower, state.limit.data(), row_limit, stride, blocks.data());
+        const int near_blocks = kernels.near_blocks(lower, state.limit, row_limit, stride, blocks);
         float best = std::numeric_limits<float>::infinity();
         int best_target = -1;
         for (int b = 0; b < near_blocks; ++b) {
@@ -441,7 +498,7 @@ std::vector<Correspondence> ScreenedMutualMatches(const CompactFeatures& c, cons
       for (int s = 0; s < ns; ++s) consider(s);
     } else {
       for (const ScanState& state : states) {
-        const ColumnCandidate* slots = state.candidates.data() + t * kColumnCandidates;
+        const ColumnCandidate* slots = state.candidates + t * kColumnCandidates;
         for (std::size_t k = 0; k < state.count[t]; ++k) {
           if (slots[k].lower <= limit) consider(slots[k].source);
         }

@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <cstdlib>
+#include <memory>
 #include <new>
 #include <type_traits>
 
@@ -46,6 +47,44 @@ class KeptScratch {
  private:
   T* data_ = nullptr;
   std::size_t capacity_ = 0;
+};
+
+// Several arrays of one call carved from one buffer: from `kept` (the calling thread's,
+// on huge pages) when they fit in `max_kept_bytes`, else from memory of its own, freed with
+// the arena. Plan the arrays with Add, then Allocate, then Take them in the same order.
+class ScratchArena {
+ public:
+  static constexpr std::size_t kAlignment = 64;
+  template <typename T>
+  void Add(std::size_t count) {
+    static_assert(std::is_trivially_copyable_v<T> && alignof(T) <= kAlignment, "arena slots are raw memory");
+    bytes_ += Rounded(count * sizeof(T));
+  }
+  void Allocate(KeptScratch<unsigned char>* kept, std::size_t max_kept_bytes) {
+    if (bytes_ <= max_kept_bytes) {
+      base_ = kept->Reserve(bytes_);
+    } else {
+      own_.reset(static_cast<unsigned char*>(std::aligned_alloc(kAlignment, Rounded(bytes_))));
+      if (!own_) throw std::bad_alloc();
+      base_ = own_.get();
+    }
+  }
+  // The next planned array (its contents unspecified).
+  template <typename T>
+  T* Take(std::size_t count) {
+    T* slots = reinterpret_cast<T*>(base_ + used_);
+    used_ += Rounded(count * sizeof(T));
+    return slots;
+  }
+
+ private:
+  struct Free {
+    void operator()(unsigned char* p) const { std::free(p); }
+  };
+  static std::size_t Rounded(std::size_t bytes) { return (bytes + kAlignment - 1) / kAlignment * kAlignment; }
+  std::size_t bytes_ = 0, used_ = 0;
+  unsigned char* base_ = nullptr;
+  std::unique_ptr<unsigned char, Free> own_;
 };
 
 }  // namespace adpro::internal
