@@ -101,7 +101,7 @@ int main(int argc, char** argv) {
   app.add_option("--feature-radius", options.features.feature_radius_m, "FPFH radius in meters (0 = derived)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
-  app.add_option("--threads", options.features.threads, "worker threads of the features and the matching (0 = all)")
+  app.add_option("--threads", options.features.threads, "worker threads (0 = all)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--no-refine", no_refine, "skip the Ceres refinement (FGR only)");
@@ -118,8 +118,7 @@ int main(int argc, char** argv) {
   }
   options.refine = !no_refine;
   options.fgr.threads = options.features.threads;
-  // The refinement keeps its one Ceres thread (RefineOptions::threads: a second one is
-  // slower on its single residual block); --threads is the features' and the matching's.
+  options.refinement.threads = options.features.threads;
   options.fgr.seed = options.seed;
 
   adpro::PcdReadOptions read_options;

@@ -110,6 +110,8 @@ StatusOr<RefineResult> Refine(const PointCloud& source, const PointCloud& matche
   Eigen::Vector3d t = initial_target_T_source.topRightCorner<3, 1>();
   const int threads = internal::ResolveThreadCount(options.threads);
 
+  std::vector<internal::AlignmentPair> slots(residual_points.size());
+  std::vector<std::uint8_t> found(residual_points.size());
   RefineResult result;
   for (int outer = 0; outer < options.outer_iterations; ++outer) {
     // Geometric shrink of the correspondence radius over the first half of the iterations.
@@ -123,26 +125,36 @@ StatusOr<RefineResult> Refine(const PointCloud& source, const PointCloud& matche
     const Eigen::Matrix3d rd = q.toRotationMatrix();
     const Eigen::Matrix3f rf = rd.cast<float>();
     const Eigen::Vector3f tf = t.cast<float>();
+    // Each source point's correspondence, found in parallel into its own slot, then kept in
+    // the points' order (the cost's sums run in it, so the thread count changes no bit).
+    internal::ParallelFor(residual_points.size(), threads, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t k = begin; k < end; ++k) {
+        const Eigen::Vector3f& s = residual_points.points[k];
+        const Neighbor nn = tree.Nearest1Within(rf * s + tf, radius2);
+        found[k] = nn.squared_distance <= radius2;
+        if (!found[k]) continue;
+        const std::uint32_t m = nn.index;
+        internal::AlignmentPair& pair = slots[k];
+        pair.source = s.cast<double>();
+        pair.target = matched_target[m].cast<double>();
+        pair.plane =
+            target.valid[m] && static_cast<double>(target.surface_variation[m]) < options.max_plane_surface_variation;
+        const Eigen::Vector3d offset = rd * pair.source + t - pair.target;
+        double squared_residual = offset.squaredNorm();
+        if (pair.plane) {
+          pair.normal = target.normals[m].cast<double>();
+          squared_residual = pair.normal.dot(offset) * pair.normal.dot(offset);
+        }
+        pair.sqrt_weight = internal::CauchySqrtWeight(squared_residual, loss_at_radius);
+      }
+    }, /*block=*/256);
     std::vector<internal::AlignmentPair> pairs;
     pairs.reserve(residual_points.size());
     std::size_t planes = 0;
-    for (const auto& s : residual_points.points) {
-      const Neighbor nn = tree.Nearest1Within(rf * s + tf, radius2);
-      if (!(nn.squared_distance <= radius2)) continue;
-      const std::uint32_t m = nn.index;
-      internal::AlignmentPair pair;
-      pair.source = s.cast<double>();
-      pair.target = matched_target[m].cast<double>();
-      pair.plane = target.valid[m] && static_cast<double>(target.surface_variation[m]) < options.max_plane_surface_variation;
-      const Eigen::Vector3d offset = rd * pair.source + t - pair.target;
-      double squared_residual = offset.squaredNorm();
-      if (pair.plane) {
-        pair.normal = target.normals[m].cast<double>();
-        squared_residual = pair.normal.dot(offset) * pair.normal.dot(offset);
-        ++planes;
-      }
-      pair.sqrt_weight = internal::CauchySqrtWeight(squared_residual, loss_at_radius);
-      pairs.push_back(pair);
+    for (std::size_t k = 0; k < residual_points.size(); ++k) {
+      if (!found[k]) continue;
+      pairs.push_back(slots[k]);
+      planes += slots[k].plane ? 1 : 0;
     }
     const std::size_t pair_count = pairs.size();
     if (pair_count < static_cast<std::size_t>(options.min_correspondences)) {
@@ -161,7 +173,7 @@ StatusOr<RefineResult> Refine(const PointCloud& source, const PointCloud& matche
     ceres::Solver::Options solver_options;
     solver_options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // 7 unknowns: normal equations are cheap and well conditioned
     solver_options.max_num_iterations = options.solver_iterations;
-    solver_options.num_threads = threads;
+    solver_options.num_threads = 1;  // one residual block: a second thread only synchronizes
     solver_options.logging_type = ceres::SILENT;
     ceres::Solver::Summary summary;
     ceres::Solve(solver_options, &problem, &summary);

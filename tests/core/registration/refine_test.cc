@@ -44,6 +44,31 @@ TEST(RefineTest, ASharedTargetGivesTheSameAnswerAsOneBuiltPerCall) {
   }
 }
 
+// The correspondence search runs on any number of threads; the pairs stay in the source
+// points' order, so the answer is the same to the bit.
+TEST(RefineTest, TheCorrespondenceSearchsThreadCountChangesNoBit) {
+  const PointCloud shape = test::AsymmetricShape(3000, 7);
+  const Eigen::Matrix4d gt = test::MakeTransform(0.4, {1, 1, 0}, {0.05, 0.02, 0.0});
+  const auto source = ComputeFeatures(test::AsymmetricShape(2500, 8), FeatureOptions{});
+  const auto target = ComputeFeatures(test::Transformed(shape, gt), FeatureOptions{});
+  ASSERT_TRUE(source.ok() && target.ok());
+  const Eigen::Matrix4d start = test::MakeTransform(0.06, {0, 1, 1}, {0.002, -0.003, 0.001}) * gt;
+  RefineOptions one;
+  one.threads = 1;
+  const auto reference = RefineAlignment(*source, *target, start, one);
+  ASSERT_TRUE(reference.ok());
+  for (int threads : {2, 3}) {
+    RefineOptions many = one;
+    many.threads = threads;
+    const auto r = RefineAlignment(*source, *target, start, many);
+    ASSERT_TRUE(r.ok());
+    EXPECT_EQ(r->target_T_source, reference->target_T_source) << threads << " threads";
+    EXPECT_EQ(r->fitness, reference->fitness);
+    EXPECT_EQ(r->correspondences, reference->correspondences);
+    EXPECT_EQ(r->point_to_plane, reference->point_to_plane);
+  }
+}
+
 TEST(RefineTest, TooFarOffIsAnErrorNamingTheCause) {
   const PointCloud shape = test::AsymmetricShape(2000, 3);
   const auto features = ComputeFeatures(shape, FeatureOptions{});

@@ -54,8 +54,9 @@ struct RefineOptions {
   // all of them, at a fraction of the cost). Fitness and RMSE always use every point.
   std::size_t max_points = 2048;
   std::uint64_t seed = 1;
-  // Ceres threads. 7 unknowns and a few thousand residuals: a second thread measured
-  // slower here (synchronization outweighs the Jacobian work). 0 = all hardware threads.
+  // Threads of the correspondence search (0 = every usable CPU). Ceres runs on one: its
+  // problem is one residual block of 7 unknowns, and a second Ceres thread measured slower
+  // (synchronization outweighs the Jacobian work).
   int threads = 1;
 
   Status Validate() const;
