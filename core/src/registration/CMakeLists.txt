@@ -30,3 +30,5 @@ set_source_files_properties(feature_matching.cc PROPERTIES COMPILE_OPTIONS -ffp-
 # The screening's dot products may fuse (one FMA per term): its rounding is bounded, and
 # the matches are recomputed exactly (feature_screening.h).
 set_source_files_properties(feature_screening.cc PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast")
+# The radius search's squared distances must be the same bits in every kernel (no FMA).
+set_source_files_properties(radius_grid.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

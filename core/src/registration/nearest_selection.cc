@@ -8,15 +8,40 @@
 namespace adpro::internal {
 namespace {
 
+// A float's bits, read in place: non-negative floats order as their bit patterns.
+typedef std::uint32_t __attribute__((may_alias)) FloatBits;
+
 // The number of bits[i] <= x; only compares, so every clone counts alike.
 ADPRO_EXACT_SCAN_CLONES __attribute__((optimize("O3")))
-std::size_t CountAtMost(const std::uint32_t* __restrict bits, std::size_t n, std::uint32_t x) {
+std::size_t CountAtMost(const FloatBits* __restrict bits, std::size_t n, std::uint32_t x) {
   std::uint32_t count = 0;
   for (std::size_t i = 0; i < n; ++i) count += bits[i] <= x ? 1u : 0u;
   return count;
 }
 
 }  // namespace
+
+NearestCut FindNearestCut(const float* squared_distances, std::size_t n, std::size_t k) {
+  const auto* bits = reinterpret_cast<const FloatBits*>(squared_distances);
+  std::uint32_t lo = 0xFFFFFFFFu, hi = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    lo = bits[i] < lo ? bits[i] : lo;
+    hi = bits[i] > hi ? bits[i] : hi;
+  }
+  // The least x with at least k entries <= x is the k-th smallest distance.
+  while (lo < hi) {
+    const std::uint32_t mid = lo + (hi - lo) / 2;
+    if (CountAtMost(bits, n, mid) >= k) {
+      hi = mid;
+    } else {
+      lo = mid + 1;
+    }
+  }
+  NearestCut cut;
+  std::memcpy(&cut.kth, &lo, sizeof lo);
+  cut.ties = k - (lo == 0 ? 0 : CountAtMost(bits, n, lo - 1));
+  return cut;
+}
 
 void KeepNearest(std::vector<Neighbor>* list, std::size_t k) {
   const std::size_t n = list->size();
@@ -25,30 +50,16 @@ void KeepNearest(std::vector<Neighbor>* list, std::size_t k) {
     list->clear();
     return;
   }
-  thread_local std::vector<std::uint32_t> bits;
-  if (bits.size() < n) bits.resize(n);
-  std::uint32_t lo = 0xFFFFFFFFu, hi = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    std::memcpy(&bits[i], &(*list)[i].squared_distance, sizeof(std::uint32_t));
-    lo = bits[i] < lo ? bits[i] : lo;
-    hi = bits[i] > hi ? bits[i] : hi;
-  }
-  // The least x with at least k entries <= x is the k-th smallest distance.
-  while (lo < hi) {
-    const std::uint32_t mid = lo + (hi - lo) / 2;
-    if (CountAtMost(bits.data(), n, mid) >= k) {
-      hi = mid;
-    } else {
-      lo = mid + 1;
-    }
-  }
-  const std::uint32_t kth = lo;
-  const std::size_t below = kth == 0 ? 0 : CountAtMost(bits.data(), n, kth - 1);
-  std::size_t ties = k - below;
+  thread_local std::vector<float> distances;
+  if (distances.size() < n) distances.resize(n);
+  for (std::size_t i = 0; i < n; ++i) distances[i] = (*list)[i].squared_distance;
+  const NearestCut cut = FindNearestCut(distances.data(), n, k);
+  std::size_t ties = cut.ties;
   std::size_t kept = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    const bool keep = bits[i] < kth || (bits[i] == kth && ties > 0);
-    if (bits[i] == kth && keep) --ties;
+    const float d = distances[i];
+    const bool keep = d < cut.kth || (d == cut.kth && ties > 0);
+    if (d == cut.kth && keep) --ties;
     (*list)[kept] = (*list)[i];
     kept += keep ? 1 : 0;
   }

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "adpro/cloud/kdtree.h"
@@ -15,5 +16,13 @@ namespace adpro::internal {
 
 // Keeps the `k` nearest entries of `list` (squared distances >= 0, none NaN), in their order.
 void KeepNearest(std::vector<Neighbor>* list, std::size_t k);
+
+// Where KeepNearest cuts n > k >= 1 squared distances: entries below `kth` are kept, and of
+// those equal to it the first `ties`.
+struct NearestCut {
+  float kth = 0.f;
+  std::size_t ties = 0;
+};
+NearestCut FindNearestCut(const float* squared_distances, std::size_t n, std::size_t k);
 
 }  // namespace adpro::internal

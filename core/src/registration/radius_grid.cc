@@ -1,11 +1,16 @@
 #include "radius_grid.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <numeric>
 
 #include "nearest_selection.h"
 #include "simd_clones.h"
+
+#if defined(ADPRO_GCC_X86_64)
+#include <immintrin.h>
+#endif
 
 namespace adpro::internal {
 
@@ -23,14 +28,66 @@ Eigen::Vector3i RadiusGrid::Cell(const Eigen::Vector3f& p) const {
 
 namespace {
 
-// d2[k] = |p_k - query|^2 over one contiguous run of sorted points; vectorized.
+// The compaction below stores whole vectors: outputs need this many slots past the hits.
+constexpr std::size_t kAppendSlack = 16;
+
+// Appends the points of one contiguous run of sorted points that lie within sqrt(r2) of
+// (qx, qy, qz), in the run's order: index[found..] = order[k], d2[found..] = |p_k - q|^2
+// (as ((dx dx + dy dy) + dz dz), one rounding each: every variant gives the same bits).
+// Returns the new count of hits. Branch-free: every candidate is written, the count
+// advances for hits.
+using AppendWithinKernel = std::size_t (*)(const float* x, const float* y, const float* z, const std::uint32_t* order,
+                                           std::size_t count, float qx, float qy, float qz, float r2,
+                                           std::uint32_t* index, float* d2, std::size_t found);
+
 ADPRO_SIMD_CLONES
-void RunDistances(const float* __restrict x, const float* __restrict y, const float* __restrict z, std::size_t count,
-                  float qx, float qy, float qz, float* __restrict d2) {
+std::size_t AppendWithin(const float* __restrict x, const float* __restrict y, const float* __restrict z,
+                         const std::uint32_t* __restrict order, std::size_t count, float qx, float qy, float qz,
+                         float r2, std::uint32_t* __restrict index, float* __restrict d2, std::size_t found) {
   for (std::size_t k = 0; k < count; ++k) {
     const float dx = x[k] - qx, dy = y[k] - qy, dz = z[k] - qz;
-    d2[k] = dx * dx + dy * dy + dz * dz;
+    const float d = dx * dx + dy * dy + dz * dz;
+    index[found] = order[k];
+    d2[found] = d;
+    found += d <= r2 ? 1 : 0;
   }
+  return found;
+}
+
+#if defined(ADPRO_GCC_X86_64)
+// Sixteen candidates at a time, the hits packed into registers (a compress to memory is
+// microcoded on some CPUs) and stored whole.
+__attribute__((target("avx512f,popcnt")))
+std::size_t AppendWithinAvx512(const float* x, const float* y, const float* z, const std::uint32_t* order,
+                               std::size_t count, float qx, float qy, float qz, float r2, std::uint32_t* index,
+                               float* d2, std::size_t found) {
+  const __m512 vx = _mm512_set1_ps(qx), vy = _mm512_set1_ps(qy), vz = _mm512_set1_ps(qz);
+  const __m512 limit = _mm512_set1_ps(r2);
+  for (std::size_t k = 0; k < count; k += 16) {
+    const std::size_t left = count - k;
+    const __mmask16 lanes = left >= 16 ? static_cast<__mmask16>(0xFFFF) : static_cast<__mmask16>((1u << left) - 1u);
+    const __m512 dx = _mm512_sub_ps(_mm512_maskz_loadu_ps(lanes, x + k), vx);
+    const __m512 dy = _mm512_sub_ps(_mm512_maskz_loadu_ps(lanes, y + k), vy);
+    const __m512 dz = _mm512_sub_ps(_mm512_maskz_loadu_ps(lanes, z + k), vz);
+    const __m512 d = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)), _mm512_mul_ps(dz, dz));
+    const __mmask16 hits = static_cast<__mmask16>(_mm512_cmp_ps_mask(d, limit, _CMP_LE_OQ) & lanes);
+    const __m512i ids = _mm512_maskz_loadu_epi32(lanes, order + k);
+    _mm512_storeu_ps(d2 + found, _mm512_maskz_compress_ps(hits, d));
+    _mm512_storeu_si512(index + found, _mm512_maskz_compress_epi32(hits, ids));
+    found += static_cast<std::size_t>(__builtin_popcount(hits));
+  }
+  return found;
+}
+#endif
+
+std::atomic<bool> avx512_disabled{false};
+
+AppendWithinKernel ChosenAppendWithin() {
+#if defined(ADPRO_GCC_X86_64)
+  static const bool avx512 = __builtin_cpu_supports("avx512f");
+  if (avx512 && !avx512_disabled.load(std::memory_order_relaxed)) return AppendWithinAvx512;
+#endif
+  return AppendWithin;
 }
 
 }  // namespace
@@ -67,11 +124,17 @@ RadiusGrid::RadiusGrid(const PointCloud& cloud, double radius)
   cell_start_.push_back(static_cast<std::uint32_t>(order_.size()));
 }
 
+void DisableRadiusGridAvx512(bool disabled) { avx512_disabled.store(disabled); }
+
 void RadiusGrid::Neighbors(const Eigen::Vector3f& query, int max_neighbors, std::vector<Neighbor>* out) const {
   out->clear();
   if (cloud_.empty()) return;
+  const AppendWithinKernel append_within = ChosenAppendWithin();
   const Eigen::Vector3i c = Cell(query);
-  thread_local std::vector<float> d2;
+  // The hits in the grid's order, indices and squared distances side by side.
+  thread_local std::vector<std::uint32_t> hit_index;
+  thread_local std::vector<float> hit_d2;
+  std::size_t found = 0;
   for (int dx = -1; dx <= 1; ++dx) {
     for (int dy = -1; dy <= 1; ++dy) {
       // Cells below the origin hold no point (and their keys would wrap).
@@ -84,21 +147,33 @@ void RadiusGrid::Neighbors(const Eigen::Vector3f& query, int max_neighbors, std:
       const std::size_t begin = cell_start_[static_cast<std::size_t>(lo - cell_keys_.begin())];
       const std::size_t end = cell_start_[static_cast<std::size_t>(hi - cell_keys_.begin())];
       const std::size_t count = end - begin;
-      if (d2.size() < count) d2.resize(count);
-      RunDistances(xs_.data() + begin, ys_.data() + begin, zs_.data() + begin, count, query.x(), query.y(), query.z(),
-                   d2.data());
-      // Branch-free compaction: every candidate is written, the count advances for hits.
-      std::size_t found = out->size();
-      out->resize(found + count);
-      Neighbor* slots = out->data();
-      for (std::size_t k = 0; k < count; ++k) {
-        slots[found] = {order_[begin + k], d2[k]};
-        found += d2[k] <= radius2_ ? 1 : 0;
+      if (hit_index.size() < found + count + kAppendSlack) {
+        hit_index.resize(found + count + kAppendSlack);
+        hit_d2.resize(found + count + kAppendSlack);
       }
-      out->resize(found);
+      found = append_within(xs_.data() + begin, ys_.data() + begin, zs_.data() + begin, order_.data() + begin, count,
+                            query.x(), query.y(), query.z(), radius2_, hit_index.data(), hit_d2.data(), found);
     }
   }
-  if (max_neighbors > 0) KeepNearest(out, static_cast<std::size_t>(max_neighbors));
+  const std::size_t k = static_cast<std::size_t>(std::max(max_neighbors, 0));
+  if (k == 0 || found <= k) {
+    out->resize(found);
+    for (std::size_t i = 0; i < found; ++i) (*out)[i] = {hit_index[i], hit_d2[i]};
+    return;
+  }
+  // The k nearest in the grid's order, ties to the earlier hits (KeepNearest's cut).
+  const NearestCut cut = FindNearestCut(hit_d2.data(), found, k);
+  out->resize(found);
+  std::size_t ties = cut.ties;
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < found; ++i) {
+    const float d = hit_d2[i];
+    const bool tie = d == cut.kth && ties > 0;
+    ties -= tie ? 1 : 0;
+    (*out)[kept] = {hit_index[i], d};
+    kept += (d < cut.kth || tie) ? 1 : 0;
+  }
+  out->resize(k);
 }
 
 }  // namespace adpro::internal

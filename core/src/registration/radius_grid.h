@@ -44,4 +44,8 @@ class RadiusGrid {
   std::vector<std::uint32_t> cell_start_;
 };
 
+// Tests only: true makes Neighbors run its portable kernel on AVX-512 CPUs too (both give the
+// same bits); false restores the default choice.
+void DisableRadiusGridAvx512(bool disabled);
+
 }  // namespace adpro::internal

@@ -79,5 +79,30 @@ TEST(RadiusGridTest, TheCappedListIsTheUncappedOnesNearestInItsOrder) {
   }
 }
 
+// The AVX-512 kernel (where the CPU has it) and the portable one find the same hits with the
+// same bits, in the same order.
+TEST(RadiusGridTest, EveryKernelFindsTheSameHitsInTheSameOrder) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(0.f, 0.05f);
+  PointCloud cloud;
+  for (int i = 0; i < 2500; ++i) cloud.points.emplace_back(u(rng), u(rng), 0.3f * u(rng));
+  const RadiusGrid grid(cloud, 0.008);
+  std::vector<Neighbor> chosen, portable;
+  for (int i = 0; i < 300; ++i) {
+    const Eigen::Vector3f q = cloud.points[static_cast<std::size_t>(i)] + Eigen::Vector3f(0.001f, 0.f, 0.f);
+    for (int cap : {0, 7}) {
+      grid.Neighbors(q, cap, &chosen);
+      DisableRadiusGridAvx512(true);
+      grid.Neighbors(q, cap, &portable);
+      DisableRadiusGridAvx512(false);
+      ASSERT_EQ(chosen.size(), portable.size());
+      for (std::size_t k = 0; k < chosen.size(); ++k) {
+        EXPECT_EQ(chosen[k].index, portable[k].index);
+        EXPECT_EQ(chosen[k].squared_distance, portable[k].squared_distance);
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace adpro::internal
