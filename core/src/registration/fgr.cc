@@ -124,21 +124,22 @@ StatusOr<FgrResult> OptimizeFgr(const PointCloud& source, const PointCloud& targ
   return result;
 }
 
+std::vector<Correspondence> FgrTupleTest(const std::vector<Correspondence>& mutual, const CloudFeatures& source,
+                                         const CloudFeatures& target, const FgrOptions& options) {
+  if (!options.tuple_test) return mutual;
+  TupleTestOptions tuple;
+  tuple.tuple_scale = options.tuple_scale;
+  tuple.maximum_tuple_count = options.maximum_tuple_count;
+  tuple.seed = options.seed;
+  return TupleTest(mutual, source.cloud, target.cloud, tuple);
+}
+
 std::vector<Correspondence> FgrCorrespondences(const CloudFeatures& source, const CloudFeatures& target,
                                                const FgrOptions& options, std::vector<Correspondence>* mutual_out) {
   const auto start = std::chrono::steady_clock::now();
   std::vector<Correspondence> mutual = MutualFeatureMatches(source, target, options.threads);
   spdlog::debug("fgr: {} mutual matches in {:.1f} ms", mutual.size(), MsSince(start));
-  std::vector<Correspondence> used;
-  if (options.tuple_test) {
-    TupleTestOptions tuple;
-    tuple.tuple_scale = options.tuple_scale;
-    tuple.maximum_tuple_count = options.maximum_tuple_count;
-    tuple.seed = options.seed;
-    used = TupleTest(mutual, source.cloud, target.cloud, tuple);
-  } else {
-    used = mutual;
-  }
+  std::vector<Correspondence> used = FgrTupleTest(mutual, source, target, options);
   if (mutual_out != nullptr) *mutual_out = std::move(mutual);
   return used;
 }

@@ -256,8 +256,15 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
   // so with refinement and retries on, the compatible hypotheses are tried without FGR's
   // answer instead of failing.
   const auto matching_start = Clock::now();
-  std::vector<Correspondence> mutual_matches;
-  const std::vector<Correspondence> used = FgrCorrespondences(sf, tf, options.fgr, &mutual_matches);
+  std::vector<Correspondence> mutual_matches = MutualFeatureMatches(sf, tf, options.fgr.threads);
+  spdlog::debug("fgr: {} mutual matches in {:.1f} ms", mutual_matches.size(), MsSince(matching_start));
+  // The refinement's search structures need only the target's features: with a thread to
+  // spare they are built beside the (serial) tuple test, and their time counts as matching.
+  std::optional<RefinementTarget> target_search;
+  std::thread target_builder;
+  if (options.refine && threads >= 2) target_builder = std::thread([&] { target_search.emplace(tf); });
+  const std::vector<Correspondence> used = FgrTupleTest(mutual_matches, sf, tf, options.fgr);
+  if (target_builder.joinable()) target_builder.join();
   result.time_ms.matching = MsSince(matching_start);
   const bool fgr_matched = used.size() >= static_cast<std::size_t>(options.fgr.min_correspondences);
   StatusOr<FgrResult> fgr =
@@ -283,8 +290,9 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
 
   const auto refine_start = Clock::now();
   if (options.refine) {
-    const RefinementTarget target_search(tf);  // shared by every refinement below
-    StatusOr<RefineResult> refined = fgr.ok() ? RefineAlignment(sf, target_search, result.fgr.target_T_source,
+    if (!target_search) target_search.emplace(tf);
+    const RefinementTarget& shared_target = *target_search;  // shared by every refinement below
+    StatusOr<RefineResult> refined = fgr.ok() ? RefineAlignment(sf, shared_target, result.fgr.target_T_source,
                                                                 options.refinement)
                                               : StatusOr<RefineResult>(fgr.status());
     const Status first_error = refined.ok() ? Status::Ok() : refined.status();
@@ -311,13 +319,13 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
       const std::vector<AlignmentHypothesis> alternatives =
           options.max_attempts > 1
               ? CompatibleHypotheses(sf, tf, mutual_matches, hypotheses, fgr.ok() ? &fgr_answer : nullptr,
-                                     &target_search.tree())
+                                     &shared_target.tree())
               : std::vector<AlignmentHypothesis>{};
       // The screenings are independent (single-threaded Ceres each), so they share the threads.
       std::vector<std::optional<StatusOr<RefineResult>>> screened(alternatives.size());
       internal::ParallelFor(alternatives.size(), threads, [&](std::size_t begin, std::size_t end) {
         for (std::size_t k = begin; k < end; ++k) {
-          screened[k] = RefineAlignment(sf, target_search, alternatives[k].target_T_source, screening);
+          screened[k] = RefineAlignment(sf, shared_target, alternatives[k].target_T_source, screening);
         }
       }, /*block=*/1);
       std::optional<RefineResult> best_alternative;
@@ -333,7 +341,7 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
         }
       }
       if (best_alternative) {
-        auto full = RefineAlignment(sf, target_search, best_alternative->target_T_source, options.refinement);
+        auto full = RefineAlignment(sf, shared_target, best_alternative->target_T_source, options.refinement);
         if (full.ok()) {
           best_alternative = *full;
         } else {

@@ -56,6 +56,10 @@ struct FgrResult {
   double optimization_ms = 0.0;
 };
 
+// FGR's tuple test on given mutual matches when options.tuple_test is on (else the matches).
+std::vector<Correspondence> FgrTupleTest(const std::vector<Correspondence>& mutual, const CloudFeatures& source,
+                                         const CloudFeatures& target, const FgrOptions& options);
+
 // Correspondences for FGR: mutual feature matches, then the tuple test when enabled.
 // `mutual` (optional) receives the mutual matches themselves.
 std::vector<Correspondence> FgrCorrespondences(const CloudFeatures& source, const CloudFeatures& target,
