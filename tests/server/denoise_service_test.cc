@@ -5,6 +5,8 @@
 #include <atomic>
 #include <cfloat>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <future>
 #include <set>
 
@@ -406,9 +408,32 @@ TEST_F(DenoiseServiceTest, SigtermDrainsInFlightWorkAndLeavesNoSharedMemory) {
     }
     EXPECT_EQ(server.Wait(), 0) << server.Log();
   }
+  // /dev/shm is shared with every test process that runs beside this one (ctest -j): a
+  // segment that another live process has mapped is its own, and one that a process beside
+  // us is just removing goes away within the wait. What the server left stays.
+  const auto mapped_by_others = [] {
+    std::set<std::string> names;
+    const std::string self = std::to_string(::getpid());
+    for (const auto& e : std::filesystem::directory_iterator("/proc")) {
+      const std::string pid = e.path().filename().string();
+      if (pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos || pid == self) continue;
+      std::ifstream maps(e.path() / "maps");
+      for (std::string line; std::getline(maps, line);) {
+        const auto at = line.find("/dev/shm/");
+        if (at != std::string::npos) names.insert(line.substr(at + 9));
+      }
+    }
+    return names;
+  };
   std::set<std::string> leftovers;
-  for (const auto& name : shm_files()) {
-    if (before.count(name) == 0) leftovers.insert(name);
+  for (int attempt = 0; attempt < 20; ++attempt) {
+    leftovers.clear();
+    const auto others = mapped_by_others();
+    for (const auto& name : shm_files()) {
+      if (before.count(name) == 0 && others.count(name) == 0) leftovers.insert(name);
+    }
+    if (leftovers.empty()) break;
+    std::this_thread::sleep_for(100ms);
   }
   EXPECT_TRUE(leftovers.empty()) << "left in /dev/shm: " << *leftovers.begin();
 }

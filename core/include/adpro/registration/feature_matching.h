@@ -16,11 +16,12 @@ struct Correspondence {
 };
 
 // Pairs (s, t) where t is the nearest target feature of s AND s the nearest source feature
-// of t (exact search; points without a valid feature take no part). Brute force over all
-// pairs, which gives both directions in one pass. On 4096 x 4096 FPFH features, 2 threads:
-// a 33-D kd-tree (nanoflann, exact) and an Eigen GEMM both took ~60 ms; the vectorized
-// register-tiled kernel used now takes 31-32 ms with AVX2 (the one-pass-per-dimension one
-// before it: 44-48); its AVX-512 variant runs where the CPU has it (docs/registration.md).
+// of t (exact search, ties to the lower index; points without a valid feature take no
+// part). Every pair is screened in one pass that gives both directions, with bounds on its
+// exact distance, and only the pairs that can be a row's or a column's minimum are computed
+// exactly: the matches of a brute-force search at about half its arithmetic (on 4096 x 4096
+// FPFH features at 2 threads ~6 ms, against 14-15 ms for the exact tiled kernel alone and
+// ~60 ms for a 33-D kd-tree; docs/registration.md).
 std::vector<Correspondence> MutualFeatureMatches(const CloudFeatures& source,
                                                  const CloudFeatures& target, int threads);
 
