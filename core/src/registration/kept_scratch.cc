@@ -1,21 +1,12 @@
 #include "kept_scratch.h"
 
-#include <algorithm>
-
 #if defined(__linux__)
 #include <sys/mman.h>
 #endif
 
 namespace adpro::internal {
 
-void* AllocateScratch(std::size_t bytes, std::size_t* allocated) {
-  if (bytes < kHugePageMinBytes) {
-    constexpr std::size_t kLine = 64;
-    const std::size_t rounded = (std::max<std::size_t>(bytes, 1) + kLine - 1) / kLine * kLine;
-    void* memory = std::aligned_alloc(kLine, rounded);
-    if (memory != nullptr) *allocated = rounded;
-    return memory;
-  }
+void* AllocateOnHugePages(std::size_t bytes, std::size_t* allocated) {
   constexpr std::size_t kHugePage = std::size_t{2} << 20;
   const std::size_t rounded = (bytes + kHugePage - 1) / kHugePage * kHugePage;
   void* memory = std::aligned_alloc(kHugePage, rounded);

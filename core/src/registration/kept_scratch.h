@@ -1,14 +1,11 @@
 // internal: a scratch array that a thread keeps between calls, on transparent huge pages
-// where it is large and the kernel offers them. A fresh 4096-point cloud's neighbour lists
-// are 3.3 MB: in 4 KiB pages that is ~800 page faults the first time a thread touches them,
-// each a trap into the kernel (on this project's VMs a few microseconds each: ~6 ms of a
-// registration in a fresh process). Aligned to 2 MiB and advised MADV_HUGEPAGE, the same
-// memory faults in twice. Buffers under half a huge page stay in ordinary pages: rounded up
-// to 2 MiB they would hold several times the memory they use (a 512-point crop's lists are
-// 400 KB). Where the kernel has huge pages off, all of it is ordinary memory.
+// where the kernel offers them. A fresh 4096-point cloud's neighbour lists are 3.3 MB: in
+// 4 KiB pages that is ~800 page faults the first time a thread touches them, each a trap
+// into the kernel (on this project's VMs, a few microseconds each: ~6 ms of a registration
+// in a fresh process). Aligned to 2 MiB and advised MADV_HUGEPAGE, the same memory faults
+// in twice. Where the kernel has huge pages off, it is ordinary memory.
 #pragma once
 
-#include <algorithm>
 #include <cstddef>
 #include <cstdlib>
 #include <memory>
@@ -17,13 +14,9 @@
 
 namespace adpro::internal {
 
-// Buffers from this size on go on huge pages.
-constexpr std::size_t kHugePageMinBytes = std::size_t{512} << 10;
-
-// Allocation of at least `bytes` (its size in *allocated), 64-byte aligned; from
-// kHugePageMinBytes on rounded up to whole 2 MiB pages, 2 MiB aligned and advised for huge
-// pages. nullptr when it fails. Release with std::free.
-void* AllocateScratch(std::size_t bytes, std::size_t* allocated);
+// Allocation of `bytes` rounded up to whole 2 MiB pages, 2 MiB aligned, advised for huge
+// pages; nullptr when it fails. Release with std::free.
+void* AllocateOnHugePages(std::size_t bytes, std::size_t* allocated);
 
 // T: trivially copyable; the slots' contents are unspecified after Reserve grows them
 // (callers write before they read).
@@ -37,19 +30,14 @@ class KeptScratch {
   KeptScratch& operator=(const KeptScratch&) = delete;
   ~KeptScratch() { std::free(data_); }
 
-  // At least `count` slots; they only grow (small ones geometrically, so clouds of varying
-  // size do not reallocate every call).
+  // At least `count` slots; they only grow.
   T* Reserve(std::size_t count) {
     if (count <= capacity_) return data_;
-    std::size_t wanted = count;
-    if (count * sizeof(T) < kHugePageMinBytes) {
-      wanted = std::max(count, std::min(2 * capacity_, (kHugePageMinBytes - 1) / sizeof(T)));
-    }
     std::free(data_);
     data_ = nullptr;
     capacity_ = 0;
     std::size_t bytes = 0;
-    void* memory = AllocateScratch(wanted * sizeof(T), &bytes);
+    void* memory = AllocateOnHugePages(count * sizeof(T), &bytes);
     if (memory == nullptr) throw std::bad_alloc();
     data_ = static_cast<T*>(memory);
     capacity_ = bytes / sizeof(T);
@@ -61,7 +49,8 @@ class KeptScratch {
   std::size_t capacity_ = 0;
 };
 
-// Several arrays of one call carved from one buffer: from `kept` (the calling thread's) when they fit in `max_kept_bytes`, else from memory of its own, freed with
+// Several arrays of one call carved from one buffer: from `kept` (the calling thread's,
+// on huge pages) when they fit in `max_kept_bytes`, else from memory of its own, freed with
 // the arena. Plan the arrays with Add, then Allocate, then Take them in the same order.
 class ScratchArena {
  public:

@@ -7,36 +7,21 @@
 namespace adpro::internal {
 namespace {
 
-TEST(KeptScratchTest, LargeSlotsGrowInWholeHugePagesAlignedToThem) {
+TEST(KeptScratchTest, GrowsInWholeHugePagesAlignedToThemAndKeepsItsSlotsWhenAskedForLess) {
   KeptScratch<std::uint64_t> scratch;
   constexpr std::size_t kHugePage = std::size_t{2} << 20;
-  constexpr std::size_t kPerPage = kHugePage / sizeof(std::uint64_t);  // 262144
-  std::uint64_t* first = scratch.Reserve(kHugePageMinBytes / sizeof(std::uint64_t));
-  ASSERT_NE(first, nullptr);
-  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(first) % kHugePage, 0u);
-  // The whole 2 MiB page is the buffer's: no reallocation up to it.
-  first[kPerPage - 1] = 7;
-  EXPECT_EQ(scratch.Reserve(kPerPage), first);
-  EXPECT_EQ(scratch.Reserve(10), first);
-  EXPECT_EQ(first[kPerPage - 1], 7u);
-  std::uint64_t* grown = scratch.Reserve(kPerPage + 1);
-  ASSERT_NE(grown, nullptr);
-  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(grown) % kHugePage, 0u);
-  grown[2 * kPerPage - 1] = 1;  // two pages, all writable
-}
-
-// Small slots stay in ordinary memory (a 2 MiB page for a few hundred KB would multiply the
-// footprint) and grow geometrically.
-TEST(KeptScratchTest, SmallSlotsAreNotRoundedToHugePagesAndGrowGeometrically) {
-  KeptScratch<std::uint64_t> scratch;
   std::uint64_t* first = scratch.Reserve(1000);
   ASSERT_NE(first, nullptr);
-  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(first) % 64, 0u);
-  std::uint64_t* second = scratch.Reserve(1001);  // grows to 2000
-  ASSERT_NE(second, nullptr);
-  EXPECT_EQ(scratch.Reserve(2000), second);
-  second[1999] = 3;
-  EXPECT_EQ(second[1999], 3u);
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(first) % kHugePage, 0u);
+  // One 2 MiB page holds 262144 slots: no reallocation below that.
+  first[262143] = 7;
+  EXPECT_EQ(scratch.Reserve(262144), first);
+  EXPECT_EQ(scratch.Reserve(10), first);
+  EXPECT_EQ(first[262143], 7u);
+  std::uint64_t* grown = scratch.Reserve(262145);
+  ASSERT_NE(grown, nullptr);
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(grown) % kHugePage, 0u);
+  grown[2 * 262144 - 1] = 1;  // two pages, all writable
 }
 
 }  // namespace
