@@ -120,20 +120,10 @@ SquaredDistancesKernel ChosenKernel() {
 }
 
 // Dimension-major copy of the given feature columns, each row padded to whole tiles.
-std::vector<float> PaddedTargets(const Eigen::MatrixXf& features, const std::vector<std::uint32_t>& columns,
-                                 int stride) {
-  const int dims = kFpfhDimension;
-  std::vector<float> padded(static_cast<std::size_t>(dims) * static_cast<std::size_t>(stride), 0.f);
-  for (std::size_t t = 0; t < columns.size(); ++t) {
-    const float* feature = features.col(columns[t]).data();
-    for (int k = 0; k < dims; ++k) padded[static_cast<std::size_t>(k) * static_cast<std::size_t>(stride) + t] = feature[k];
-  }
-  return padded;
-}
-
-// The same layout into `padded` (dims x stride floats), written a block of targets at a
-// time: whole runs of each row instead of one float per row per target (4096 targets x 33
-// rows of strided writes missed the TLB on every one). The padding columns are zero.
+// Dimension-major copy of the given feature columns into `padded` (dims x stride floats),
+// each row padded with zeros to whole tiles. Written a block of targets at a time: whole
+// runs of each row instead of one float per row per target (4096 targets x 33 rows of
+// strided writes missed the TLB on every one).
 void FillPaddedTargets(const Eigen::MatrixXf& features, const std::vector<std::uint32_t>& columns, int stride,
                        float* padded) {
   constexpr std::size_t kBlock = 64;
@@ -149,6 +139,14 @@ void FillPaddedTargets(const Eigen::MatrixXf& features, const std::vector<std::u
   for (int k = 0; k < kFpfhDimension; ++k) {
     std::fill(padded + static_cast<std::size_t>(k) * ustride + n, padded + static_cast<std::size_t>(k + 1) * ustride, 0.f);
   }
+}
+
+// The same in a vector of its own.
+std::vector<float> PaddedTargets(const Eigen::MatrixXf& features, const std::vector<std::uint32_t>& columns,
+                                 int stride) {
+  std::vector<float> padded(static_cast<std::size_t>(kFpfhDimension) * static_cast<std::size_t>(stride));
+  FillPaddedTargets(features, columns, stride, padded.data());
+  return padded;
 }
 
 int PaddedStride(int count) { return (count + kTargetRowAlignment - 1) / kTargetRowAlignment * kTargetRowAlignment; }
@@ -224,13 +222,12 @@ std::vector<Correspondence> MutualPairs(const CompactFeatures& c, const std::vec
 
 // Every pair's exact squared distance through the tiled kernel: the definition of the
 // matches, and the search for features the screening cannot bound (non-finite or huge).
-std::vector<Correspondence> ExhaustiveMutualMatches(const CompactFeatures& c, const CloudFeatures& target,
-                                                    int threads) {
+std::vector<Correspondence> ExhaustiveMutualMatches(const CompactFeatures& c, int threads) {
   const int ns = c.sources();
   const int nt = c.targets();
   const int dims = kFpfhDimension;
   const int stride = PaddedStride(nt);
-  const std::vector<float> padded_targets = PaddedTargets(target.fpfh, c.target_index, stride);
+  const std::vector<float> padded_targets = PaddedTargets(*c.target_fpfh, c.target_index, stride);
   // Each thread scans a contiguous range of sources and keeps its own per-target minima.
   const int workers_count =
       std::max(1, std::min(internal::ResolveThreadCount(threads), ns / kQueriesPerPass + 1));
@@ -373,8 +370,7 @@ struct ScanState {
 // pair can be a row's or a column's exact minimum, or tie with it, only if its lower bound
 // is at most the least upper bound in that row or column, and only those pairs are computed
 // exactly. Ties go to the lower index, as in the exhaustive scan.
-std::vector<Correspondence> ScreenedMutualMatches(const CompactFeatures& c, const CloudFeatures& target,
-                                                  const std::vector<float>& source_norms,
+std::vector<Correspondence> ScreenedMutualMatches(const CompactFeatures& c, const std::vector<float>& source_norms,
                                                   const std::vector<float>& target_norms, int threads) {
   const int ns = c.sources();
   const int nt = c.targets();
@@ -402,7 +398,7 @@ std::vector<Correspondence> ScreenedMutualMatches(const CompactFeatures& c, cons
   }
   arena.Allocate(&kept, kKeptMatchingBytes);
   float* const padded_targets = arena.Take<float>(static_cast<std::size_t>(kFpfhDimension) * padded);
-  FillPaddedTargets(target.fpfh, c.target_index, stride, padded_targets);
+  FillPaddedTargets(*c.target_fpfh, c.target_index, stride, padded_targets);
   // Padding targets screen as +inf (feature_screening.h).
   float* const padded_target_norms = arena.Take<float>(padded);
   std::copy(target_norms.begin(), target_norms.end(), padded_target_norms);
@@ -524,7 +520,7 @@ std::vector<Correspondence> internal::ExhaustiveMutualFeatureMatches(const Cloud
                                                                      const CloudFeatures& target, int threads) {
   const CompactFeatures c = Compact(source, target);
   if (c.sources() == 0 || c.targets() == 0) return {};
-  return ExhaustiveMutualMatches(c, target, threads);
+  return ExhaustiveMutualMatches(c, threads);
 }
 
 std::vector<Correspondence> MutualFeatureMatches(const CloudFeatures& source,
@@ -533,8 +529,8 @@ std::vector<Correspondence> MutualFeatureMatches(const CloudFeatures& source,
   if (c.sources() == 0 || c.targets() == 0) return {};
   const std::vector<float> source_norms = SquaredNorms(source.fpfh, c.source_index);
   const std::vector<float> target_norms = SquaredNorms(target.fpfh, c.target_index);
-  if (!Screenable(source_norms, target_norms)) return ExhaustiveMutualMatches(c, target, threads);
-  return ScreenedMutualMatches(c, target, source_norms, target_norms, threads);
+  if (!Screenable(source_norms, target_norms)) return ExhaustiveMutualMatches(c, threads);
+  return ScreenedMutualMatches(c, source_norms, target_norms, threads);
 }
 
 std::vector<Correspondence> TupleTest(const std::vector<Correspondence>& matches,

@@ -35,24 +35,7 @@ constexpr std::size_t kQuadricMinNeighbors = 12;
 constexpr std::size_t kKeptScratchBytes = std::size_t{4} << 20;
 
 template <typename T>
-class ScratchSlots {
- public:
-  ScratchSlots(internal::KeptScratch<T>* kept, std::size_t count) {
-    if (count * sizeof(T) <= kKeptScratchBytes) {
-      data_ = kept->Reserve(count);
-    } else {
-      own_.resize(count);
-      data_ = own_.data();
-    }
-  }
-  ScratchSlots(const ScratchSlots&) = delete;
-  ScratchSlots& operator=(const ScratchSlots&) = delete;
-  T* data() const { return data_; }
-
- private:
-  std::vector<T> own_;
-  T* data_ = nullptr;
-};
+using ScratchSlots = internal::ScratchArray<T, kKeptScratchBytes>;
 
 // Every point's neighbour list in one flat buffer of n x capacity slots: one allocation
 // instead of one growing vector per point (which, from two threads, made malloc the
@@ -66,7 +49,7 @@ class NeighborLists {
     const Neighbor* begin() const { return first; }
     const Neighbor* end() const { return last; }
   };
-  NeighborLists(std::size_t n, std::size_t capacity, internal::KeptScratch<Neighbor>* kept)
+  NeighborLists(std::size_t n, std::size_t capacity, internal::KeptScratch<unsigned char>* kept)
       : capacity_(capacity), slots_(kept, n * capacity), count_(n, 0) {}
   Range Of(std::size_t i) const {
     const Neighbor* first = slots_.data() + i * capacity_;
@@ -282,7 +265,7 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
   const float smoothing_r2 = static_cast<float>(out.smoothing_radius_m * out.smoothing_radius_m);
 
   // Pass 1: neighbourhoods and normals.
-  thread_local internal::KeptScratch<Neighbor> kept_neighbor_slots;
+  thread_local internal::KeptScratch<unsigned char> kept_neighbor_slots;
   NeighborLists neighbors(n, static_cast<std::size_t>(options.max_feature_neighbors), &kept_neighbor_slots);
   out.normals.assign(n, Eigen::Vector3f::Zero());
   out.surface_variation.assign(n, 1.f);
@@ -338,7 +321,7 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
 
   // Pass 2: SPFH of every valid point against its valid neighbours, whose positions and
   // normals are gathered into arrays first so that the pair features vectorize.
-  thread_local internal::KeptScratch<float> kept_spfh_slots;
+  thread_local internal::KeptScratch<unsigned char> kept_spfh_slots;
   const ScratchSlots<float> spfh_slots(&kept_spfh_slots, static_cast<std::size_t>(kFpfhDimension) * n);
   Eigen::Map<Eigen::MatrixXf> spfh(spfh_slots.data(), kFpfhDimension, static_cast<Eigen::Index>(n));
   spfh.setZero();

@@ -87,4 +87,23 @@ class ScratchArena {
   std::unique_ptr<unsigned char, Free> own_;
 };
 
+// One array of one call, from the calling thread's kept buffer up to MaxKeptBytes, else
+// memory of its own (an arena of one array).
+template <typename T, std::size_t MaxKeptBytes>
+class ScratchArray {
+ public:
+  ScratchArray(KeptScratch<unsigned char>* kept, std::size_t count) {
+    arena_.Add<T>(count);
+    arena_.Allocate(kept, MaxKeptBytes);
+    data_ = arena_.Take<T>(count);
+  }
+  ScratchArray(const ScratchArray&) = delete;
+  ScratchArray& operator=(const ScratchArray&) = delete;
+  T* data() const { return data_; }
+
+ private:
+  ScratchArena arena_;
+  T* data_ = nullptr;
+};
+
 }  // namespace adpro::internal

@@ -53,15 +53,11 @@ void KeepNearest(std::vector<Neighbor>* list, std::size_t k) {
   thread_local std::vector<float> distances;
   if (distances.size() < n) distances.resize(n);
   for (std::size_t i = 0; i < n; ++i) distances[i] = (*list)[i].squared_distance;
-  const NearestCut cut = FindNearestCut(distances.data(), n, k);
-  std::size_t ties = cut.ties;
+  NearestCutFilter filter(FindNearestCut(distances.data(), n, k));
   std::size_t kept = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    const float d = distances[i];
-    const bool keep = d < cut.kth || (d == cut.kth && ties > 0);
-    if (d == cut.kth && keep) --ties;
     (*list)[kept] = (*list)[i];
-    kept += keep ? 1 : 0;
+    kept += filter.Keeps(distances[i]) ? 1 : 0;
   }
   list->resize(k);
 }

@@ -25,4 +25,20 @@ struct NearestCut {
 };
 NearestCut FindNearestCut(const float* squared_distances, std::size_t n, std::size_t k);
 
+// Applies a cut to the entries in their order: Keeps(d) says whether the next entry, at
+// squared distance d, is one of the k kept (the first `ties` at the k-th distance are).
+class NearestCutFilter {
+ public:
+  explicit NearestCutFilter(const NearestCut& cut) : kth_(cut.kth), ties_(cut.ties) {}
+  bool Keeps(float squared_distance) {
+    const bool tie = squared_distance == kth_ && ties_ > 0;
+    ties_ -= tie ? 1 : 0;
+    return squared_distance < kth_ || tie;
+  }
+
+ private:
+  float kth_;
+  std::size_t ties_;
+};
+
 }  // namespace adpro::internal

@@ -162,16 +162,12 @@ void RadiusGrid::Neighbors(const Eigen::Vector3f& query, int max_neighbors, std:
     return;
   }
   // The k nearest in the grid's order, ties to the earlier hits (KeepNearest's cut).
-  const NearestCut cut = FindNearestCut(hit_d2.data(), found, k);
+  NearestCutFilter filter(FindNearestCut(hit_d2.data(), found, k));
   out->resize(found);
-  std::size_t ties = cut.ties;
   std::size_t kept = 0;
   for (std::size_t i = 0; i < found; ++i) {
-    const float d = hit_d2[i];
-    const bool tie = d == cut.kth && ties > 0;
-    ties -= tie ? 1 : 0;
-    (*out)[kept] = {hit_index[i], d};
-    kept += (d < cut.kth || tie) ? 1 : 0;
+    (*out)[kept] = {hit_index[i], hit_d2[i]};
+    kept += filter.Keeps(hit_d2[i]) ? 1 : 0;
   }
   out->resize(k);
 }
