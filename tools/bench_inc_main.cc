@@ -149,7 +149,9 @@ int main(int argc, char** argv) {
                       {"twin_choice", adpro::TwinChoiceOutcomeName(report.outcome())}, {"attempts", r->attempts},
                       {"fitness", r->fitness}, {"source_points", r->source_points}, {"target_points", r->target_points},
                       {"probe_turned", report.probe_turned}, {"probe_start_fitness", report.probe_start_fitness},
-                      {"probe_turns_fitness", report.probe_turns_fitness}});
+                      {"probe_turns_fitness", report.probe_turns_fitness},
+                      {"searched_near_probe", report.searched_near_probe}, {"near_probe_kept", report.near_probe_kept},
+                      {"twin_searched", report.searched}, {"turn_checked", report.turn_checked}});
     }
   }
   nlohmann::json summary = {{"episodes", n}, {"failed", failed}, {"retried", retried}, {"usable", usable},

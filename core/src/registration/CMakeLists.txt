@@ -1,6 +1,7 @@
 # adpro_registration: FPFH + FGR + Ceres refinement. PCL and Ceres stay private: the public
 # headers speak adpro types only.
 add_library(adpro_registration
+  second_nearest_grid.cc
   point_spacing.cc
   kept_scratch.cc
   nearest_selection.cc
@@ -30,5 +31,7 @@ set_source_files_properties(feature_matching.cc PROPERTIES COMPILE_OPTIONS -ffp-
 # The screening's dot products may fuse (one FMA per term): its rounding is bounded, and
 # the matches are recomputed exactly (feature_screening.h).
 set_source_files_properties(feature_screening.cc PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast")
+# The spacing's squared distances must be the kd-tree's bits (no FMA; second_nearest_grid.h).
+set_source_files_properties(second_nearest_grid.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 # The radius search's squared distances must be the same bits in every kernel (no FMA).
 set_source_files_properties(radius_grid.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
