@@ -48,7 +48,7 @@ policy:                       # what a request leaves to the server
   steps: 10                   # DDPM steps when the request says 0 (ADP's 10)
   inc_start_step: 10          # M: INC starts at timestep M - 1 (10 with the self-filter below, docs/policy.md)
   inc_min_fitness: 0.3        # below: full-noise start, said in the reply
-  guidance_rate: 0.7          # DSG's mix, tuned on validation seeds (docs/policy.md, "Tuned ablations")
+  guidance_rate: 1.0          # DSG's mix, tuned on validation seeds (docs/policy.md, "Tuned ablations")
   guidance_points: 512       # gripper points the Chamfer guidance moves (validation: as 1024, half the cost)
   # Points kept per cloud (the paper's 4096). 3072: the same ADP-10 successes on 400
   # validation episodes (221 against 222 of 400) in 87% of the time (docs/registration.md).

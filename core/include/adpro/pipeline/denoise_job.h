@@ -47,7 +47,7 @@ enum class GuidanceStep {
 
 struct GuidanceOptions {
   GuidanceStep step = GuidanceStep::kDsg;
-  double guidance_rate = 0.7;  // kDsg: 0 = plain sampling, 1 = pure descent step of length r (tuned on validation)
+  double guidance_rate = 1.0;  // kDsg: 0 = plain sampling, 1 = pure descent step of length r (tuned on validation)
   double step_size = 0.01;     // kAdditive
   Status Validate() const;
 };

@@ -1,0 +1,36 @@
+"""Where INC's time goes, by the path each request took.
+
+/usr/bin/python3 paths.py INC.json   (INC.json: adpro-bench-inc --model M --json INC.json)
+
+Prints, per path (the twin choice's outcome and which searches ran), the request count,
+the median INC time and the share of all INC time; then the mean, p50, p90, p95, p99 and
+how many requests took more than 20 ms.
+"""
+import json
+import statistics
+import sys
+from collections import defaultdict
+
+rows = json.load(open(sys.argv[1]))["rows"]
+
+
+def path(r):
+    if r["twin_choice"] == "probe_refined":
+        return "probe start, turned" if r["probe_turned"] else "probe start (the placement refined)"
+    near = "near the probe kept" if r["near_probe_kept"] else "near the probe failed, whole scene"
+    extra = [name for name, on in (("twin search", r["twin_searched"]), ("turn check", r["turn_checked"])) if on]
+    return f"{r['twin_choice']}: {near}" + (" + " + " + ".join(extra) if extra else "")
+
+
+groups = defaultdict(list)
+for r in rows:
+    groups[path(r)].append(r["inc_ms"])
+total = sum(r["inc_ms"] for r in rows)
+print("| path | requests | INC p50 ms | share of INC time |")
+print("|---|---|---|---|")
+for name, times in sorted(groups.items(), key=lambda kv: -sum(kv[1])):
+    print(f"| {name} | {len(times)} | {statistics.median(times):.1f} | {100 * sum(times) / total:.0f}% |")
+x = sorted(r["inc_ms"] for r in rows)
+n = len(x)
+print(f"\n{n} requests: mean {statistics.mean(x):.2f} ms, p50 {x[n // 2]:.2f}, p90 {x[int(n * .9)]:.2f}, "
+      f"p95 {x[int(n * .95)]:.2f}, p99 {x[int(n * .99)]:.2f}; over 20 ms: {sum(v > 20 for v in x)}")
