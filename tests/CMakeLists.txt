@@ -67,7 +67,6 @@ adpro_add_test(core_registration_test
     core/registration/nearest_selection_test.cc
     core/registration/point_spacing_test.cc
     core/registration/second_nearest_grid_test.cc
-    core/registration/parallel_for_test.cc
     core/registration/kept_scratch_test.cc
     core/registration/alignment_cost_test.cc
   LIBS adpro::registration Ceres::ceres)

@@ -1,7 +1,6 @@
 # adpro_registration: FPFH + FGR + Ceres refinement. PCL and Ceres stay private: the public
 # headers speak adpro types only.
 add_library(adpro_registration
-  helper_pool.cc
   second_nearest_grid.cc
   point_spacing.cc
   kept_scratch.cc
