@@ -98,23 +98,28 @@ policy:                       # what a request leaves to the server
   twin_choice_turns: true
   twin_choice_turn_disagreement_deg: 120
   twin_choice_turn_min_relative_fitness: 0.9
-  # INC from the probe: its placement refined on the scene within probe_start_crop_margin_m
-  # of the held object's box (no descriptors, no matching, probe_start_points per cloud) is
-  # the start when its fitness reaches probe_start_min_fitness. Otherwise the registration
-  # above runs on the scene within probe_start_search_radius_m (horizontally) of the probe,
-  # kept when its fitness reaches probe_start_search_min_fitness, else on the whole scene;
-  # the twin and turn choice follow either. Before that search, with probe_start_turns > 0,
-  # the placement and its turns about the vertical (that many, evenly spaced) are refined on
-  # one crop around them all, each first screened on probe_start_turn_screen_points points
-  # for probe_start_turn_screen_iterations outer iterations; the best, fully refined, is the
-  # start when it reaches probe_start_turn_min_fitness. Needs twin_choice (its probe);
-  # docs/registration.md, "The probe start" and "The probe start turned".
+  # INC from the probe, in this order, the first that fits being the start:
+  # 1. its placement refined on the scene within probe_start_crop_margin_m of the held
+  #    object's box (no descriptors, no matching, probe_start_points per cloud), taken at
+  #    probe_start_min_fitness;
+  # 2. with probe_start_turns > 0, the placement and its turns about the vertical (that many,
+  #    evenly spaced) refined on one crop around them all, each first screened on
+  #    probe_start_turn_screen_points points for probe_start_turn_screen_iterations outer
+  #    iterations; the best, fully refined, taken at probe_start_turn_min_fitness;
+  # 3. the better of those two answers refined again on the scene within
+  #    probe_start_search_radius_m (horizontally) of the probe, every point, no descriptors,
+  #    taken at probe_start_search_crop_refine_min_fitness (0 = off);
+  # 4. the registration above on that same crop, kept at probe_start_search_min_fitness;
+  # 5. the registration on the whole scene.
+  # The twin and turn choice follow 3-5. Needs twin_choice (its probe); docs/registration.md,
+  # "The probe start", "The probe start turned" and "The local answer on the search's crop".
   probe_start: true
   probe_start_crop_margin_m: 0.03
   probe_start_min_fitness: 0.8
   probe_start_points: 512
   probe_start_search_radius_m: 0.1
   probe_start_search_min_fitness: 0.7
+  probe_start_search_crop_refine_min_fitness: 0.75
   probe_start_turns: 7
   probe_start_turn_min_fitness: 0.75
   probe_start_turn_screen_points: 128

@@ -151,6 +151,8 @@ int main(int argc, char** argv) {
                       {"probe_turned", report.probe_turned}, {"probe_start_fitness", report.probe_start_fitness},
                       {"probe_turns_fitness", report.probe_turns_fitness},
                       {"searched_near_probe", report.searched_near_probe}, {"near_probe_kept", report.near_probe_kept},
+                      {"search_crop_refined", report.search_crop_refined},
+                      {"search_crop_refine_fitness", report.search_crop_refine_fitness},
                       {"twin_searched", report.searched}, {"turn_checked", report.turn_checked}});
     }
   }

@@ -267,7 +267,7 @@ int main(int argc, char** argv) {
   const auto started = Clock::now();
   adpro::FeatureCache cache;
   int twin_probed = 0, twin_searched = 0, twin_switched = 0, turn_checked = 0, turned = 0, probe_refined = 0, probe_turned = 0,
-      searched_near_probe = 0, near_probe_kept = 0;
+      searched_near_probe = 0, near_probe_kept = 0, search_crop_refined = 0;
   for (const int copies : copies_list) {
     adpro::task::PlaceTwinOptions task_options;
     task_options.copies = copies;
@@ -301,6 +301,7 @@ int main(int argc, char** argv) {
         probe_turned += choice.probe_turned;
         searched_near_probe += choice.searched_near_probe;
         near_probe_kept += choice.near_probe_kept;
+        search_crop_refined += choice.search_crop_refined;
         registration_ms = Ms(t0);
       }
       for (const adpro::eval::Configuration& c : configs) {
@@ -356,10 +357,10 @@ int main(int argc, char** argv) {
   std::fprintf(stderr, "\n");
   if (any_inc) {
     std::printf("twin choice: probed %d, searched again %d, switched %d, turns tried %d, turned %d, probe start "
-                "taken %d (of them turned %d), registered near the probe %d (kept %d), of %d registrations\n",
+                "taken %d (of them turned %d), local answer taken on the search's crop %d, registered near the "
+                "probe %d (kept near the probe, either way: %d), of %d registrations\n",
                 twin_probed, twin_searched, twin_switched, turn_checked, turned, probe_refined, probe_turned,
-                searched_near_probe,
-                near_probe_kept, total);
+                search_crop_refined, searched_near_probe, near_probe_kept, total);
   }
 
   // Summary per (copies, configuration).

@@ -140,6 +140,10 @@ StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, cons
                          (out.twin_choice.probe_turned ? "turned about the vertical and " : "") +
                          "refined on the scene around it, is the start (no global registration)";
         }
+        if (out.twin_choice.search_crop_refined) {
+          out.inc_note = "probe start: the model's probe placement, refined on the scene within the search "
+                         "radius of the probe, is the start (no global registration)";
+        }
         if (out.twin_choice.switched) {
           out.inc_note = "twin choice: the model's probe disagreed with the first registration; the one "
                          "registered again near the probe is used";

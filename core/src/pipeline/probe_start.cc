@@ -25,6 +25,9 @@ Status ProbeStartOptions::Validate() const {
   if (!(search_min_fitness >= 0.0 && search_min_fitness <= 1.0)) {
     return InvalidArgument("probe_start.search_min_fitness must be in [0, 1]");
   }
+  if (!(search_crop_refine_min_fitness >= 0.0 && search_crop_refine_min_fitness <= 1.0)) {
+    return InvalidArgument("probe_start.search_crop_refine_min_fitness must be in [0, 1] (0 = off)");
+  }
   if (turns < 0 || turns > 35) return InvalidArgument("probe_start.turns must be in [0, 35] (0 = off)");
   if (!(turn_min_fitness >= 0.0 && turn_min_fitness <= 1.0)) {
     return InvalidArgument("probe_start.turn_min_fitness must be in [0, 1]");
@@ -92,6 +95,17 @@ StatusOr<RegistrationResult> RefineFromProbe(const PointCloud& held, const Point
   const PointCloud around = SceneAround(scene, TransformedCloud(held, start), options.crop_margin_m);
   if (around.size() < kProbeCropMinPoints) return TooFewAround(around.size());
   auto refined = RefineRegistration(held, around, LocalRefinementOptions(registration, options), {start}, nullptr);
+  if (!refined.ok()) return refined.status();
+  return std::move((*refined)[0]);
+}
+
+StatusOr<RegistrationResult> RefineOnSearchCrop(const PointCloud& held, const PointCloud& crop,
+                                                const Eigen::Matrix4d& target_T_source,
+                                                const RegistrationOptions& registration) {
+  if (crop.size() < kProbeCropMinPoints) return TooFewAround(crop.size());
+  RegistrationOptions local = registration;
+  local.features.descriptors = false;
+  auto refined = RefineRegistration(held, crop, local, {target_T_source}, nullptr);
   if (!refined.ok()) return refined.status();
   return std::move((*refined)[0]);
 }

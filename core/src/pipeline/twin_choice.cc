@@ -181,6 +181,10 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
   // Too few held points for any registration: RegisterForInc below says so.
   const bool probe_start = o.enabled && ps.enabled && held.size() >= registration.limits.min_points;
   std::optional<Pose> guess;
+  std::optional<RegistrationResult> best_local;  // the best-fitting local answer not taken
+  const auto keep_best_local = [&best_local](const RegistrationResult& r) {
+    if (!best_local || r.fitness > best_local->fitness) best_local = r;
+  };
   if (probe_start) {
     guess = RunProbe(input, options, predictor, schedule, scene_input, gripper_input, &out);
     if (guess) {
@@ -192,6 +196,7 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
         out.probe_refined = true;
         return refined;
       }
+      if (refined.ok()) keep_best_local(*refined);
       if (ps.turns > 0) {
         StatusOr<ProbeTurnsResult> turns = RefineFromProbeTurns(held, input.scene, *guess, input.world_T_gripper_current,
                                                                 registration, ps);
@@ -204,6 +209,7 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
           out.probe_turned = turns->turn != 0;
           return std::move(turns->refined);
         }
+        if (turns.ok()) keep_best_local(turns->refined);
       }
     }
   }
@@ -212,7 +218,16 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
   StatusOr<RegistrationResult> first = Internal("not run");
   if (guess && ps.search_radius_m > 0.0) {
     const PointCloud near = SceneNear(input.scene, guess->position, ps.search_radius_m);
-    if (near.size() >= kProbeCropMinPoints) {
+    if (near.size() >= kProbeCropMinPoints && best_local && ps.search_crop_refine_min_fitness > 0.0) {
+      StatusOr<RegistrationResult> again = RefineOnSearchCrop(held, near, best_local->target_T_source, registration);
+      if (again.ok()) out.search_crop_refine_fitness = again->fitness;
+      if (again.ok() && again->fitness >= std::max(ps.search_crop_refine_min_fitness, options.inc_min_fitness)) {
+        first = std::move(again);
+        out.search_crop_refined = true;
+        out.near_probe_kept = true;
+      }
+    }
+    if (near.size() >= kProbeCropMinPoints && !out.near_probe_kept) {
       out.searched_near_probe = true;
       StatusOr<RegistrationResult> near_answer = RegisterClouds(held, near, registration, nullptr);
       if (near_answer.ok() && near_answer->fitness >= std::max(ps.search_min_fitness, options.inc_min_fitness)) {

@@ -1,5 +1,7 @@
 #include "adpro/pipeline/probe_start.h"
 
+#include <string>
+
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
@@ -92,6 +94,37 @@ TEST(ProbeStartTest, TheTurnedStartsFindAProbeAQuarterTurnOff) {
             StatusCode::kInvalidArgument);
 }
 
+// The local answer scored on the search's crop: from the truth it stays there and fits,
+// with every point of the crop and no descriptors; a crop too small for the refinement is
+// refused, naming the counts.
+TEST(ProbeStartTest, TheRefinementOnTheSearchCropKeepsEveryPointOfIt) {
+  task::PlaceTwinOptions task_options;
+  task_options.copies = 2;
+  auto episode = task::GeneratePlaceTwin(task_options, 1'000'000 + 4);
+  ASSERT_TRUE(episode.ok());
+  const PointCloud held = HeldObjectPoints(episode->gripper, episode->world_T_gripper_current,
+                                           episode->gripper_width_current_m, PolicyOptions{}.inc_self_filter);
+  const Pose& truth = episode->world_T_gripper_target;
+  const Eigen::Matrix4d start = (truth * episode->world_T_gripper_current.Inverse()).Matrix();
+  const PointCloud crop = SceneNear(episode->scene, truth.position, ProbeStartOptions{}.search_radius_m);
+  ASSERT_LT(crop.size(), episode->scene.size());
+  const RegistrationOptions registration = PolicyOptions{}.registration;
+  const StatusOr<RegistrationResult> refined = RefineOnSearchCrop(held, crop, start, registration);
+  ASSERT_TRUE(refined.ok()) << refined.status().ToString();
+  EXPECT_EQ(refined->target_points, crop.size());
+  EXPECT_EQ(refined->fgr.mutual_matches, 0u);
+  EXPECT_GE(refined->fitness, ProbeStartOptions{}.search_crop_refine_min_fitness);
+  const task::PlacementResult placed =
+      task::EvaluatePlacement(*episode, Pose::FromMatrix(refined->target_T_source) * episode->world_T_gripper_current);
+  EXPECT_TRUE(placed.success) << placed.position_error_m << " m, " << placed.rotation_error_rad << " rad";
+
+  PointCloud tiny;
+  tiny.points.assign(crop.points.begin(), crop.points.begin() + (kProbeCropMinPoints - 1));
+  const StatusOr<RegistrationResult> refused = RefineOnSearchCrop(held, tiny, start, registration);
+  EXPECT_EQ(refused.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(refused.status().message().find(std::to_string(kProbeCropMinPoints)), std::string::npos);
+}
+
 TEST(ProbeStartTest, ABadValueNamesTheField) {
   ProbeStartOptions o;
   EXPECT_TRUE(o.Validate().ok());
@@ -106,6 +139,12 @@ TEST(ProbeStartTest, ABadValueNamesTheField) {
   o = ProbeStartOptions{};
   o.search_min_fitness = 2.0;
   EXPECT_NE(o.Validate().message().find("probe_start.search_min_fitness"), std::string::npos);
+  o = ProbeStartOptions{};
+  o.search_crop_refine_min_fitness = -0.1;
+  EXPECT_NE(o.Validate().message().find("probe_start.search_crop_refine_min_fitness must be in [0, 1]"),
+            std::string::npos);
+  o.search_crop_refine_min_fitness = 0.0;
+  EXPECT_TRUE(o.Validate().ok()) << "0 is off";
   o = ProbeStartOptions{};
   o.turns = -1;
   EXPECT_NE(o.Validate().message().find("probe_start.turns"), std::string::npos);

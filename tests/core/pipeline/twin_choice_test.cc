@@ -166,6 +166,7 @@ TEST_F(TwinChoiceTest, TheProbeStartSkipsTheRegistrationWhenItFits) {
   PolicyOptions unreachable = on;
   unreachable.inc_probe_start.min_fitness = 1.0;
   unreachable.inc_probe_start.turn_min_fitness = 1.0;
+  unreachable.inc_probe_start.search_crop_refine_min_fitness = 0.0;
   const Outcome near = Register(2, 1, unreachable);
   ASSERT_TRUE(near.result.ok()) << near.result.status().ToString();
   EXPECT_TRUE(near.report.searched_near_probe && near.report.near_probe_kept && !near.report.probe_refined);
@@ -194,7 +195,7 @@ TEST_F(TwinChoiceTest, TheProbeStartSkipsTheRegistrationWhenItFits) {
 // When the probe's placement is refused as it stands (here: a threshold no fit reaches),
 // it and its turns are refined before any registration; the placement itself, which fits,
 // wins that comparison, so the answer is the probe start and is not counted as turned.
-// Without turns the registration near the probe runs instead.
+// Without turns the placement goes on to the search's crop instead.
 TEST_F(TwinChoiceTest, TheProbeStartTriesTheTurnsBeforeAnySearch) {
   PolicyOptions strict;
   strict.inc_probe_start.enabled = true;
@@ -217,7 +218,36 @@ TEST_F(TwinChoiceTest, TheProbeStartTriesTheTurnsBeforeAnySearch) {
   ASSERT_TRUE(no_turns.result.ok()) << no_turns.result.status().ToString();
   EXPECT_LT(no_turns.report.probe_turns_fitness, 0.0) << "not tried";
   EXPECT_FALSE(no_turns.report.probe_refined);
-  EXPECT_TRUE(no_turns.report.searched_near_probe);
+  EXPECT_GE(no_turns.report.search_crop_refine_fitness, 0.0) << "the placement alone goes on to the search's crop";
+}
+
+// When neither the placement nor its turns fit on their small crops, the better of them is
+// refined again on the search's crop: taken there when it fits, with no registration, and
+// the search runs only when it does not.
+TEST_F(TwinChoiceTest, TheLocalAnswerOnTheSearchCropComesBeforeTheSearch) {
+  PolicyOptions strict;
+  strict.inc_probe_start.min_fitness = 1.0;
+  strict.inc_probe_start.turn_min_fitness = 1.0;
+  const Outcome again = Register(2, 1, strict);
+  ASSERT_TRUE(again.result.ok()) << again.result.status().ToString();
+  EXPECT_TRUE(again.report.search_crop_refined && again.report.near_probe_kept);
+  EXPECT_FALSE(again.report.probe_refined || again.report.searched_near_probe);
+  EXPECT_GE(again.report.search_crop_refine_fitness, strict.inc_probe_start.search_crop_refine_min_fitness);
+  EXPECT_EQ(again.result->fitness, again.report.search_crop_refine_fitness);
+  EXPECT_EQ(again.result->fgr.mutual_matches, 0u) << "no registration ran";
+  EXPECT_GT(again.result->target_points, strict.inc_probe_start.points) << "every point of the search's crop";
+  EXPECT_TRUE(again.report.compared) << "the twin choice follows";
+  EXPECT_TRUE(again.placement.success) << again.placement.position_error_m << " m, "
+                                       << again.placement.rotation_error_rad << " rad";
+
+  strict.inc_probe_start.search_crop_refine_min_fitness = 1.0;
+  const Outcome searched = Register(2, 1, strict);
+  ASSERT_TRUE(searched.result.ok()) << searched.result.status().ToString();
+  EXPECT_GE(searched.report.search_crop_refine_fitness, 0.0) << "tried";
+  EXPECT_FALSE(searched.report.search_crop_refined);
+  EXPECT_TRUE(searched.report.searched_near_probe);
+  EXPECT_GT(searched.result->fgr.mutual_matches, 0u) << "the registration ran";
+  EXPECT_EQ(searched.result->target_points, again.result->target_points) << "on the same crop";
 }
 
 // The episodes above, where the geometric registration lands on the other twin (episode 3,

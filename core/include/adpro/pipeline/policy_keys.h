@@ -47,6 +47,7 @@ void VisitPolicyKeys(Visit&& visit, Policy&... p) {
   visit("probe_start_points", p.inc_probe_start.points...);
   visit("probe_start_search_radius_m", p.inc_probe_start.search_radius_m...);
   visit("probe_start_search_min_fitness", p.inc_probe_start.search_min_fitness...);
+  visit("probe_start_search_crop_refine_min_fitness", p.inc_probe_start.search_crop_refine_min_fitness...);
   visit("probe_start_turns", p.inc_probe_start.turns...);
   visit("probe_start_turn_min_fitness", p.inc_probe_start.turn_min_fitness...);
   visit("probe_start_turn_screen_points", p.inc_probe_start.turn_screen_points...);

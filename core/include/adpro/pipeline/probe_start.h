@@ -30,6 +30,12 @@ struct ProbeStartOptions {
   // search_min_fitness; the whole scene only otherwise. 0 = the whole scene at once.
   double search_radius_m = 0.1;
   double search_min_fitness = 0.7;
+  // Before that search: the better of the local answers (the placement, and the best of its
+  // turns) refined again on the search's crop, every point of it, without descriptors; taken
+  // when it reaches this fitness (and inc_min_fitness), and the search is skipped. 0 = off.
+  // Most answers refused on the small crop are right but for a partly hidden held object,
+  // and the denser crop scores them as the search would score its own answer.
+  double search_crop_refine_min_fitness = 0.75;
   // When the refinement does not fit, the probe's placement turned about the vertical
   // through the placed object, at `turns` angles evenly spaced over the full turn besides
   // its own, is tried before any search: each start is screened (turn_screen_points source
@@ -69,6 +75,14 @@ PointCloud SceneAround(const PointCloud& scene, const PointCloud& placed, double
 StatusOr<RegistrationResult> RefineFromProbe(const PointCloud& held, const PointCloud& scene, const Pose& probe,
                                              const Pose& world_T_gripper_current,
                                              const RegistrationOptions& registration, const ProbeStartOptions& options);
+
+// `held` refined onto `crop` from `target_T_source`, with the registration's cloud size and
+// the features reduced to what the refinement reads: the local answer scored as the search
+// on the same crop (RegisterClouds) scores its own. kFailedPrecondition below
+// kProbeCropMinPoints.
+StatusOr<RegistrationResult> RefineOnSearchCrop(const PointCloud& held, const PointCloud& crop,
+                                                const Eigen::Matrix4d& target_T_source,
+                                                const RegistrationOptions& registration);
 
 struct ProbeTurnsResult {
   // The winner, fully refined. Its attempts count every start screened, answer_attempt is

@@ -58,6 +58,8 @@ struct TwinChoiceReport {
   bool probe_turned = false;  // ... and it was one of its turns (ProbeStartOptions::turns), not the placement itself
   bool searched_near_probe = false;  // it did not fit, and the registration searched near the probe first
   bool near_probe_kept = false;      // ... and that answer was kept (the whole scene was not searched)
+  bool search_crop_refined = false;  // the kept answer near the probe is the local one refined on the search's crop (no search)
+  double search_crop_refine_fitness = -1.0;  // that refinement's fitness, also when not taken (< 0: not run)
   double probe_distance_m = 0.0;   // probe to the first answer's gripper position
   double probe_rotation_deg = 0.0; // probe to the (possibly switched) answer's gripper rotation (0 with turns off)
   double probe_ms = 0.0;           // the probe's encode and steps (also when its pose was degenerate)
