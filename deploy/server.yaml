@@ -88,14 +88,17 @@ policy:                       # what a request leaves to the server
   # twin_choice_turn_disagreement_deg from the answer's, the answer turned half a turn and
   # the probe's own placement are refined, and the one nearest the probe in rotation wins
   # when its fitness reaches twin_choice_turn_min_relative_fitness x the answer's
-  # (docs/policy.md, "Choosing the instructed turn").
+  # (docs/policy.md, "Choosing the instructed turn"). That turn check is off here: with the
+  # probe start below, the probe's placement and its turns are tried first, and on 1600
+  # validation episodes the check changed no answer (docs/registration.md). Turn it on with
+  # probe_start off.
   twin_choice: true
   twin_choice_probe_steps: 10
   twin_choice_disagreement_m: 0.04
   twin_choice_crop_radius_m: 0.14
   twin_choice_exclusion_m: 0.01
   twin_choice_min_relative_fitness: 0.8
-  twin_choice_turns: true
+  twin_choice_turns: false
   twin_choice_turn_disagreement_deg: 120
   twin_choice_turn_min_relative_fitness: 0.9
   # INC from the probe, in this order, the first that fits being the start:

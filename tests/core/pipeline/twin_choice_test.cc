@@ -53,10 +53,11 @@ class TwinChoiceTest : public ::testing::Test {
   std::unique_ptr<NoiseSchedule> schedule_;
 };
 
-// The twin and turn choice as they run when the probe start does not fit (or is off).
+// The twin and turn choice as they run with the probe start off (the turn check with it).
 PolicyOptions WithoutProbeStart() {
   PolicyOptions o;
   o.inc_probe_start.enabled = false;
+  o.twin_choice.turns = true;
   return o;
 }
 

@@ -30,7 +30,10 @@ struct TwinChoiceOptions {
   double crop_radius_m = 0.14;        // the second search sees the scene within this (horizontally) of the probe
   double exclusion_m = 0.01;          // ... less the points this near the held object as first placed
   double min_relative_fitness = 0.8;  // the second answer's fitness must reach this x the first's
-  bool turns = true;                  // also choose between the answer and the object turned
+  // Also choose between the answer and the object turned. Off by default: the probe start
+  // (probe_start.h) tries the probe's turns before any registration, and with it this check
+  // changed no answer on validation; it is for policies with the probe start off.
+  bool turns = false;
   double turn_disagreement_deg = 120.0;     // probe's rotation this far from the answer's: try the turned ones
   double turn_min_relative_fitness = 0.9;   // a turned answer's fitness must reach this x the answer's
 
