@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
-#include <optional>
 #include <vector>
 
 #include "adpro/cloud/kdtree.h"
@@ -41,14 +40,11 @@ CloudScale EstimateCloudScale(const PointCloud& cloud, std::size_t sample_size, 
   } else {
     sample = RandomSubsampleIndices(cloud.size(), sample_size, seed);
   }
-  bool finite = true;
-  for (const auto& p : cloud.points) finite = finite && p.allFinite();
   std::vector<double> distances;
-  std::optional<internal::SecondNearestGrid> grid;
-  if (finite) grid.emplace(cloud);
-  if (grid && grid->ok()) {
+  const internal::SecondNearestGrid grid(cloud);
+  if (grid.ok()) {
     distances.reserve(sample.size());
-    for (std::size_t i : sample) distances.push_back(std::sqrt(static_cast<double>(grid->SecondNearest(cloud.points[i]))));
+    for (std::size_t i : sample) distances.push_back(std::sqrt(static_cast<double>(grid.SecondNearest(cloud.points[i]))));
   } else {
     distances = KdTreeDistances(cloud, sample);
   }

@@ -17,6 +17,7 @@ SecondNearestGrid::SecondNearestGrid(const PointCloud& cloud) {
   if (cloud.size() < 2) return;
   low_ = high_ = cloud.points.front();
   for (const auto& p : cloud.points) {
+    if (!p.allFinite()) return;  // no cell holds it
     low_ = low_.cwiseMin(p);
     high_ = high_.cwiseMax(p);
   }

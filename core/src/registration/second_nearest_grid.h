@@ -18,8 +18,8 @@ namespace adpro::internal {
 
 class SecondNearestGrid {
  public:
-  // `cloud`: at least two finite points. ok() is false when the grid cannot hold it (the
-  // points coincide); the caller then asks a kd-tree.
+  // ok() is false when the grid cannot hold `cloud` (fewer than two points, a non-finite
+  // point, or all points coinciding); the caller then asks a kd-tree.
   explicit SecondNearestGrid(const PointCloud& cloud);
 
   bool ok() const { return ok_; }

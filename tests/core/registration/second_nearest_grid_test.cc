@@ -1,6 +1,7 @@
 #include "second_nearest_grid.h"
 
 #include <cmath>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -57,6 +58,11 @@ TEST(SecondNearestGridTest, DuplicatesLinesAndFarPoints) {
   PointCloud one;
   one.points.emplace_back(0.f, 0.f, 0.f);
   EXPECT_FALSE(SecondNearestGrid(one).ok());
+  PointCloud stray = cloud;  // a non-finite point: no cell holds it, the kd-tree answers instead
+  stray.points[3].y() = std::numeric_limits<float>::infinity();
+  EXPECT_FALSE(SecondNearestGrid(stray).ok());
+  stray.points[3].y() = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_FALSE(SecondNearestGrid(stray).ok());
 }
 
 }  // namespace
