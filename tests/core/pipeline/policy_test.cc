@@ -85,6 +85,26 @@ TEST_F(PolicyTest, IncStartsFromTheRegisteredPoseOrSaysWhyNot) {
   EXPECT_NE(prepared->inc_note.find("full-noise start"), std::string::npos) << prepared->inc_note;
 }
 
+// The reply's INC note says which start was used when the local answer was taken on the
+// search's crop (validation episode 1 with two twins, the probe's own crops made to refuse).
+TEST_F(PolicyTest, TheIncNoteNamesTheLocalAnswerOnTheSearchCrop) {
+  task::PlaceTwinOptions task_options;
+  task_options.copies = 2;
+  auto episode = task::GeneratePlaceTwin(task_options, 1'000'001);
+  ASSERT_TRUE(episode.ok());
+  const PolicyInput input{episode->gripper, episode->scene, episode->instruction, episode->world_T_gripper_current,
+                          episode->gripper_width_current_m};
+  PolicyOptions options;
+  options.seed = episode->seed + 1;
+  options.inc_probe_start.min_fitness = 1.0;
+  options.inc_probe_start.turn_min_fitness = 1.0;
+  auto prepared = PrepareRequest(input, options, model_->config(), *schedule_, nullptr, nullptr, model_.get());
+  ASSERT_TRUE(prepared.ok()) << prepared.status().ToString();
+  ASSERT_TRUE(prepared->inc_used) << prepared->inc_note;
+  EXPECT_TRUE(prepared->twin_choice.search_crop_refined);
+  EXPECT_NE(prepared->inc_note.find("within the search radius of the probe"), std::string::npos) << prepared->inc_note;
+}
+
 TEST_F(PolicyTest, SameSeedSameActionAndGuidanceChangesIt) {
   PolicyOptions options;
   options.sampler.steps = 10;
