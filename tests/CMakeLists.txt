@@ -111,8 +111,11 @@ adpro_add_test(core_task_test
 
 # Parity with PyTorch on committed golden data, and refusal of malformed models.
 adpro_add_test(core_predictor_test
-  SOURCES core/predictor/noise_predictor_test.cc
+  SOURCES core/predictor/noise_predictor_test.cc core/predictor/point_groups_test.cc
   LIBS adpro::predictor nlohmann_json::nlohmann_json)
+target_include_directories(core_predictor_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src/predictor)
+# The grouping's reference distances in the kernel's own operation order (no FMA).
+set_source_files_properties(core/predictor/point_groups_test.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_compile_definitions(core_predictor_test PRIVATE
   ADPRO_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models/adp-reference/1")
 

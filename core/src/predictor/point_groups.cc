@@ -36,20 +36,33 @@ PointGroups GroupPoints(const std::vector<Eigen::Vector3f>& points, int groups, 
   out.centers.resize(groups, 3);
   out.local.resize(static_cast<Eigen::Index>(groups) * k, 3);
   std::vector<std::int32_t> order(n);
-  std::vector<float> d(n);
+  std::vector<float> d(n), selection(n);
   for (int g = 0; g < groups; ++g) {
     const Eigen::Vector3f& c = points[static_cast<std::size_t>(g)];
     for (int a = 0; a < 3; ++a) out.centers(g, a) = c[a];
     for (std::size_t i = 0; i < n; ++i) d[i] = SquaredDistance(c, points[i]);
-    std::iota(order.begin(), order.end(), 0);
     // (distance, index) is a strict total order, so the k nearest and their order are
-    // unique: selecting them (linear time) and then sorting only those k gives exactly
-    // partial_sort's answer at a fraction of its cost.
+    // unique: partial_sort's answer. They are the points nearer than the k-th smallest
+    // distance, then those at it in index order; the k-th distance is selected on the
+    // distances themselves (linear time, no indirection), and only the k are sorted.
     const auto closer = [&](std::int32_t a, std::int32_t b) {
       return d[static_cast<std::size_t>(a)] < d[static_cast<std::size_t>(b)] ||
              (d[static_cast<std::size_t>(a)] == d[static_cast<std::size_t>(b)] && a < b);
     };
-    if (static_cast<std::size_t>(k) < n) std::nth_element(order.begin(), order.begin() + k, order.end(), closer);
+    if (static_cast<std::size_t>(k) < n) {
+      std::copy(d.begin(), d.end(), selection.begin());
+      std::nth_element(selection.begin(), selection.begin() + (k - 1), selection.end());
+      const float kth = selection[static_cast<std::size_t>(k - 1)];
+      std::size_t kept = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        if (d[i] < kth) order[kept++] = static_cast<std::int32_t>(i);
+      }
+      for (std::size_t i = 0; i < n && kept < static_cast<std::size_t>(k); ++i) {
+        if (d[i] == kth) order[kept++] = static_cast<std::int32_t>(i);
+      }
+    } else {
+      std::iota(order.begin(), order.end(), 0);
+    }
     std::sort(order.begin(), order.begin() + k, closer);
     for (int j = 0; j < k; ++j) {
       // Component by component: Eigen's 3-float expressions under AVX-512 trip GCC 12's
