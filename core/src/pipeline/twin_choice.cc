@@ -213,8 +213,9 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
       }
     }
   }
-  // The probe did not fit: the registration near the probe first, kept when it fits well
-  // enough to start from; the whole scene only otherwise.
+  // The probe did not fit on its own crops: the better local answer refined on the search's
+  // crop first (no descriptors, no matching), then the registration on that crop, each kept
+  // when it fits well enough to start from; the whole scene only otherwise.
   StatusOr<RegistrationResult> first = Internal("not run");
   if (guess && ps.search_radius_m > 0.0) {
     const PointCloud near = SceneNear(input.scene, guess->position, ps.search_radius_m);

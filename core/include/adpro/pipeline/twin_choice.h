@@ -85,8 +85,9 @@ struct TwinChoiceReport {
 // answer reaches options.inc_min_fitness. With options.inc_probe_start on as well, the probe
 // runs first, and its placement refined locally is the answer when it fits well enough,
 // or, failing that, the best of it and its turns about the vertical (probe_start.h);
-// otherwise the registration runs near the probe, then, if that does not
-// fit either, on the whole scene, and the choice above follows either. `scene_input` and
+// otherwise the better of those refined on the scene near the probe, then the registration
+// near the probe, then, if neither fits, on the whole scene, and the choice above follows
+// any of these three. `scene_input` and
 // `gripper_input` are what the network sees (PrepareRequest's subsamples). The probe's
 // noise is seeded by options.seed.
 StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, const PolicyOptions& options,
