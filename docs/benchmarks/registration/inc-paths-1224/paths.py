@@ -17,7 +17,10 @@ rows = json.load(open(sys.argv[1]))["rows"]
 def path(r):
     if r["twin_choice"] == "probe_refined":
         return "probe start, turned" if r["probe_turned"] else "probe start (the placement refined)"
-    near = "near the probe kept" if r["near_probe_kept"] else "near the probe failed, whole scene"
+    if r.get("search_crop_refined"):
+        near = "local answer on the search's crop"
+    else:
+        near = "near the probe kept" if r["near_probe_kept"] else "near the probe failed, whole scene"
     extra = [name for name, on in (("twin search", r["twin_searched"]), ("turn check", r["turn_checked"])) if on]
     return f"{r['twin_choice']}: {near}" + (" + " + " + ".join(extra) if extra else "")
 
