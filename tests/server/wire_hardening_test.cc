@@ -379,17 +379,20 @@ TEST_F(WireHardeningTest, AClientOfAnotherVendorThatLeavesHasItsQueuedWorkDroppe
   ASSERT_TRUE(other_vendor.WaitForAcknowledgments());
   s = IdleStatus(*observer);
   const std::uint64_t probes = s.counters().received();
-  for (int i = 0; i < 30; ++i) {
+  // Enough INC requests that many are still queued when the last has arrived (the server's
+  // queue holds 64), however fast the engine answers them.
+  constexpr int kQueued = 60;
+  for (int i = 0; i < kQueued; ++i) {
     msg::DenoiseRequest r = Request(static_cast<std::uint64_t>(i + 1), /*inc=*/true, 10);
     r.client_id("cyclone-robot");
     r.request_id(static_cast<unsigned long long>(i + 1));
     ASSERT_TRUE(other_vendor.Write(CdrBytes<msg::DenoiseRequestPubSubType>(r)));
   }
-  ASSERT_TRUE(WaitUntil([&] { return observer->ReadStatus(&s, 1s) && s.counters().received() >= probes + 30; }));
+  ASSERT_TRUE(WaitUntil([&] { return observer->ReadStatus(&s, 1s) && s.counters().received() >= probes + kQueued; }));
   ASSERT_GE(s.in_flight(), 10u) << "the work finished before the client left: nothing to test";
   other_vendor.Leave();
   s = IdleStatus(*observer);
-  EXPECT_EQ(s.counters().received(), probes + 30);
+  EXPECT_EQ(s.counters().received(), probes + kQueued);
   EXPECT_GT(s.counters().dropped(), 0u) << "ok " << s.counters().ok();
   EXPECT_EQ(Accounted(s.counters()), s.counters().received());
   const CallResult after = observer->Denoise(Request(77), 30s);
