@@ -324,7 +324,9 @@ TEST_F(DenoiseServiceTest, AClientCrashingMidRequestLeavesTheServerServing) {
   {
     auto leaving = Connect(*server, "leaving");
     ASSERT_TRUE(leaving);
-    for (int i = 0; i < 20; ++i) leaving->DenoiseAsync(Request(static_cast<std::size_t>(i), 60 + i, true, 40), 30s, [](CallResult) {});
+    // Enough INC requests that some are still held at a status snapshot (one per 200 ms)
+    // however fast the engine answers them; the server's queue holds 64.
+    for (int i = 0; i < 60; ++i) leaving->DenoiseAsync(Request(static_cast<std::size_t>(i), 60 + i, true, 40), 30s, [](CallResult) {});
     for (int i = 0; i < 100; ++i) {  // until the server holds some of it
       if (client->ReadStatus(&s, 1s) && s.in_flight() >= 5) break;
     }
