@@ -141,8 +141,9 @@ StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, cons
                          "refined on the scene around it, is the start (no global registration)";
         }
         if (out.twin_choice.search_crop_refined) {
-          out.inc_note = "probe start: the model's probe placement, refined on the scene within the search "
-                         "radius of the probe, is the start (no global registration)";
+          out.inc_note = "probe start: the model's probe placement (or its best turn about the vertical), "
+                         "refined on the scene within the search radius of the probe, is the start (no global "
+                         "registration)";
         }
         if (out.twin_choice.switched) {
           out.inc_note = "twin choice: the model's probe disagreed with the first registration; the one "

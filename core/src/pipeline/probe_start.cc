@@ -72,18 +72,33 @@ PointCloud SceneAround(const PointCloud& scene, const PointCloud& placed, double
 
 namespace {
 
-// The registration's options as the probe start refines with them: the features reduced to
-// what the refinement reads, and the cloud size of the probe start.
-RegistrationOptions LocalRefinementOptions(const RegistrationOptions& registration, const ProbeStartOptions& options) {
+// The registration's options with the features reduced to what the refinement reads, and
+// `points` per cloud (0: the registration's own).
+RegistrationOptions WithoutDescriptors(const RegistrationOptions& registration, std::size_t points) {
   RegistrationOptions local = registration;
   local.features.descriptors = false;
-  if (options.points > 0) local.num_points = options.points;
+  if (points > 0) local.num_points = points;
   return local;
+}
+
+// ... as the probe start refines with them: its cloud size.
+RegistrationOptions LocalRefinementOptions(const RegistrationOptions& registration, const ProbeStartOptions& options) {
+  return WithoutDescriptors(registration, options.points);
 }
 
 Status TooFewAround(std::size_t points) {
   return FailedPrecondition("probe start: " + std::to_string(points) + " scene points around the probe's "
                             "placement, need " + std::to_string(kProbeCropMinPoints));
+}
+
+// `held` refined onto `crop` from one start, no cache (the crop is new each time, and the
+// held object's features depend on it).
+StatusOr<RegistrationResult> RefineOneStart(const PointCloud& held, const PointCloud& crop,
+                                            const RegistrationOptions& local, const Eigen::Matrix4d& start) {
+  if (crop.size() < kProbeCropMinPoints) return TooFewAround(crop.size());
+  auto refined = RefineRegistration(held, crop, local, {start}, nullptr);
+  if (!refined.ok()) return refined.status();
+  return std::move((*refined)[0]);
 }
 
 }  // namespace
@@ -93,21 +108,13 @@ StatusOr<RegistrationResult> RefineFromProbe(const PointCloud& held, const Point
                                              const RegistrationOptions& registration, const ProbeStartOptions& options) {
   const Eigen::Matrix4d start = (probe * world_T_gripper_current.Inverse()).Matrix();
   const PointCloud around = SceneAround(scene, TransformedCloud(held, start), options.crop_margin_m);
-  if (around.size() < kProbeCropMinPoints) return TooFewAround(around.size());
-  auto refined = RefineRegistration(held, around, LocalRefinementOptions(registration, options), {start}, nullptr);
-  if (!refined.ok()) return refined.status();
-  return std::move((*refined)[0]);
+  return RefineOneStart(held, around, LocalRefinementOptions(registration, options), start);
 }
 
 StatusOr<RegistrationResult> RefineOnSearchCrop(const PointCloud& held, const PointCloud& crop,
                                                 const Eigen::Matrix4d& target_T_source,
                                                 const RegistrationOptions& registration) {
-  if (crop.size() < kProbeCropMinPoints) return TooFewAround(crop.size());
-  RegistrationOptions local = registration;
-  local.features.descriptors = false;
-  auto refined = RefineRegistration(held, crop, local, {target_T_source}, nullptr);
-  if (!refined.ok()) return refined.status();
-  return std::move((*refined)[0]);
+  return RefineOneStart(held, crop, WithoutDescriptors(registration, 0), target_T_source);
 }
 
 StatusOr<ProbeTurnsResult> RefineFromProbeTurns(const PointCloud& held, const PointCloud& scene, const Pose& probe,

@@ -182,8 +182,8 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
   const bool probe_start = o.enabled && ps.enabled && held.size() >= registration.limits.min_points;
   std::optional<Pose> guess;
   std::optional<RegistrationResult> best_local;  // the best-fitting local answer not taken
-  const auto keep_best_local = [&best_local](const RegistrationResult& r) {
-    if (!best_local || r.fitness > best_local->fitness) best_local = r;
+  const auto keep_best_local = [&best_local](RegistrationResult&& r) {
+    if (!best_local || r.fitness > best_local->fitness) best_local = std::move(r);
   };
   if (probe_start) {
     guess = RunProbe(input, options, predictor, schedule, scene_input, gripper_input, &out);
@@ -196,7 +196,7 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
         out.probe_refined = true;
         return refined;
       }
-      if (refined.ok()) keep_best_local(*refined);
+      if (refined.ok()) keep_best_local(std::move(*refined));
       if (ps.turns > 0) {
         StatusOr<ProbeTurnsResult> turns = RefineFromProbeTurns(held, input.scene, *guess, input.world_T_gripper_current,
                                                                 registration, ps);
@@ -209,7 +209,7 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
           out.probe_turned = turns->turn != 0;
           return std::move(turns->refined);
         }
-        if (turns.ok()) keep_best_local(turns->refined);
+        if (turns.ok()) keep_best_local(std::move(turns->refined));
       }
     }
   }
@@ -219,21 +219,22 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
   StatusOr<RegistrationResult> first = Internal("not run");
   if (guess && ps.search_radius_m > 0.0) {
     const PointCloud near = SceneNear(input.scene, guess->position, ps.search_radius_m);
-    if (near.size() >= kProbeCropMinPoints && best_local && ps.search_crop_refine_min_fitness > 0.0) {
-      StatusOr<RegistrationResult> again = RefineOnSearchCrop(held, near, best_local->target_T_source, registration);
-      if (again.ok()) out.search_crop_refine_fitness = again->fitness;
-      if (again.ok() && again->fitness >= std::max(ps.search_crop_refine_min_fitness, options.inc_min_fitness)) {
-        first = std::move(again);
-        out.search_crop_refined = true;
-        out.near_probe_kept = true;
+    if (near.size() >= kProbeCropMinPoints) {
+      if (best_local && ps.search_crop_refine_min_fitness > 0.0) {
+        StatusOr<RegistrationResult> again = RefineOnSearchCrop(held, near, best_local->target_T_source, registration);
+        if (again.ok()) out.search_crop_refine_fitness = again->fitness;
+        if (again.ok() && again->fitness >= std::max(ps.search_crop_refine_min_fitness, options.inc_min_fitness)) {
+          first = std::move(again);
+          out.search_crop_refined = out.near_probe_kept = true;
+        }
       }
-    }
-    if (near.size() >= kProbeCropMinPoints && !out.near_probe_kept) {
-      out.searched_near_probe = true;
-      StatusOr<RegistrationResult> near_answer = RegisterClouds(held, near, registration, nullptr);
-      if (near_answer.ok() && near_answer->fitness >= std::max(ps.search_min_fitness, options.inc_min_fitness)) {
-        first = std::move(near_answer);
-        out.near_probe_kept = true;
+      if (!out.search_crop_refined) {
+        out.searched_near_probe = true;
+        StatusOr<RegistrationResult> near_answer = RegisterClouds(held, near, registration, nullptr);
+        if (near_answer.ok() && near_answer->fitness >= std::max(ps.search_min_fitness, options.inc_min_fitness)) {
+          first = std::move(near_answer);
+          out.near_probe_kept = true;
+        }
       }
     }
   }

@@ -1,6 +1,7 @@
 #include "adpro/pipeline/twin_choice.h"
 
 #include <limits>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -53,6 +54,11 @@ class TwinChoiceTest : public ::testing::Test {
   std::unique_ptr<NoiseSchedule> schedule_;
 };
 
+// A placement's errors, for a failure's message.
+std::string HowFarOff(const task::PlacementResult& placement) {
+  return std::to_string(placement.position_error_m) + " m, " + std::to_string(placement.rotation_error_rad) + " rad";
+}
+
 // The twin and turn choice as they run with the probe start off (the turn check with it).
 PolicyOptions WithoutProbeStart() {
   PolicyOptions o;
@@ -76,8 +82,7 @@ TEST_F(TwinChoiceTest, TheProbeMovesTheRegistrationToTheInstructedTwin) {
   EXPECT_TRUE(chosen.report.probed && chosen.report.searched && chosen.report.switched);
   EXPECT_GT(chosen.report.probe_distance_m, PolicyOptions{}.twin_choice.disagreement_m);
   EXPECT_TRUE(chosen.report.context.valid());
-  EXPECT_TRUE(chosen.placement.success) << chosen.placement.position_error_m << " m, "
-                                        << chosen.placement.rotation_error_rad << " rad";
+  EXPECT_TRUE(chosen.placement.success) << HowFarOff(chosen.placement);
 
   // A second answer that must fit far better than the first is never taken.
   PolicyOptions strict = WithoutProbeStart();
@@ -126,8 +131,7 @@ TEST_F(TwinChoiceTest, TheProbeTurnsAHalfTurnedRegistration) {
   EXPECT_EQ(uncached.result->target_T_source, chosen.result->target_T_source);
   EXPECT_EQ(chosen.report.outcome(), TwinChoiceOutcome::kTurned);
   EXPECT_GT(chosen.report.probe_rotation_deg, PolicyOptions{}.twin_choice.turn_disagreement_deg);
-  EXPECT_TRUE(chosen.placement.success) << chosen.placement.position_error_m << " m, "
-                                        << chosen.placement.rotation_error_rad << " rad";
+  EXPECT_TRUE(chosen.placement.success) << HowFarOff(chosen.placement);
   EXPECT_GE(chosen.result->fitness, PolicyOptions{}.twin_choice.turn_min_relative_fitness * alone.result->fitness);
 
   // A turned answer that must fit far better than the answer is never taken.
@@ -157,8 +161,7 @@ TEST_F(TwinChoiceTest, TheProbeStartSkipsTheRegistrationWhenItFits) {
   EXPECT_LE(local.result->target_points, on.inc_probe_start.points);
   EXPECT_GE(local.result->fitness, on.inc_probe_start.min_fitness);
   ASSERT_LT(local.result->fitness, 1.0);
-  EXPECT_TRUE(local.placement.success) << local.placement.position_error_m << " m, "
-                                       << local.placement.rotation_error_rad << " rad";
+  EXPECT_TRUE(local.placement.success) << HowFarOff(local.placement);
 
   PolicyOptions off;
   off.inc_probe_start.enabled = false;
@@ -173,8 +176,7 @@ TEST_F(TwinChoiceTest, TheProbeStartSkipsTheRegistrationWhenItFits) {
   EXPECT_TRUE(near.report.searched_near_probe && near.report.near_probe_kept && !near.report.probe_refined);
   EXPECT_GT(near.result->fgr.mutual_matches, 0u) << "a registration ran";
   EXPECT_LT(near.result->target_points, global.result->target_points) << "on the scene near the probe";
-  EXPECT_TRUE(near.placement.success) << near.placement.position_error_m << " m, "
-                                      << near.placement.rotation_error_rad << " rad";
+  EXPECT_TRUE(near.placement.success) << HowFarOff(near.placement);
   unreachable.inc_probe_start.search_radius_m = 0.0;
   const Outcome fallback = Register(2, 1, unreachable);
   ASSERT_TRUE(global.result.ok() && fallback.result.ok());
@@ -211,8 +213,7 @@ TEST_F(TwinChoiceTest, TheProbeStartTriesTheTurnsBeforeAnySearch) {
   EXPECT_EQ(turns.result->attempts, strict.inc_probe_start.turns + 1);
   EXPECT_EQ(turns.result->answer_attempt, 1);
   EXPECT_EQ(turns.result->fgr.mutual_matches, 0u) << "no registration ran";
-  EXPECT_TRUE(turns.placement.success) << turns.placement.position_error_m << " m, "
-                                       << turns.placement.rotation_error_rad << " rad";
+  EXPECT_TRUE(turns.placement.success) << HowFarOff(turns.placement);
 
   strict.inc_probe_start.turns = 0;
   const Outcome no_turns = Register(2, 1, strict);
@@ -238,8 +239,7 @@ TEST_F(TwinChoiceTest, TheLocalAnswerOnTheSearchCropComesBeforeTheSearch) {
   EXPECT_EQ(again.result->fgr.mutual_matches, 0u) << "no registration ran";
   EXPECT_GT(again.result->target_points, strict.inc_probe_start.points) << "every point of the search's crop";
   EXPECT_TRUE(again.report.compared) << "the twin choice follows";
-  EXPECT_TRUE(again.placement.success) << again.placement.position_error_m << " m, "
-                                       << again.placement.rotation_error_rad << " rad";
+  EXPECT_TRUE(again.placement.success) << HowFarOff(again.placement);
 
   strict.inc_probe_start.search_crop_refine_min_fitness = 1.0;
   const Outcome searched = Register(2, 1, strict);
