@@ -106,7 +106,8 @@ policy:                       # what a request leaves to the server
   #    object's box (no descriptors, no matching, probe_start_points per cloud), taken at
   #    probe_start_min_fitness;
   # 2. with probe_start_turns > 0, the placement and its turns about the vertical (that many,
-  #    evenly spaced) refined on one crop around them all, each first screened on
+  #    evenly spaced), and the placements of the probe's other probe_start_draws - 1 noise
+  #    draws (run in one batch with it), refined on one crop around them all, each first screened on
   #    probe_start_turn_screen_points points for probe_start_turn_screen_iterations outer
   #    iterations; the best, fully refined, taken at probe_start_turn_min_fitness;
   # 3. the better of those two answers refined again on the scene within
@@ -120,6 +121,7 @@ policy:                       # what a request leaves to the server
   probe_start_crop_margin_m: 0.03
   probe_start_min_fitness: 0.8
   probe_start_points: 512
+  probe_start_draws: 4
   probe_start_search_radius_m: 0.1
   probe_start_search_min_fitness: 0.7
   probe_start_search_crop_refine_min_fitness: 0.75

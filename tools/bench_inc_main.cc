@@ -148,7 +148,7 @@ int main(int argc, char** argv) {
                       {"fgr_ms", t[2]}, {"refine_ms", t[3]}, {"total_ms", t[4]}, {"probe_ms", t[5]}, {"inc_ms", t[6]},
                       {"twin_choice", adpro::TwinChoiceOutcomeName(report.outcome())}, {"attempts", r->attempts},
                       {"fitness", r->fitness}, {"source_points", r->source_points}, {"target_points", r->target_points},
-                      {"probe_turned", report.probe_turned}, {"probe_start_fitness", report.probe_start_fitness},
+                      {"probe_turned", report.probe_turned}, {"probe_draw", report.probe_draw}, {"probe_start_fitness", report.probe_start_fitness},
                       {"probe_turns_fitness", report.probe_turns_fitness},
                       {"searched_near_probe", report.searched_near_probe}, {"near_probe_kept", report.near_probe_kept},
                       {"search_crop_refined", report.search_crop_refined},

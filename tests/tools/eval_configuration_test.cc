@@ -38,16 +38,17 @@ TEST(EvalConfigurationTest, EveryKeyThatDiffersIsNamed) {
   const PolicyOptions base;
   std::vector<std::string> keys;
   VisitPolicyKeys([&keys](const char* key, const auto&) { keys.push_back(key); }, base);
-  ASSERT_EQ(keys.size(), 39u);
+  ASSERT_EQ(keys.size(), 40u);
   PolicyOptions other = base;
   other.registration.screen_outer_iterations += 1;
   other.inc_self_filter.enabled = !other.inc_self_filter.enabled;
   other.twin_choice.turn_disagreement_deg += 1;
   other.inc_probe_start.min_fitness += 0.1;
   other.inc_probe_start.search_crop_refine_min_fitness = 0.0;
+  other.inc_probe_start.draws = 1;
   EXPECT_EQ(DifferingPolicyKeys(base, other),
             (Keys{"registration_screen_iterations", "gripper_self_filter", "twin_choice_turn_disagreement_deg",
-                  "probe_start_min_fitness", "probe_start_search_crop_refine_min_fitness"}));
+                  "probe_start_min_fitness", "probe_start_draws", "probe_start_search_crop_refine_min_fitness"}));
 }
 
 TEST(EvalConfigurationTest, AnAblationChangesOnlyWhatItsNameSays) {

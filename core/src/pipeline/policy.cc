@@ -136,7 +136,9 @@ StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, cons
         out.inc_used = true;
         out.inc_outcome = IncOutcome::kUsed;
         if (out.twin_choice.probe_refined) {
-          out.inc_note = std::string("probe start: the model's probe placement, ") +
+          out.inc_note = std::string("probe start: ") +
+                         (out.twin_choice.probe_draw > 0 ? "another noise draw of the model's probe, its placement, "
+                                                         : "the model's probe placement, ") +
                          (out.twin_choice.probe_turned ? "turned about the vertical and " : "") +
                          "refined on the scene around it, is the start (no global registration)";
         }

@@ -18,6 +18,7 @@ Status ProbeStartOptions::Validate() const {
     return InvalidArgument("probe_start.crop_margin_m must be in (0, 1] m");
   }
   if (!(min_fitness >= 0.0 && min_fitness <= 1.0)) return InvalidArgument("probe_start.min_fitness must be in [0, 1]");
+  if (draws < 1 || draws > 16) return InvalidArgument("probe_start.draws must be in [1, 16]");
   if (points != 0 && points < 32) return InvalidArgument("probe_start.points must be 0 (the registration's) or >= 32");
   if (!(std::isfinite(search_radius_m) && search_radius_m >= 0.0 && search_radius_m <= 10.0)) {
     return InvalidArgument("probe_start.search_radius_m must be in [0, 10] m (0 = off)");
@@ -120,8 +121,11 @@ StatusOr<RegistrationResult> RefineOnSearchCrop(const PointCloud& held, const Po
 StatusOr<ProbeTurnsResult> RefineFromProbeTurns(const PointCloud& held, const PointCloud& scene, const Pose& probe,
                                                 const Pose& world_T_gripper_current,
                                                 const RegistrationOptions& registration,
-                                                const ProbeStartOptions& options) {
-  if (options.turns < 1) return InvalidArgument("probe start: turns must be >= 1 to refine turned starts");
+                                                const ProbeStartOptions& options,
+                                                const std::vector<Pose>& other_draws) {
+  if (options.turns < 1 && other_draws.empty()) {
+    return InvalidArgument("probe start: turns must be >= 1 (or other draws given) to refine other starts");
+  }
   const auto begin = std::chrono::steady_clock::now();
   const Eigen::Matrix4d start = (probe * world_T_gripper_current.Inverse()).Matrix();
   const Eigen::Vector3d center = Centroid(TransformedCloud(held, start));
@@ -130,6 +134,13 @@ StatusOr<ProbeTurnsResult> RefineFromProbeTurns(const PointCloud& held, const Po
   for (int k = 0; k <= options.turns; ++k) {  // k = 0: the probe's own, compared on the same crop
     starts.push_back(TurnAboutVertical(center, 2.0 * M_PI * k / (options.turns + 1)) * start);
     box.extend(BoundingBox(TransformedCloud(held, starts.back())));
+  }
+  const std::size_t first_draw_start = starts.size();
+  for (const Pose& draw : other_draws) {
+    const Eigen::Matrix4d draw_start = (draw * world_T_gripper_current.Inverse()).Matrix();
+    const PointCloud placed = TransformedCloud(held, draw_start);
+    starts.push_back(draw_start);
+    box.extend(BoundingBox(placed));
   }
   const PointCloud around = SceneInBox(scene, box, options.crop_margin_m);
   if (around.size() < kProbeCropMinPoints) return TooFewAround(around.size());
@@ -155,7 +166,11 @@ StatusOr<ProbeTurnsResult> RefineFromProbeTurns(const PointCloud& held, const Po
       RefineRegistration(held, around, LocalRefinementOptions(registration, options), {winner.target_T_source}, &features);
   if (!refined.ok()) return refined.status();
   if (!(*refined)[0].ok()) return (*refined)[0].status();
-  ProbeTurnsResult out{std::move(*(*refined)[0]), best};
+  ProbeTurnsResult out{std::move(*(*refined)[0]), best, 0};
+  if (static_cast<std::size_t>(best) >= first_draw_start) {
+    out.turn = 0;
+    out.draw = best - static_cast<int>(first_draw_start) + 1;
+  }
   out.refined.coarse_target_T_source = starts[static_cast<std::size_t>(best)];
   out.refined.attempts = static_cast<int>(starts.size());
   out.refined.answer_attempt = best + 1;

@@ -108,27 +108,41 @@ std::optional<RegistrationResult> CheckTurn(const PolicyInput& input, const Poin
 }
 
 // The probe: the request's observation encoded (kept in out->context for the denoising),
-// then probe_steps DDIM steps from pure noise seeded by options.seed; the placement its last
-// horizon step stands for. nullopt when the network fails or the rotation is degenerate.
-std::optional<Pose> RunProbe(const PolicyInput& input, const PolicyOptions& options, const NoisePredictor& predictor,
-                             const NoiseSchedule& schedule, const PointCloud& scene_input,
-                             const PointCloud& gripper_input, TwinChoiceReport* out) {
+// then probe_steps DDIM steps from pure noise seeded by options.seed, for `draws` noise
+// draws in one batch (extra draws cost little beside the encode and the first). Returns the
+// placement each draw's last horizon step stands for, the first draw's first: that one is
+// the probe. Empty when the network fails or the first draw's rotation is degenerate; a
+// later draw with a degenerate rotation is left out.
+std::vector<Pose> RunProbe(const PolicyInput& input, const PolicyOptions& options, const NoisePredictor& predictor,
+                           const NoiseSchedule& schedule, const PointCloud& scene_input,
+                           const PointCloud& gripper_input, int draws, TwinChoiceReport* out) {
   const auto start = std::chrono::steady_clock::now();
   auto contexts = predictor.Encode({{&scene_input, &gripper_input, &input.instruction}});
-  if (!contexts.ok()) return std::nullopt;
+  if (!contexts.ok()) return {};
   out->context = (*contexts)[0];
   const PredictorConfig& config = predictor.config();
   std::mt19937_64 rng(options.seed ^ 0xC2B2AE3D27D4EB4Full);
   const SamplerOptions ddim{SamplerKind::kDdim, options.twin_choice.probe_steps, /*ddim_eta=*/0.0, /*start_step=*/0};
-  DenoiseJob probe(&schedule, ddim, out->context,
-                   GaussianNoise(static_cast<std::size_t>(config.horizon * config.action_dim), rng), options.seed);
-  if (!RunToCompletion(predictor, {&probe}).ok()) return std::nullopt;
-  const auto guess = PoseFromAction(config.workspace, probe.sample().data() + (config.horizon - 1) * config.action_dim);
+  std::vector<DenoiseJob> jobs;
+  jobs.reserve(static_cast<std::size_t>(draws));
+  for (int d = 0; d < draws; ++d) {
+    jobs.emplace_back(&schedule, ddim, out->context,
+                      GaussianNoise(static_cast<std::size_t>(config.horizon * config.action_dim), rng), options.seed);
+  }
+  std::vector<DenoiseJob*> batch;
+  for (DenoiseJob& job : jobs) batch.push_back(&job);
+  const Status ran = RunToCompletion(predictor, std::move(batch));
   out->probe_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  if (!guess.ok()) return std::nullopt;
+  if (!ran.ok()) return {};
+  std::vector<Pose> poses;
+  for (const DenoiseJob& job : jobs) {
+    const auto pose = PoseFromAction(config.workspace, job.sample().data() + (config.horizon - 1) * config.action_dim);
+    if (!pose.ok() && poses.empty()) return {};
+    if (pose.ok()) poses.push_back(*pose);
+  }
   out->probed = true;
-  out->probe = *guess;
-  return *guess;
+  out->probe = poses.front();
+  return poses;
 }
 
 }  // namespace
@@ -185,8 +199,10 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
   const auto keep_best_local = [&best_local](RegistrationResult&& r) {
     if (!best_local || r.fitness > best_local->fitness) best_local = std::move(r);
   };
+  std::vector<Pose> draws;  // the probe's draws, the probe first (with the probe start on)
   if (probe_start) {
-    guess = RunProbe(input, options, predictor, schedule, scene_input, gripper_input, &out);
+    draws = RunProbe(input, options, predictor, schedule, scene_input, gripper_input, ps.draws, &out);
+    if (!draws.empty()) guess = draws.front();
     if (guess) {
       StatusOr<RegistrationResult> refined = RefineFromProbe(held, input.scene, *guess, input.world_T_gripper_current,
                                                              registration, ps);
@@ -197,9 +213,10 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
         return refined;
       }
       if (refined.ok()) keep_best_local(std::move(*refined));
-      if (ps.turns > 0) {
+      const std::vector<Pose> other_draws(draws.begin() + 1, draws.end());
+      if (ps.turns > 0 || !other_draws.empty()) {
         StatusOr<ProbeTurnsResult> turns = RefineFromProbeTurns(held, input.scene, *guess, input.world_T_gripper_current,
-                                                                registration, ps);
+                                                                registration, ps, other_draws);
         if (turns.ok()) out.probe_turns_fitness = turns->refined.fitness;
         // The probe's own placement may win here, on the larger crop and at the lower
         // threshold that validation chose for this comparison (docs/registration.md).
@@ -207,6 +224,7 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
             turns->refined.fitness >= options.inc_min_fitness) {
           out.probe_refined = true;
           out.probe_turned = turns->turn != 0;
+          out.probe_draw = turns->draw;
           return std::move(turns->refined);
         }
         if (turns.ok()) keep_best_local(std::move(turns->refined));
@@ -241,7 +259,10 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
   if (!out.near_probe_kept) first = RegisterForInc(input, options, cache);
   if (!o.enabled || !first.ok() || first->fitness < options.inc_min_fitness) return first;
   // A probe that ran and failed would fail again (it is deterministic): it runs once.
-  if (!probe_start) guess = RunProbe(input, options, predictor, schedule, scene_input, gripper_input, &out);
+  if (!probe_start) {
+    draws = RunProbe(input, options, predictor, schedule, scene_input, gripper_input, /*draws=*/1, &out);
+    if (!draws.empty()) guess = draws.front();
+  }
   if (!guess) return first;
   out.compared = true;
 

@@ -87,7 +87,27 @@ TEST(ProbeStartTest, TheTurnedStartsFindAProbeAQuarterTurnOff) {
   EXPECT_LT(all_points->refined.target_points, episode->scene.size());
   EXPECT_GT(all_points->refined.target_points, ProbeStartOptions{}.points);
 
+  // Another draw of the probe, placed at the truth, wins over the probe and its half turn
+  // (neither reaches a quarter turn) and is named by its index; without turns it is still
+  // screened against the probe's placement.
+  options.points = ProbeStartOptions{}.points;
+  options.turns = 1;
+  const StatusOr<ProbeTurnsResult> drawn = RefineFromProbeTurns(
+      held, episode->scene, probe, episode->world_T_gripper_current, registration, options, {probe, truth});
+  ASSERT_TRUE(drawn.ok()) << drawn.status().ToString();
+  EXPECT_EQ(drawn->draw, 2);
+  EXPECT_EQ(drawn->turn, 0);
+  EXPECT_EQ(drawn->refined.attempts, options.turns + 1 + 2);
+  EXPECT_EQ(drawn->refined.answer_attempt, options.turns + 1 + 2);
+  EXPECT_TRUE(placement(drawn->refined).success);
+
   options.turns = 0;
+  const StatusOr<ProbeTurnsResult> no_turns = RefineFromProbeTurns(
+      held, episode->scene, probe, episode->world_T_gripper_current, registration, options, {truth});
+  ASSERT_TRUE(no_turns.ok()) << no_turns.status().ToString();
+  EXPECT_EQ(no_turns->draw, 1);
+  EXPECT_EQ(no_turns->refined.attempts, 2);
+  EXPECT_TRUE(placement(no_turns->refined).success);
   EXPECT_EQ(RefineFromProbeTurns(held, episode->scene, probe, episode->world_T_gripper_current, registration, options)
                 .status()
                 .code(),
@@ -145,6 +165,13 @@ TEST(ProbeStartTest, ABadValueNamesTheField) {
             std::string::npos);
   o.search_crop_refine_min_fitness = 0.0;
   EXPECT_TRUE(o.Validate().ok()) << "0 is off";
+  o = ProbeStartOptions{};
+  o.draws = 0;
+  EXPECT_NE(o.Validate().message().find("probe_start.draws must be in [1, 16]"), std::string::npos);
+  o.draws = 17;
+  EXPECT_NE(o.Validate().message().find("probe_start.draws"), std::string::npos);
+  o.draws = 1;
+  EXPECT_TRUE(o.Validate().ok()) << "1 is the probe alone";
   o = ProbeStartOptions{};
   o.turns = -1;
   EXPECT_NE(o.Validate().message().find("probe_start.turns"), std::string::npos);

@@ -203,6 +203,7 @@ TEST_F(TwinChoiceTest, TheProbeStartTriesTheTurnsBeforeAnySearch) {
   PolicyOptions strict;
   strict.inc_probe_start.enabled = true;
   strict.inc_probe_start.min_fitness = 1.0;
+  strict.inc_probe_start.draws = 1;  // the probe's other draws: TheProbesOtherDrawsJoinItsTurns
   const Outcome turns = Register(2, 1, strict);
   ASSERT_TRUE(turns.result.ok()) << turns.result.status().ToString();
   EXPECT_GE(turns.report.probe_start_fitness, 0.0);
@@ -210,7 +211,7 @@ TEST_F(TwinChoiceTest, TheProbeStartTriesTheTurnsBeforeAnySearch) {
   EXPECT_TRUE(turns.report.probe_refined);
   EXPECT_FALSE(turns.report.probe_turned) << "the placement itself fits best";
   EXPECT_FALSE(turns.report.searched_near_probe);
-  EXPECT_EQ(turns.result->attempts, strict.inc_probe_start.turns + 1);
+  EXPECT_EQ(turns.result->attempts, strict.inc_probe_start.turns + strict.inc_probe_start.draws);
   EXPECT_EQ(turns.result->answer_attempt, 1);
   EXPECT_EQ(turns.result->fgr.mutual_matches, 0u) << "no registration ran";
   EXPECT_TRUE(turns.placement.success) << HowFarOff(turns.placement);
@@ -221,6 +222,38 @@ TEST_F(TwinChoiceTest, TheProbeStartTriesTheTurnsBeforeAnySearch) {
   EXPECT_LT(no_turns.report.probe_turns_fitness, 0.0) << "not tried";
   EXPECT_FALSE(no_turns.report.probe_refined);
   EXPECT_GE(no_turns.report.search_crop_refine_fitness, 0.0) << "the placement alone goes on to the search's crop";
+}
+
+// The probe's other noise draws: on validation episode 42 (two twins) the probe stands
+// where neither its placement nor its turns fit (about 0.1), and with the probe alone the
+// request goes on to the searches; a later draw of the same probe places the object on the
+// instructed twin, where it fits, and that is the start, with no registration. The extra
+// draws leave the probe itself as it was (the batch does not change a draw).
+TEST_F(TwinChoiceTest, TheProbesOtherDrawsJoinItsTurns) {
+  PolicyOptions one;
+  one.inc_probe_start.draws = 1;
+  const Outcome alone = Register(2, 42, one);
+  ASSERT_TRUE(alone.result.ok()) << alone.result.status().ToString();
+  EXPECT_FALSE(alone.report.probe_refined);
+  EXPECT_LT(alone.report.probe_turns_fitness, one.inc_probe_start.turn_min_fitness);
+  EXPECT_EQ(alone.report.probe_draw, 0);
+
+  PolicyOptions four;
+  four.inc_probe_start.draws = 4;
+  const Outcome drawn = Register(2, 42, four);
+  ASSERT_TRUE(drawn.result.ok()) << drawn.result.status().ToString();
+  EXPECT_TRUE(drawn.report.probe_refined);
+  EXPECT_GT(drawn.report.probe_draw, 0);
+  EXPECT_FALSE(drawn.report.probe_turned) << "a draw's own placement, not a turn";
+  EXPECT_FALSE(drawn.report.searched_near_probe || drawn.report.search_crop_refined);
+  EXPECT_EQ(drawn.result->fgr.mutual_matches, 0u) << "no registration ran";
+  EXPECT_EQ(drawn.result->attempts, four.inc_probe_start.turns + four.inc_probe_start.draws);
+  EXPECT_EQ(drawn.result->answer_attempt, four.inc_probe_start.turns + 1 + drawn.report.probe_draw);
+  EXPECT_GE(drawn.result->fitness, four.inc_probe_start.turn_min_fitness);
+  EXPECT_TRUE(drawn.placement.success) << HowFarOff(drawn.placement);
+  EXPECT_EQ(drawn.report.probe_start_fitness, alone.report.probe_start_fitness);
+  EXPECT_EQ(drawn.report.probe.position, alone.report.probe.position);
+  EXPECT_EQ(drawn.report.probe.orientation.coeffs(), alone.report.probe.orientation.coeffs());
 }
 
 // When neither the placement nor its turns fit on their small crops, the better of them is

@@ -4,7 +4,8 @@
 // neither descriptors nor matching, which are most of a registration's cost: when the
 // refined placement fits well, it is INC's start and the global registration is skipped.
 // When it does not (the probe was too far off for the refinement's basin, most often by a
-// turn about the vertical), the placement is tried turned; only when none of those fits
+// turn about the vertical), the placement is tried turned, beside the placements of the
+// probe's other noise draws; only when none of those fits
 // does the registration search the scene near the probe, then the whole scene, and the twin
 // choice follows (RegisterAndChooseTwin). It needs the twin choice's probe: with
 // twin_choice off, the probe start is off too.
@@ -25,6 +26,12 @@ struct ProbeStartOptions {
   double crop_margin_m = 0.03;  // the scene within this of the held object's box as the probe places it
   double min_fitness = 0.8;     // the refined fitness that makes it INC's start
   std::size_t points = 512;     // points kept per cloud for the refinement (0: the registration's num_points)
+  // The probe's noise draws, run in one batch with the first (the probe). The network is
+  // unsure of the yaw about the vertical (its draws scatter by ~10 deg at the median), so
+  // when the probe's placement does not fit, the other draws' placements join its turns as
+  // starts of that screening (turns below), where the best of all is refined. 1 = the probe
+  // only; 4 was chosen on validation (docs/registration.md, "The probe's other draws").
+  int draws = 4;
   // When the refinement does not fit: the registration searches the scene within this
   // (horizontally) of the probe first, and keeps that answer when its fitness reaches
   // search_min_fitness; the whole scene only otherwise. 0 = the whole scene at once.
@@ -91,15 +98,20 @@ struct ProbeTurnsResult {
   // Which start won: 0 the probe's own placement (on the larger crop of all the turns),
   // k > 0 the placement turned by k / (turns + 1) of a full turn.
   int turn = 0;
+  // Which of the probe's draws the winner is: 0 the probe or one of its turns, d > 0
+  // other_draws[d - 1] as that draw placed it (turn is then 0).
+  int draw = 0;
 };
 
-// The probe's placement and the turned starts above, all refined against the scene around
-// the union of their boxes (crop_margin_m), with the features computed once: the best
-// screened start, fully refined. kInvalidArgument when options.turns < 1;
-// kFailedPrecondition as RefineFromProbe.
+// The probe's placement and the turned starts above, then the placements of `other_draws`
+// (the probe's other noise draws, options.draws), all refined against the scene around the
+// union of their boxes (crop_margin_m), with the features computed once: the best screened
+// start, fully refined. kInvalidArgument when options.turns < 1 and there are no other
+// draws; kFailedPrecondition as RefineFromProbe.
 StatusOr<ProbeTurnsResult> RefineFromProbeTurns(const PointCloud& held, const PointCloud& scene, const Pose& probe,
                                                 const Pose& world_T_gripper_current,
                                                 const RegistrationOptions& registration,
-                                                const ProbeStartOptions& options);
+                                                const ProbeStartOptions& options,
+                                                const std::vector<Pose>& other_draws = {});
 
 }  // namespace adpro

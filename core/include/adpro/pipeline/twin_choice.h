@@ -59,6 +59,7 @@ struct TwinChoiceReport {
   bool turned = false;        // one of them is the one returned
   bool probe_refined = false; // the probe's placement, refined locally, is the answer (no global registration)
   bool probe_turned = false;  // ... and it was one of its turns (ProbeStartOptions::turns), not the placement itself
+  int probe_draw = 0;          // ... and which of the probe's draws it came from (ProbeStartOptions::draws)
   bool searched_near_probe = false;  // it did not fit, and the registration searched near the probe first
   bool near_probe_kept = false;      // ... and that answer was kept (the whole scene was not searched)
   bool search_crop_refined = false;  // the kept answer near the probe is the local one refined on the search's crop (no search)
@@ -84,7 +85,8 @@ struct TwinChoiceReport {
 // RegisterForInc, then the choice above when options.twin_choice.enabled and the first
 // answer reaches options.inc_min_fitness. With options.inc_probe_start on as well, the probe
 // runs first, and its placement refined locally is the answer when it fits well enough,
-// or, failing that, the best of it and its turns about the vertical (probe_start.h);
+// or, failing that, the best of it, its turns about the vertical and the probe's other
+// draws' placements (probe_start.h);
 // otherwise the better of those refined on the scene near the probe, then the registration
 // near the probe, then, if neither fits, on the whole scene, and the choice above follows
 // any of these three. `scene_input` and
