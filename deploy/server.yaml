@@ -105,18 +105,20 @@ policy:                       # what a request leaves to the server
   # 1. its placement refined on the scene within probe_start_crop_margin_m of the held
   #    object's box (no descriptors, no matching, probe_start_points per cloud), taken at
   #    probe_start_min_fitness;
-  # 2. with probe_start_turns > 0, the placement and its turns about the vertical (that many,
-  #    evenly spaced), and the placements of the probe's other probe_start_draws - 1 noise
-  #    draws (run in one batch with it), refined on one crop around them all, each first screened on
+  # 2. with probe_start_turns > 0 or probe_start_draws > 1: the placement, its turns about
+  #    the vertical (that many, evenly spaced) and the placements of the probe's other
+  #    probe_start_draws - 1 noise draws (run in one batch with it), refined on one crop
+  #    around them all, each first screened on
   #    probe_start_turn_screen_points points for probe_start_turn_screen_iterations outer
   #    iterations; the best, fully refined, taken at probe_start_turn_min_fitness;
-  # 3. the better of those two answers refined again on the scene within
+  # 3. the better of the answers of 1 and 2 refined again on the scene within
   #    probe_start_search_radius_m (horizontally) of the probe, every point, no descriptors,
   #    taken at probe_start_search_crop_refine_min_fitness (0 = off);
   # 4. the registration above on that same crop, kept at probe_start_search_min_fitness;
   # 5. the registration on the whole scene.
   # The twin and turn choice follow 3-5. Needs twin_choice (its probe); docs/registration.md,
-  # "The probe start", "The probe start turned" and "The local answer on the search's crop".
+  # "The probe start", "The probe start turned", "The local answer on the search's crop" and
+  # "The probe's other draws".
   probe_start: true
   probe_start_crop_margin_m: 0.03
   probe_start_min_fitness: 0.8

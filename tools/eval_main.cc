@@ -167,7 +167,7 @@ int main(int argc, char** argv) {
   app.add_option("--probe-start-points", over.probe_start_points,
                  "override: points per cloud for the local refinement (0 = the registration's)");
   app.add_option("--probe-start-draws", over.probe_start_draws,
-                 "override: the probe's noise draws whose placements are refined in turn (1 = the first only)");
+                 "override: the probe's noise draws; the others' placements are screened with its turns (1 = the probe only)");
   app.add_option("--probe-search-radius", over.probe_search_radius,
                  "override: when it does not fit, register within this (m) of the probe first (0 = off)");
   app.add_option("--probe-search-min-fitness", over.probe_search_min_fitness,

@@ -143,7 +143,8 @@ StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, cons
                          "refined on the scene around it, is the start (no global registration)";
         }
         if (out.twin_choice.search_crop_refined) {
-          out.inc_note = "probe start: the model's probe placement (or its best turn about the vertical), "
+          out.inc_note = "probe start: the model's probe placement (or its best turn about the vertical, or another "
+                         "noise draw's placement), "
                          "refined on the scene within the search radius of the probe, is the start (no global "
                          "registration)";
         }

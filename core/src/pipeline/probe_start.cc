@@ -166,11 +166,9 @@ StatusOr<ProbeTurnsResult> RefineFromProbeTurns(const PointCloud& held, const Po
       RefineRegistration(held, around, LocalRefinementOptions(registration, options), {winner.target_T_source}, &features);
   if (!refined.ok()) return refined.status();
   if (!(*refined)[0].ok()) return (*refined)[0].status();
-  ProbeTurnsResult out{std::move(*(*refined)[0]), best, 0};
-  if (static_cast<std::size_t>(best) >= first_draw_start) {
-    out.turn = 0;
-    out.draw = best - static_cast<int>(first_draw_start) + 1;
-  }
+  const bool a_draw = static_cast<std::size_t>(best) >= first_draw_start;
+  ProbeTurnsResult out{std::move(*(*refined)[0]), a_draw ? 0 : best,
+                       a_draw ? best - static_cast<int>(first_draw_start) + 1 : 0};
   out.refined.coarse_target_T_source = starts[static_cast<std::size_t>(best)];
   out.refined.attempts = static_cast<int>(starts.size());
   out.refined.answer_attempt = best + 1;

@@ -107,15 +107,23 @@ std::optional<RegistrationResult> CheckTurn(const PolicyInput& input, const Poin
   return best;
 }
 
+// One noise draw of the probe: its place in the probe's batch (0: the probe itself) and the
+// placement it stands for.
+struct ProbeDraw {
+  int index = 0;
+  Pose pose;
+};
+
 // The probe: the request's observation encoded (kept in out->context for the denoising),
 // then probe_steps DDIM steps from pure noise seeded by options.seed, for `draws` noise
 // draws in one batch (extra draws cost little beside the encode and the first). Returns the
 // placement each draw's last horizon step stands for, the first draw's first: that one is
 // the probe. Empty when the network fails or the first draw's rotation is degenerate; a
 // later draw with a degenerate rotation is left out.
-std::vector<Pose> RunProbe(const PolicyInput& input, const PolicyOptions& options, const NoisePredictor& predictor,
-                           const NoiseSchedule& schedule, const PointCloud& scene_input,
-                           const PointCloud& gripper_input, int draws, TwinChoiceReport* out) {
+std::vector<ProbeDraw> RunProbe(const PolicyInput& input, const PolicyOptions& options,
+                                const NoisePredictor& predictor, const NoiseSchedule& schedule,
+                                const PointCloud& scene_input, const PointCloud& gripper_input, int draws,
+                                TwinChoiceReport* out) {
   const auto start = std::chrono::steady_clock::now();
   auto contexts = predictor.Encode({{&scene_input, &gripper_input, &input.instruction}});
   if (!contexts.ok()) return {};
@@ -134,15 +142,16 @@ std::vector<Pose> RunProbe(const PolicyInput& input, const PolicyOptions& option
   const Status ran = RunToCompletion(predictor, std::move(batch));
   out->probe_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   if (!ran.ok()) return {};
-  std::vector<Pose> poses;
-  for (const DenoiseJob& job : jobs) {
-    const auto pose = PoseFromAction(config.workspace, job.sample().data() + (config.horizon - 1) * config.action_dim);
-    if (!pose.ok() && poses.empty()) return {};
-    if (pose.ok()) poses.push_back(*pose);
+  std::vector<ProbeDraw> placed;
+  for (std::size_t d = 0; d < jobs.size(); ++d) {
+    const auto pose =
+        PoseFromAction(config.workspace, jobs[d].sample().data() + (config.horizon - 1) * config.action_dim);
+    if (!pose.ok() && d == 0) return {};
+    if (pose.ok()) placed.push_back({static_cast<int>(d), *pose});
   }
   out->probed = true;
-  out->probe = poses.front();
-  return poses;
+  out->probe = placed.front().pose;
+  return placed;
 }
 
 }  // namespace
@@ -199,10 +208,10 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
   const auto keep_best_local = [&best_local](RegistrationResult&& r) {
     if (!best_local || r.fitness > best_local->fitness) best_local = std::move(r);
   };
-  std::vector<Pose> draws;  // the probe's draws, the probe first (with the probe start on)
+  std::vector<ProbeDraw> probe_draws;  // the probe first
   if (probe_start) {
-    draws = RunProbe(input, options, predictor, schedule, scene_input, gripper_input, ps.draws, &out);
-    if (!draws.empty()) guess = draws.front();
+    probe_draws = RunProbe(input, options, predictor, schedule, scene_input, gripper_input, ps.draws, &out);
+    if (!probe_draws.empty()) guess = probe_draws.front().pose;
     if (guess) {
       StatusOr<RegistrationResult> refined = RefineFromProbe(held, input.scene, *guess, input.world_T_gripper_current,
                                                              registration, ps);
@@ -213,7 +222,8 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
         return refined;
       }
       if (refined.ok()) keep_best_local(std::move(*refined));
-      const std::vector<Pose> other_draws(draws.begin() + 1, draws.end());
+      std::vector<Pose> other_draws;
+      for (std::size_t d = 1; d < probe_draws.size(); ++d) other_draws.push_back(probe_draws[d].pose);
       if (ps.turns > 0 || !other_draws.empty()) {
         StatusOr<ProbeTurnsResult> turns = RefineFromProbeTurns(held, input.scene, *guess, input.world_T_gripper_current,
                                                                 registration, ps, other_draws);
@@ -224,7 +234,7 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
             turns->refined.fitness >= options.inc_min_fitness) {
           out.probe_refined = true;
           out.probe_turned = turns->turn != 0;
-          out.probe_draw = turns->draw;
+          out.probe_draw = probe_draws[static_cast<std::size_t>(turns->draw)].index;
           return std::move(turns->refined);
         }
         if (turns.ok()) keep_best_local(std::move(turns->refined));
@@ -260,8 +270,8 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
   if (!o.enabled || !first.ok() || first->fitness < options.inc_min_fitness) return first;
   // A probe that ran and failed would fail again (it is deterministic): it runs once.
   if (!probe_start) {
-    draws = RunProbe(input, options, predictor, schedule, scene_input, gripper_input, /*draws=*/1, &out);
-    if (!draws.empty()) guess = draws.front();
+    probe_draws = RunProbe(input, options, predictor, schedule, scene_input, gripper_input, /*draws=*/1, &out);
+    if (!probe_draws.empty()) guess = probe_draws.front().pose;
   }
   if (!guess) return first;
   out.compared = true;

@@ -105,6 +105,25 @@ TEST_F(PolicyTest, TheIncNoteNamesTheLocalAnswerOnTheSearchCrop) {
   EXPECT_NE(prepared->inc_note.find("within the search radius of the probe"), std::string::npos) << prepared->inc_note;
 }
 
+// ... and when the start is another noise draw of the probe (validation episode 42 with
+// two twins: twin_choice_test.cc, TheProbesOtherDrawsJoinItsTurns).
+TEST_F(PolicyTest, TheIncNoteNamesAnotherDrawOfTheProbe) {
+  task::PlaceTwinOptions task_options;
+  task_options.copies = 2;
+  auto episode = task::GeneratePlaceTwin(task_options, 1'000'042);
+  ASSERT_TRUE(episode.ok());
+  const PolicyInput input{episode->gripper, episode->scene, episode->instruction, episode->world_T_gripper_current,
+                          episode->gripper_width_current_m};
+  PolicyOptions options;
+  options.seed = episode->seed + 1;
+  auto prepared = PrepareRequest(input, options, model_->config(), *schedule_, nullptr, nullptr, model_.get());
+  ASSERT_TRUE(prepared.ok()) << prepared.status().ToString();
+  ASSERT_TRUE(prepared->inc_used) << prepared->inc_note;
+  EXPECT_GT(prepared->twin_choice.probe_draw, 0);
+  EXPECT_NE(prepared->inc_note.find("another noise draw of the model's probe"), std::string::npos)
+      << prepared->inc_note;
+}
+
 TEST_F(PolicyTest, SameSeedSameActionAndGuidanceChangesIt) {
   PolicyOptions options;
   options.sampler.steps = 10;

@@ -203,7 +203,9 @@ TEST_F(TwinChoiceTest, TheProbeStartTriesTheTurnsBeforeAnySearch) {
   PolicyOptions strict;
   strict.inc_probe_start.enabled = true;
   strict.inc_probe_start.min_fitness = 1.0;
-  strict.inc_probe_start.draws = 1;  // the probe's other draws: TheProbesOtherDrawsJoinItsTurns
+  // The probe alone: its other draws would join the screening and may win it
+  // (TheProbesOtherDrawsJoinItsTurns); here the turns' own counts are checked.
+  strict.inc_probe_start.draws = 1;
   const Outcome turns = Register(2, 1, strict);
   ASSERT_TRUE(turns.result.ok()) << turns.result.status().ToString();
   EXPECT_GE(turns.report.probe_start_fitness, 0.0);

@@ -11,6 +11,8 @@
 // twin_choice off, the probe start is off too.
 #pragma once
 
+#include <vector>
+
 #include <Eigen/Geometry>
 
 #include "adpro/cloud/point_cloud.h"
@@ -30,7 +32,8 @@ struct ProbeStartOptions {
   // unsure of the yaw about the vertical (its draws scatter by ~10 deg at the median), so
   // when the probe's placement does not fit, the other draws' placements join its turns as
   // starts of that screening (turns below), where the best of all is refined. 1 = the probe
-  // only; 4 was chosen on validation (docs/registration.md, "The probe's other draws").
+  // only; 4 was chosen on validation (docs/registration.md, "The probe's other draws"),
+  // where 8 gained little more for a dearer probe on every request; at most 16.
   int draws = 4;
   // When the refinement does not fit: the registration searches the scene within this
   // (horizontally) of the probe first, and keeps that answer when its fitness reaches
@@ -38,17 +41,19 @@ struct ProbeStartOptions {
   double search_radius_m = 0.1;
   double search_min_fitness = 0.7;
   // Before that search: the better of the local answers (the placement, and the best of its
-  // turns) refined again on the search's crop, every point of it, without descriptors; taken
+  // turns and the other draws) refined again on the search's crop, every point of it, without descriptors; taken
   // when it reaches this fitness (and inc_min_fitness), and the search is skipped. 0 = off.
   // Most answers refused on the small crop are right but for a partly hidden held object,
   // and the denser crop scores them as the search would score its own answer.
   double search_crop_refine_min_fitness = 0.75;
   // When the refinement does not fit, the probe's placement turned about the vertical
   // through the placed object, at `turns` angles evenly spaced over the full turn besides
-  // its own, is tried before any search: each start is screened (turn_screen_points source
-  // points, turn_screen_iterations outer iterations), the best fully refined, and taken when
-  // it reaches turn_min_fitness (and inc_min_fitness). 0 = off; at most 35 (10 deg apart:
-  // each start costs a screening, and 11 did no better than 7 on validation).
+  // its own, is tried before any search, with the other draws' placements (draws above):
+  // each start is screened (turn_screen_points source points, turn_screen_iterations outer
+  // iterations), the best fully refined, and taken when it reaches turn_min_fitness (and
+  // inc_min_fitness). 0 = no turns (the screening still runs when draws > 1: the placement
+  // and the other draws); at most 35 (10 deg apart: each start costs a screening, and 11
+  // did no better than 7 on validation).
   int turns = 7;
   double turn_min_fitness = 0.75;
   std::size_t turn_screen_points = 128;
@@ -93,12 +98,12 @@ StatusOr<RegistrationResult> RefineOnSearchCrop(const PointCloud& held, const Po
 
 struct ProbeTurnsResult {
   // The winner, fully refined. Its attempts count every start screened, answer_attempt is
-  // turn + 1, coarse_target_T_source is the winning start, time_ms covers the screening.
+  // its start's place in that order (turn + 1, or turns + 1 + draw for another draw), coarse_target_T_source is the winning start, time_ms covers the screening.
   RegistrationResult refined;
   // Which start won: 0 the probe's own placement (on the larger crop of all the turns),
   // k > 0 the placement turned by k / (turns + 1) of a full turn.
   int turn = 0;
-  // Which of the probe's draws the winner is: 0 the probe or one of its turns, d > 0
+  // Which start won among the other draws: 0 the probe or one of its turns, d > 0
   // other_draws[d - 1] as that draw placed it (turn is then 0).
   int draw = 0;
 };

@@ -59,17 +59,17 @@ struct TwinChoiceReport {
   bool turned = false;        // one of them is the one returned
   bool probe_refined = false; // the probe's placement, refined locally, is the answer (no global registration)
   bool probe_turned = false;  // ... and it was one of its turns (ProbeStartOptions::turns), not the placement itself
-  int probe_draw = 0;          // ... and which of the probe's draws it came from (ProbeStartOptions::draws)
+  int probe_draw = 0;         // ... and which of the probe's draws (0 the probe itself; ProbeStartOptions::draws)
   bool searched_near_probe = false;  // it did not fit, and the registration searched near the probe first
   bool near_probe_kept = false;      // ... and that answer was kept (the whole scene was not searched)
   bool search_crop_refined = false;  // the kept answer near the probe is the local one refined on the search's crop (no search)
   double search_crop_refine_fitness = -1.0;  // that refinement's fitness, also when not taken (< 0: not run)
   double probe_distance_m = 0.0;   // probe to the first answer's gripper position
   double probe_rotation_deg = 0.0; // probe to the (possibly switched) answer's gripper rotation (0 with turns off)
-  double probe_ms = 0.0;           // the probe's encode and steps (also when its pose was degenerate)
+  double probe_ms = 0.0;           // the probe's encode and steps, all its draws (also when they failed)
   Pose probe;                      // the probe's gripper pose (when probed)
   double probe_start_fitness = -1.0;  // the probe's placement refined locally: its fitness, also when not taken (< 0: not refined)
-  double probe_turns_fitness = -1.0;  // the best of its turns (< 0: not tried)
+  double probe_turns_fitness = -1.0;  // the best of its turns and other draws (< 0: not tried)
   EncodedObservation context;      // the request's observation, encoded for the probe (reusable)
 
   TwinChoiceOutcome outcome() const {
