@@ -85,20 +85,28 @@ TEST_F(PolicyTest, IncStartsFromTheRegisteredPoseOrSaysWhyNot) {
   EXPECT_NE(prepared->inc_note.find("full-noise start"), std::string::npos) << prepared->inc_note;
 }
 
+// Validation episode `index` with `copies` twins, prepared with `options` (seeded as
+// adpro-eval seeds it) and the network for the probe.
+StatusOr<PreparedRequest> PrepareEpisode(int copies, std::uint64_t index, PolicyOptions options,
+                                         const std::shared_ptr<const NoisePredictor>& model,
+                                         const NoiseSchedule& schedule) {
+  task::PlaceTwinOptions task_options;
+  task_options.copies = copies;
+  auto episode = task::GeneratePlaceTwin(task_options, 1'000'000 + index);
+  if (!episode.ok()) return episode.status();
+  const PolicyInput input{episode->gripper, episode->scene, episode->instruction, episode->world_T_gripper_current,
+                          episode->gripper_width_current_m};
+  options.seed = episode->seed + 1;
+  return PrepareRequest(input, options, model->config(), schedule, nullptr, nullptr, model.get());
+}
+
 // The reply's INC note says which start was used when the local answer was taken on the
 // search's crop (validation episode 1 with two twins, the probe's own crops made to refuse).
 TEST_F(PolicyTest, TheIncNoteNamesTheLocalAnswerOnTheSearchCrop) {
-  task::PlaceTwinOptions task_options;
-  task_options.copies = 2;
-  auto episode = task::GeneratePlaceTwin(task_options, 1'000'001);
-  ASSERT_TRUE(episode.ok());
-  const PolicyInput input{episode->gripper, episode->scene, episode->instruction, episode->world_T_gripper_current,
-                          episode->gripper_width_current_m};
   PolicyOptions options;
-  options.seed = episode->seed + 1;
   options.inc_probe_start.min_fitness = 1.0;
   options.inc_probe_start.turn_min_fitness = 1.0;
-  auto prepared = PrepareRequest(input, options, model_->config(), *schedule_, nullptr, nullptr, model_.get());
+  auto prepared = PrepareEpisode(2, 1, options, model_, *schedule_);
   ASSERT_TRUE(prepared.ok()) << prepared.status().ToString();
   ASSERT_TRUE(prepared->inc_used) << prepared->inc_note;
   EXPECT_TRUE(prepared->twin_choice.search_crop_refined);
@@ -108,15 +116,7 @@ TEST_F(PolicyTest, TheIncNoteNamesTheLocalAnswerOnTheSearchCrop) {
 // ... and when the start is another noise draw of the probe (validation episode 42 with
 // two twins: twin_choice_test.cc, TheProbesOtherDrawsJoinItsTurns).
 TEST_F(PolicyTest, TheIncNoteNamesAnotherDrawOfTheProbe) {
-  task::PlaceTwinOptions task_options;
-  task_options.copies = 2;
-  auto episode = task::GeneratePlaceTwin(task_options, 1'000'042);
-  ASSERT_TRUE(episode.ok());
-  const PolicyInput input{episode->gripper, episode->scene, episode->instruction, episode->world_T_gripper_current,
-                          episode->gripper_width_current_m};
-  PolicyOptions options;
-  options.seed = episode->seed + 1;
-  auto prepared = PrepareRequest(input, options, model_->config(), *schedule_, nullptr, nullptr, model_.get());
+  auto prepared = PrepareEpisode(2, 42, PolicyOptions{}, model_, *schedule_);
   ASSERT_TRUE(prepared.ok()) << prepared.status().ToString();
   ASSERT_TRUE(prepared->inc_used) << prepared->inc_note;
   EXPECT_GT(prepared->twin_choice.probe_draw, 0);
