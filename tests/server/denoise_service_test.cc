@@ -261,14 +261,15 @@ TEST_F(DenoiseServiceTest, SixteenConcurrentClientsGetOnlyTheirOwnReplies) {
   EXPECT_GT(max_batch.load(), 1) << "concurrent requests never shared a batch";
 }
 
-// The served policy chooses between look-alike objects as adpro-eval's does
-// (tests/core/pipeline/twin_choice_test.cc: validation episode 3 with two twins, where the
-// registration alone lands on the other twin): over DDS the reply places the gripper on the
-// instructed twin, and the same server with the choice off does not. The reply's note says
+// The served policy chooses between look-alike objects as adpro-eval's does: on validation
+// episode 7 with two twins (found with adpro-eval, twin_choice on and off, for the default
+// model; model-dependent) the reply over DDS places the gripper on the instructed twin, and
+// the same server with the choice off does not (the registration alone lands on the other
+// twin and the ten guided steps do not leave it). The reply's note says
 // that the model's probe made the choice (by the twin choice, or by the probe start that
 // runs before it).
 TEST_F(DenoiseServiceTest, TheServedPolicyPlacesOnTheInstructedTwin) {
-  auto episodes = client::MakeEpisodes(task::Split::kValidation, 2, 1, 3);
+  auto episodes = client::MakeEpisodes(task::Split::kValidation, 2, 1, 7);
   ASSERT_TRUE(episodes.ok()) << episodes.status().message();
   const task::Episode& episode = (*episodes)[0];
   msg::DenoiseRequest request = client::RequestFromEpisode(episode);
