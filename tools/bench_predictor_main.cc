@@ -75,12 +75,14 @@ int main(int argc, char** argv) {
   // Real observations: validation-split episodes, subsampled as the server does.
   std::vector<adpro::PointCloud> scenes, grippers;
   std::vector<std::vector<float>> instructions;
+  std::vector<adpro::Pose> gripper_poses;
   for (int i = 0; i < max_batch; ++i) {
     auto e = adpro::task::GeneratePlaceTwin({}, adpro::task::SplitSeeds(adpro::task::Split::kValidation).begin + static_cast<std::uint64_t>(i));
     if (!e.ok()) return 1;
     scenes.push_back(adpro::RandomSubsample(e->scene, static_cast<std::size_t>(cfg.scene_points), e->seed));
     grippers.push_back(adpro::RandomSubsample(e->gripper, static_cast<std::size_t>(cfg.gripper_points), e->seed + 1));
     instructions.push_back(e->instruction);
+    gripper_poses.push_back(e->world_T_gripper_current);
   }
   std::mt19937_64 rng(1);
   const auto actions = adpro::GaussianNoise(static_cast<std::size_t>(max_batch * cfg.horizon * cfg.action_dim), rng);
@@ -106,7 +108,7 @@ int main(int argc, char** argv) {
     std::vector<adpro::Observation> observations;
     for (int i = 0; i < b; ++i) {
       observations.push_back({&scenes[static_cast<std::size_t>(i)], &grippers[static_cast<std::size_t>(i)],
-                              &instructions[static_cast<std::size_t>(i)]});
+                              &instructions[static_cast<std::size_t>(i)], &gripper_poses[static_cast<std::size_t>(i)]});
     }
     std::vector<double> encode_samples;
     std::vector<adpro::EncodedObservation> contexts;

@@ -326,7 +326,8 @@ int main(int argc, char** argv) {
           // observation already is not encoded again.
           adpro::EncodedObservation context = prepared->twin_choice.context;
           if (!context.valid()) {
-            auto contexts = model.Encode({{&prepared->scene_input, &prepared->gripper_input, &prepared->instruction}});
+            auto contexts = model.Encode({{&prepared->scene_input, &prepared->gripper_input, &prepared->instruction,
+                                           &prepared->world_T_gripper_current}});
             if (!contexts.ok()) return 1;
             context = (*contexts)[0];
           }

@@ -6,7 +6,8 @@
 
 Takes the first --batch validation episodes, random noisy actions and timesteps (seeded),
 and records encode's context tokens and step's eps and width, computed with the reference
-(stable-sort) grouping.
+(stable-sort) grouping. For a model with proprioception the gripper's pose (as an action,
+"current") is an input too, and is written.
 """
 import argparse
 import os
@@ -34,16 +35,18 @@ def main():
     data, _ = data_lib.load_shards(args.episodes, args.batch)
     cfg = model.config
     scene, gripper, instruction = data["scene"], data["gripper"], data["instruction"]
+    current = data_lib.current_action(data, cfg["workspace"]["min"], cfg["workspace"]["max"])
     a_t = torch.randn(args.batch, cfg["horizon"], cfg["action_dim"])
     t = torch.randint(0, 100, (args.batch,))
     with torch.no_grad():
-        context = model.encode(scene, gripper, instruction)
+        context = model.encode(scene, gripper, instruction, current)
         eps, width = model.step(context, a_t, t)
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     safetensors_io.write(args.out, {
         "scene": scene.numpy(), "gripper": gripper.numpy(), "instruction": instruction.numpy(),
         "action": a_t.numpy(), "timestep": t.numpy().astype(np.int64),
-        "tokens": context["tokens"].numpy(), "eps": eps.numpy(), "width": width.numpy()},
+        "tokens": context["tokens"].numpy(), "eps": eps.numpy(), "width": width.numpy(),
+        **({"current": current.numpy()} if cfg.get("proprioception", False) else {})},
         {"model": args.model, "seed": args.seed})
     print(f"wrote {args.out}: batch {args.batch}, eps[0] = {eps[0, 0].tolist()}")
 

@@ -43,11 +43,11 @@ def precompute_groups(model, points, count, k, chunk=256):
     return torch.cat(centers), torch.cat(local)
 
 
-def sample_ddpm(model, schedule, groups, instruction, generator):
+def sample_ddpm(model, schedule, groups, instruction, current, generator):
     """Vanilla DDPM with all T steps from pure noise; returns (E,n,9) and widths."""
     n, e = model.config["horizon"], instruction.shape[0]
     with torch.no_grad():
-        context = model.encode_groups(groups[0], groups[1], instruction)
+        context = model.encode_groups(groups[0], groups[1], instruction, current)
         x = torch.randn((e, n, model.config["action_dim"]), generator=generator)
         for t in reversed(range(schedule.steps)):
             eps, width = model.step(context, x, torch.full((e,), t, dtype=torch.long))
@@ -59,7 +59,8 @@ def evaluate(model, schedule, val, val_groups, workspace, count):
     g = torch.Generator().manual_seed(1234)
     sl = slice(0, count)
     groups = ((val_groups[0][0][sl], val_groups[0][1][sl]), (val_groups[1][0][sl], val_groups[1][1][sl]))
-    action, _ = sample_ddpm(model, schedule, groups, val["instruction"][sl], g)
+    current = data_lib.current_action(val, workspace["min"], workspace["max"])[sl]
+    action, _ = sample_ddpm(model, schedule, groups, val["instruction"][sl], current, g)
     subset = {k: v[sl] for k, v in val.items()}
     pos, rot = data_lib.pose_errors(action, subset, workspace["min"], workspace["max"])
     out = {}
@@ -137,6 +138,10 @@ def main():
                     help="with --init-from: grow the step network to this many layers; the new "
                          "layers are appended as identities (their residual projections zero), so "
                          "training starts from exactly the loaded model's predictions")
+    ap.add_argument("--proprioception", action="store_true",
+                    help="the network reads the gripper's pose now (added to the instruction token); "
+                         "with --init-from a model without it, the new input starts at zero, so "
+                         "training starts from exactly the loaded model's predictions")
     args = ap.parse_args()
 
     torch.manual_seed(args.seed)
@@ -150,7 +155,10 @@ def main():
         # The architecture is the loaded model's (grown where --step-layers says so).
         with open(os.path.join(args.init_from, "config.json")) as f:
             loaded_config = json.load(f)
-        config = {k: loaded_config[k] for k in config}
+        config = {k: loaded_config.get(k, False) if k == "proprioception" else loaded_config[k] for k in config}
+    grown_proprioception = args.proprioception and not config["proprioception"]
+    if args.proprioception:
+        config["proprioception"] = True
     if args.step_layers is not None:
         if not args.init_from or args.step_layers < config["step_layers"]:
             sys.exit("--step-layers grows a loaded model: needs --init-from and at least its step_layers")
@@ -166,6 +174,7 @@ def main():
     print(f"loaded {train['scene'].shape[0]} train / {val['scene'].shape[0]} validation episodes "
           f"and grouped them in {time.time() - started:.0f} s", flush=True)
     train_action = data_lib.target_action(train, workspace["min"], workspace["max"])
+    train_current = data_lib.current_action(train, workspace["min"], workspace["max"])
     width_target = train["target_width"] / config["width_scale_m"]
 
     schedule = DdpmSchedule(100)
@@ -178,9 +187,17 @@ def main():
     if args.init_from:
         # Continue a finished run: its exported EMA weights start both the model and the EMA.
         start = model_lib.load(args.init_from)
-        missing, unexpected = model.load_state_dict(start.state_dict(), strict=args.step_layers is None)
+        missing, unexpected = model.load_state_dict(
+            start.state_dict(), strict=args.step_layers is None and not grown_proprioception)
+        if grown_proprioception:
+            if args.step_layers is None and (unexpected or any(not k.startswith("proprio_token.") for k in missing)):
+                sys.exit(f"--proprioception: the loaded weights do not fit (missing {missing[:3]}, "
+                         f"unexpected {unexpected[:3]})")
+            model_lib.zero_proprioception(model)
+            print("added the gripper's pose as an input, at zero", flush=True)
         if args.step_layers is not None:
-            new_layers = tuple(f"step_layers.{i}." for i in range(grown_from, args.step_layers))
+            new_layers = tuple(f"step_layers.{i}." for i in range(grown_from, args.step_layers)) + \
+                (("proprio_token.",) if grown_proprioception else ())
             if unexpected or not all(k.startswith(new_layers) for k in missing):
                 sys.exit(f"--step-layers: the loaded weights do not fit the grown network "
                          f"(missing {missing[:3]}, unexpected {unexpected[:3]})")
@@ -207,7 +224,7 @@ def main():
         idx = torch.randint(0, episodes, (args.batch,))
         context = model.encode_groups((train_groups[0][0][idx], train_groups[0][1][idx]),
                                       (train_groups[1][0][idx], train_groups[1][1][idx]),
-                                      train["instruction"][idx])
+                                      train["instruction"][idx], train_current[idx])
         draws = args.noise_draws
         x0 = train_action[idx].unsqueeze(1).expand(-1, draws, -1, -1)  # (B,D,n,9)
         noise = torch.randn_like(x0)
@@ -266,6 +283,7 @@ def main():
         "batch_episodes": args.batch, "noise_draws": args.noise_draws, "lr": args.lr,
         "min_snr_gamma": args.min_snr_gamma, "rotation_weight": args.rotation_weight,
         **({"step_layers_grown_from": grown_from} if args.step_layers is not None else {}),
+        **({"proprioception_added": True} if grown_proprioception else {}),
         "minutes": round((time.time() - started) / 60, 1), "torch": torch.__version__,
         "final_validation": final}
     if previous is not None:

@@ -27,10 +27,19 @@ def load_shards(folder, limit=None):
 
 def target_action(data, workspace_min, workspace_max):
     """(E, 1, 9) normalized target actions (horizon 1: the place keypose)."""
+    return pose_action(data["target_position"], data["target_rotation6d"], workspace_min, workspace_max).unsqueeze(1)
+
+
+def current_action(data, workspace_min, workspace_max):
+    """(E, 9) the gripper's pose when the observation was taken, encoded as the actions are
+    (the input of a model with proprioception; core's ActionFromPose)."""
+    return pose_action(data["current_position"], data["current_rotation6d"], workspace_min, workspace_max)
+
+
+def pose_action(position_m, rotation6d, workspace_min, workspace_max):
     lo = torch.tensor(workspace_min, dtype=torch.float32)
     hi = torch.tensor(workspace_max, dtype=torch.float32)
-    position = (2 * (data["target_position"] - lo) / (hi - lo) - 1).clamp(-1, 1)
-    return torch.cat([position, data["target_rotation6d"]], dim=1).unsqueeze(1)
+    return torch.cat([(2 * (position_m - lo) / (hi - lo) - 1).clamp(-1, 1), rotation6d], dim=1)
 
 
 def rotation_from_6d(r6):

@@ -1,6 +1,7 @@
 """The reference noise predictor: 3D Diffuser Actor in small (DESIGN.md §5).
 
-encode(scene, gripper, instruction) runs once per request and returns the context;
+encode(scene, gripper, instruction[, current]) runs once per request and returns the
+context (`current`: the gripper's pose now, as an action, for models with proprioception);
 step(context, a_t, t) runs once per denoising step. Both are batched over requests. Every
 operation here has an exact counterpart in core/src/predictor (the parity test holds them
 to 1e-4), so keep the two in step: same op order, same constants.
@@ -24,7 +25,7 @@ def default_config():
         "scene_groups": 32, "scene_group_size": 128, "gripper_groups": 8, "gripper_group_size": 64, "local_scale": 10.0,
         "dim": 128, "heads": 4, "ffn_dim": 256, "context_layers": 2, "step_layers": 3,
         "point_hidden": 32, "point_dim": 64, "instruction_dim": 512, "horizon": 1, "action_dim": 9,
-        "width_scale_m": 0.2,
+        "width_scale_m": 0.2, "proprioception": False,
     }
 
 
@@ -144,6 +145,9 @@ class NoisePredictor(nn.Module):
         self.center2 = nn.Linear(c, c)
         self.token_type = nn.Parameter(torch.randn(3, c) * 0.02)  # scene, gripper, instruction
         self.instruction_token = nn.Linear(config["instruction_dim"], c)
+        if config.get("proprioception", False):
+            # The gripper's pose now, encoded as an action, added to the instruction token.
+            self.proprio_token = nn.Linear(config["action_dim"], c)
         self.context_layers = nn.ModuleList(
             [ContextLayer(c, config["heads"], config["ffn_dim"]) for _ in range(config["context_layers"])])
         self.context_norm = nn.LayerNorm(c, eps=LN_EPS)
@@ -179,19 +183,27 @@ class NoisePredictor(nn.Module):
         position = self.center2(F.relu(self.center1(centers)))
         return feature + position + self.token_type[type_index]
 
-    def encode(self, scene, gripper, instruction):
-        """scene (B,Ns,3), gripper (B,Ng,3) world meters; instruction (B,512).
+    def encode(self, scene, gripper, instruction, current=None):
+        """scene (B,Ns,3), gripper (B,Ng,3) world meters; instruction (B,512); current (B,9):
+        the gripper's pose now as a normalized action (data.current_action), read only by a
+        model with proprioception.
         Returns dict: tokens (B,T_c,C) after the final norm, instruction_cond (B,C), and the
         per-step-layer keys/values."""
         cfg = self.config
         return self.encode_groups(self.groups(scene, cfg["scene_groups"], cfg["scene_group_size"]),
-                                  self.groups(gripper, cfg["gripper_groups"], cfg["gripper_group_size"]), instruction)
+                                  self.groups(gripper, cfg["gripper_groups"], cfg["gripper_group_size"]), instruction,
+                                  current)
 
-    def encode_groups(self, scene_groups, gripper_groups, instruction):
+    def encode_groups(self, scene_groups, gripper_groups, instruction, current=None):
+        instruction_token = self.instruction_token(instruction) + self.token_type[2]
+        if self.config.get("proprioception", False):
+            if current is None:
+                raise ValueError("this model reads the gripper's pose (proprioception): pass current")
+            instruction_token = instruction_token + self.proprio_token(current)
         x = torch.cat([
             self.group_tokens(*scene_groups, 0),
             self.group_tokens(*gripper_groups, 1),
-            (self.instruction_token(instruction) + self.token_type[2]).unsqueeze(1)], dim=1)
+            instruction_token.unsqueeze(1)], dim=1)
         for layer in self.context_layers:
             x = layer(x)
         tokens = self.context_norm(x)
@@ -230,6 +242,15 @@ def zero_new_step_layers(model, first_new):
             for linear in (layer.attn.o, layer.ffn2):
                 linear.weight.zero_()
                 linear.bias.zero_()
+
+
+def zero_proprioception(model):
+    """The gripper's-pose input of a model grown from one without it starts at zero, so the
+    grown model first predicts exactly what the loaded one does (the weights' gradient is
+    the pose times the instruction token's, so training moves them)."""
+    with torch.no_grad():
+        model.proprio_token.weight.zero_()
+        model.proprio_token.bias.zero_()
 
 
 def load(model_dir):

@@ -125,7 +125,7 @@ std::vector<ProbeDraw> RunProbe(const PolicyInput& input, const PolicyOptions& o
                                 const PointCloud& scene_input, const PointCloud& gripper_input, int draws,
                                 TwinChoiceReport* out) {
   const auto start = std::chrono::steady_clock::now();
-  auto contexts = predictor.Encode({{&scene_input, &gripper_input, &input.instruction}});
+  auto contexts = predictor.Encode({{&scene_input, &gripper_input, &input.instruction, &input.world_T_gripper_current}});
   if (!contexts.ok()) return {};
   out->context = (*contexts)[0];
   const PredictorConfig& config = predictor.config();

@@ -31,6 +31,7 @@ struct Weights {
   Linear point1, point2, point3, center1, center2;
   RowMatrix token_type;  // (3, C): scene, gripper, instruction
   Linear instruction_token;
+  Linear proprio_token;  // only with PredictorConfig::proprioception
   std::vector<ContextLayerWeights> context_layers;
   LayerNormWeights context_norm;
   Linear instruction_cond, time1, time2, action_in;
@@ -172,6 +173,7 @@ StatusOr<std::shared_ptr<const NoisePredictor>> NoisePredictor::Create(Predictor
   w->center2 = pi::LoadLinear(file, "center2", expected);
   w->token_type = pi::Matrix(file, "token_type", 3, c);
   w->instruction_token = pi::LoadLinear(file, "instruction_token", expected);
+  if (config.proprioception) w->proprio_token = pi::LoadLinear(file, "proprio_token", expected);
   for (int i = 0; i < config.context_layers; ++i) {
     const std::string p = "context_layers." + std::to_string(i);
     w->context_layers.push_back({pi::LoadNorm(file, p + ".norm1", c), pi::LoadNorm(file, p + ".norm2", c),
@@ -265,6 +267,12 @@ StatusOr<std::vector<EncodedObservation>> NoisePredictor::EncodeChunk(const std:
     for (const float v : *o.instruction) {
       if (!std::isfinite(v)) return InvalidArgument(where + "instruction holds a non-finite value");
     }
+    if (cfg.proprioception) {
+      if (o.gripper_pose == nullptr) {
+        return InvalidArgument(where + "gripper_pose is missing: the model reads the gripper's pose (proprioception)");
+      }
+      if (!o.gripper_pose->Matrix().allFinite()) return InvalidArgument(where + "gripper_pose is not finite");
+    }
     auto context = std::make_shared<pi::ContextData>();
     const auto scale = static_cast<float>(cfg.local_scale);
     const pi::PointGroups scene =
@@ -306,6 +314,16 @@ StatusOr<std::vector<EncodedObservation>> NoisePredictor::EncodeChunk(const std:
   }
   RowMatrix instruction_tokens;
   pi::ApplyLinear(w.instruction_token, instructions, &instruction_tokens);
+  if (cfg.proprioception) {
+    // The pose as the actions are encoded (clamped position, 6-D rotation), as in training.
+    RowMatrix poses(b, cfg.action_dim), proprio;
+    for (Eigen::Index r = 0; r < b; ++r) {
+      const auto action = ActionFromPose(cfg.workspace, *batch[static_cast<std::size_t>(r)].gripper_pose);
+      poses.row(r) = Eigen::Map<const RowVector>(action.data(), kActionDim);
+    }
+    pi::ApplyLinear(w.proprio_token, poses, &proprio);
+    instruction_tokens += proprio;
+  }
   RowMatrix x(b * tc, c);
   for (Eigen::Index r = 0; r < b; ++r) {
     const Eigen::Index g0 = r * groups_per_request;
@@ -480,7 +498,8 @@ double NoisePredictor::EncodeMacsPerRequest() const {
   const double point_mlp = points * (3.0 * cfg.point_hidden + cfg.point_hidden * cfg.point_dim) +
                            groups * (cfg.point_dim * c + 3 * c + c * c);
   const double layer = tc * (4 * c * c + 2 * c * f) + 2 * tc * tc * c;
-  return point_mlp + 2.0 * cfg.instruction_dim * c + cfg.context_layers * layer +
+  const double proprio = cfg.proprioception ? cfg.action_dim * c : 0.0;
+  return point_mlp + 2.0 * cfg.instruction_dim * c + proprio + cfg.context_layers * layer +
          cfg.step_layers * 2 * tc * c * c;
 }
 

@@ -76,6 +76,7 @@ std::map<std::string, std::vector<std::int64_t>> PredictorConfig::ExpectedTensor
   Add(m, "center2", c, c);
   m["token_type"] = {3, c};
   Add(m, "instruction_token", c, instruction_dim);
+  if (proprioception) Add(m, "proprio_token", c, action_dim);
   const auto attention = [&](const std::string& prefix) {
     for (const char* p : {"q", "k", "v", "o"}) Add(m, prefix + ".attn." + p, c, c);
     Add(m, prefix + ".ffn1", ffn_dim, c);
@@ -149,6 +150,10 @@ StatusOr<PredictorConfig> ParsePredictorConfig(const std::string& json_text, con
   }
   if (Status s = ReadDouble(j, label, "local_scale", 1e-6, 1e6, &c.local_scale); !s.ok()) return s;
   if (Status s = ReadDouble(j, label, "width_scale_m", 1e-6, 10, &c.width_scale_m); !s.ok()) return s;
+  if (j.contains("proprioception")) {
+    if (!j.at("proprioception").is_boolean()) return FieldError(label, "proprioception", "must be a boolean");
+    c.proprioception = j.at("proprioception").get<bool>();
+  }
 
   if (!j.contains("workspace") || !j.at("workspace").is_object()) return FieldError(label, "workspace", "is missing");
   if (Status s = ReadVector3(j.at("workspace"), label + " workspace", "min", &c.workspace.min_m); !s.ok()) return s;

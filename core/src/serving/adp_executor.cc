@@ -112,7 +112,7 @@ void AdpExecutor::Start(const std::vector<StepItem*>& items, std::vector<Status>
     std::vector<Observation> observations;
     for (std::size_t i : indices) {
       const PreparedRequest& p = *Adp(*items[i]).prepared;
-      observations.push_back({&p.scene_input, &p.gripper_input, &p.instruction});
+      observations.push_back({&p.scene_input, &p.gripper_input, &p.instruction, &p.world_T_gripper_current});
     }
     StatusOr<std::vector<EncodedObservation>> contexts = Internal("not encoded");
     if (step_helper_ && observations.size() >= 2) {

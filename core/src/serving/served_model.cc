@@ -25,7 +25,10 @@ Status RunCanaryInference(const NoisePredictor& predictor) {
   const PointCloud gripper = RandomBox(static_cast<std::size_t>(config.gripper_points), 0.05f, 0.2f, rng);
   std::vector<float> instruction(static_cast<std::size_t>(config.instruction_dim),
                                  1.0f / std::sqrt(static_cast<float>(config.instruction_dim)));
-  auto contexts = predictor.Encode({{&scene, &gripper, &instruction}});
+  // The gripper above the scene's box, unturned (read only by a model with proprioception).
+  Pose gripper_pose;
+  gripper_pose.position = Vector3(0.5, 0.0, 0.2);
+  auto contexts = predictor.Encode({{&scene, &gripper, &instruction, &gripper_pose}});
   if (!contexts.ok()) return Internal("canary inference: encode failed: " + contexts.status().message());
   for (const float v : (*contexts)[0].Tokens()) {
     if (!std::isfinite(v)) return Internal("canary inference: encode gave a non-finite context token");

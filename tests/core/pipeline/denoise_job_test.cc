@@ -44,7 +44,8 @@ TEST(DenoiseJobTest, SameResultAloneAndInsideABatchOfSixteen) {
   std::vector<Observation> observations;
   for (int i = 0; i < 16; ++i) {
     observations.push_back({&scenes[static_cast<std::size_t>(i)], &grippers[static_cast<std::size_t>(i)],
-                            &episodes[static_cast<std::size_t>(i)].instruction});
+                            &episodes[static_cast<std::size_t>(i)].instruction,
+                            &episodes[static_cast<std::size_t>(i)].world_T_gripper_current});
   }
   SamplerOptions options;
   options.sampler = SamplerKind::kDdpm;

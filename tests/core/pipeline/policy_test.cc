@@ -27,7 +27,8 @@ class PolicyTest : public ::testing::Test {
   StatusOr<PolicyAction> Run(const PolicyOptions& options, const PolicyInput& input) {
     auto prepared = PrepareRequest(input, options, model_->config(), *schedule_);
     if (!prepared.ok()) return prepared.status();
-    auto contexts = model_->Encode({{&prepared->scene_input, &prepared->gripper_input, &prepared->instruction}});
+    auto contexts = model_->Encode(
+        {{&prepared->scene_input, &prepared->gripper_input, &prepared->instruction, &prepared->world_T_gripper_current}});
     if (!contexts.ok()) return contexts.status();
     DenoiseJob job = MakeJob(*prepared, *schedule_, (*contexts)[0], options.seed);
     if (Status s = RunToCompletion(*model_, {&job}); !s.ok()) return s;

@@ -62,6 +62,15 @@ class PredictorParityTest : public ::testing::Test {
       instructions_.emplace_back(instruction.begin() + static_cast<std::ptrdiff_t>(r * dim),
                                  instruction.begin() + static_cast<std::ptrdiff_t>((r + 1) * dim));
     }
+    // The gripper's pose (as an action), which golden data of a model with proprioception hold.
+    if (info.count("current") != 0) {
+      const auto current = *golden->Floats("current");
+      for (int r = 0; r < batch_; ++r) {
+        auto pose = PoseFromAction(model_->config().workspace, current.data() + r * kActionDim);
+        ASSERT_TRUE(pose.ok()) << pose.status().ToString();
+        poses_.push_back(*pose);
+      }
+    }
     actions_ = *golden->Floats("action");
     timesteps_ = *golden->Integers("timestep");
     tokens_ = *golden->Floats("tokens");
@@ -75,7 +84,7 @@ class PredictorParityTest : public ::testing::Test {
     std::vector<Observation> batch;
     for (int r = first; r < first + count; ++r) {
       batch.push_back({&scenes_[static_cast<std::size_t>(r)], &grippers_[static_cast<std::size_t>(r)],
-                       &instructions_[static_cast<std::size_t>(r)]});
+                       &instructions_[static_cast<std::size_t>(r)], PoseOf(r)});
     }
     auto encoded = model_->Encode(batch);
     ASSERT_TRUE(encoded.ok()) << encoded.status().ToString();
@@ -99,8 +108,11 @@ class PredictorParityTest : public ::testing::Test {
     }
   }
 
+  const adpro::Pose* PoseOf(int r) const { return poses_.empty() ? nullptr : &poses_[static_cast<std::size_t>(r)]; }
+
   std::shared_ptr<const NoisePredictor> model_;
   int batch_ = 0;
+  std::vector<adpro::Pose> poses_;
   std::vector<PointCloud> scenes_, grippers_;
   std::vector<std::vector<float>> instructions_;
   std::vector<float> actions_, tokens_, eps_, width_;
@@ -158,7 +170,7 @@ TEST_F(PredictorParityTest, EveryKernelVariantIsBatchIndependent) {
     std::vector<Observation> batch;
     for (int r = first; r < first + count; ++r) {
       batch.push_back({&scenes_[static_cast<std::size_t>(r)], &grippers_[static_cast<std::size_t>(r)],
-                       &instructions_[static_cast<std::size_t>(r)]});
+                       &instructions_[static_cast<std::size_t>(r)], PoseOf(r)});
     }
     auto encoded = model_->Encode(batch);
     EXPECT_TRUE(encoded.ok());
@@ -389,19 +401,19 @@ TEST_F(PredictorParityTest, RefusesBadObservations) {
   PointCloud tiny;
   tiny.points.resize(3, Eigen::Vector3f::Zero());
   std::vector<float> short_instruction(5, 0.1f);
-  auto status = model_->Encode({{&tiny, &grippers_[0], &instructions_[0]}}).status();
+  auto status = model_->Encode({{&tiny, &grippers_[0], &instructions_[0], PoseOf(0)}}).status();
   EXPECT_NE(status.message().find("scene has 3 points"), std::string::npos) << status.message();
-  status = model_->Encode({{&scenes_[0], &grippers_[0], &short_instruction}}).status();
+  status = model_->Encode({{&scenes_[0], &grippers_[0], &short_instruction, PoseOf(0)}}).status();
   EXPECT_NE(status.message().find("instruction has 5 values"), std::string::npos) << status.message();
   PointCloud bad = scenes_[0];
   bad.points[7].x() = std::nanf("");
-  EXPECT_FALSE(model_->Encode({{&bad, &grippers_[0], &instructions_[0]}}).ok());
+  EXPECT_FALSE(model_->Encode({{&bad, &grippers_[0], &instructions_[0], PoseOf(0)}}).ok());
   // Encode works two requests at a time; the error still names the index in the batch.
-  std::vector<Observation> batch(6, Observation{&scenes_[0], &grippers_[0], &instructions_[0]});
+  std::vector<Observation> batch(6, Observation{&scenes_[0], &grippers_[0], &instructions_[0], PoseOf(0)});
   batch[5].scene = &tiny;
   status = model_->Encode(batch).status();
   EXPECT_NE(status.message().find("request 5: scene has 3 points"), std::string::npos) << status.message();
-  auto encoded = model_->Encode({{&scenes_[0], &grippers_[0], &instructions_[0]}});
+  auto encoded = model_->Encode({{&scenes_[0], &grippers_[0], &instructions_[0], PoseOf(0)}});
   ASSERT_TRUE(encoded.ok());
   std::vector<StepOutput> out;
   EXPECT_FALSE(model_->Step({{&(*encoded)[0], actions_.data(), 100}}, &out).ok());
@@ -469,6 +481,7 @@ class MalformedModelTest : public ::testing::Test {
     fs::create_directories(dir_);
     auto original = SafetensorsFile::Read(ModelDir() + "/model.safetensors");
     ASSERT_TRUE(original.ok()) << original.status().ToString();
+    tensors_.clear();  // SetUp runs again inside a test to start over
     for (const auto& [name, info] : original->tensors()) {
       tensors_.push_back(FloatTensor(name, info.shape, *original->Floats(name)));
     }
@@ -580,6 +593,100 @@ TEST_F(MalformedModelTest, BadHeaderAndMissingFiles) {
   EXPECT_EQ(NoisePredictor::Load(dir_.string()).status().code(), StatusCode::kNotFound);
   std::ofstream(dir_ / "config.json") << "{\"architecture\": ";
   EXPECT_NE(NoisePredictor::Load(dir_.string()).status().message().find("not valid JSON"), std::string::npos);
+}
+
+// ---- proprioception ------------------------------------------------------------------------
+
+TEST_F(MalformedModelTest, ProprioceptionIsABooleanAndNeedsItsTensors) {
+  config_["proprioception"] = "yes";
+  EXPECT_NE(LoadError().find("field 'proprioception' must be a boolean"), std::string::npos);
+  SetUp();
+  config_["proprioception"] = true;
+  EXPECT_NE(LoadError().find("missing tensor 'proprio_token."), std::string::npos);
+  SetUp();
+  tensors_.push_back(FloatTensor("proprio_token.weight", {128, 9}, std::vector<float>(128 * 9, 0.0f)));
+  tensors_.push_back(FloatTensor("proprio_token.bias", {128}, std::vector<float>(128, 0.0f)));
+  EXPECT_NE(LoadError().find("unexpected tensor 'proprio_token."), std::string::npos) << "without the config's word";
+}
+
+// A model with proprioception: the default model plus a proprio_token layer of seeded
+// random weights. Its encode must equal the default model's with the instruction token's
+// bias moved by that layer's output for the pose, and must read the pose.
+class ProprioceptionTest : public MalformedModelTest {
+ protected:
+  std::shared_ptr<const NoisePredictor> Write(const std::string& name) {
+    const fs::path dir = dir_ / name;
+    fs::create_directories(dir);
+    std::ofstream(dir / "config.json") << config_.dump(2);
+    EXPECT_TRUE(WriteSafetensors((dir / "model.safetensors").string(), tensors_).ok());
+    auto model = NoisePredictor::Load(dir.string());
+    EXPECT_TRUE(model.ok()) << model.status().ToString();
+    return model.ok() ? *model : nullptr;
+  }
+  static PointCloud Box(std::size_t count, float z, std::mt19937& rng) {
+    std::uniform_real_distribution<float> u(-0.1f, 0.1f);
+    PointCloud cloud;
+    for (std::size_t i = 0; i < count; ++i) cloud.points.emplace_back(0.5f + u(rng), u(rng), z + u(rng) * 0.3f);
+    return cloud;
+  }
+};
+
+TEST_F(ProprioceptionTest, ThePoseMovesTheInstructionTokenThroughItsLayer) {
+  const int c = config_["dim"].get<int>();
+  std::mt19937 rng(11);
+  std::normal_distribution<float> normal(0.0f, 0.3f);
+  std::vector<float> weight(static_cast<std::size_t>(c * kActionDim)), bias(static_cast<std::size_t>(c));
+  for (float& v : weight) v = normal(rng);
+  for (float& v : bias) v = normal(rng);
+  const std::vector<TensorToWrite> plain = tensors_;
+  tensors_.push_back(FloatTensor("proprio_token.weight", {c, kActionDim}, weight));
+  tensors_.push_back(FloatTensor("proprio_token.bias", {c}, bias));
+  config_["proprioception"] = true;
+  const auto proprioceptive = Write("proprioceptive");
+  ASSERT_TRUE(proprioceptive);
+
+  Pose pose;
+  pose.position = Vector3(0.45, 0.05, 0.22);
+  pose.orientation = Quaternion(Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ()));
+  const auto action = ActionFromPose(proprioceptive->config().workspace, pose);
+  tensors_ = plain;
+  config_["proprioception"] = false;
+  TensorToWrite& instruction_bias = Tensor("instruction_token.bias");
+  std::vector<float> moved(static_cast<std::size_t>(c));
+  std::memcpy(moved.data(), instruction_bias.data.data(), moved.size() * sizeof(float));
+  for (int i = 0; i < c; ++i) {
+    double shift = bias[static_cast<std::size_t>(i)];
+    for (int k = 0; k < kActionDim; ++k) {
+      shift += static_cast<double>(weight[static_cast<std::size_t>(i * kActionDim + k)]) * action[static_cast<std::size_t>(k)];
+    }
+    moved[static_cast<std::size_t>(i)] += static_cast<float>(shift);
+  }
+  instruction_bias = FloatTensor("instruction_token.bias", {c}, moved);
+  const auto shifted = Write("shifted");
+  ASSERT_TRUE(shifted);
+
+  const PointCloud scene = Box(1024, 0.02f, rng), gripper = Box(256, 0.22f, rng);
+  const std::vector<float> instruction(static_cast<std::size_t>(config_["instruction_dim"].get<int>()), 0.04f);
+  auto a = proprioceptive->Encode({{&scene, &gripper, &instruction, &pose}});
+  auto b = shifted->Encode({{&scene, &gripper, &instruction}});
+  ASSERT_TRUE(a.ok() && b.ok());
+  const std::vector<float> tokens = (*a)[0].Tokens();
+  EXPECT_LE(MaxAbsDiff(tokens, (*b)[0].Tokens().data()), 1e-5f);
+
+  Pose turned = pose;
+  turned.orientation = Quaternion(Eigen::AngleAxisd(-0.7, Eigen::Vector3d::UnitZ()));
+  auto c_turned = proprioceptive->Encode({{&scene, &gripper, &instruction, &turned}});
+  ASSERT_TRUE(c_turned.ok());
+  EXPECT_GT(MaxAbsDiff(tokens, (*c_turned)[0].Tokens().data()), 1e-2f) << "the pose must be read";
+
+  const Status missing = proprioceptive->Encode({{&scene, &gripper, &instruction}}).status();
+  EXPECT_EQ(missing.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(missing.message().find("request 0: gripper_pose is missing"), std::string::npos) << missing.message();
+  Pose broken = pose;
+  broken.position.x() = std::nan("");
+  EXPECT_NE(proprioceptive->Encode({{&scene, &gripper, &instruction, &broken}}).status().message().find(
+                "gripper_pose is not finite"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -36,6 +36,9 @@ struct Observation {
   const PointCloud* scene = nullptr;
   const PointCloud* gripper = nullptr;
   const std::vector<float>* instruction = nullptr;  // instruction_dim floats
+  // world_T_gripper when the clouds were taken: read by a model with proprioception (its
+  // config says so), which refuses an observation without it; others ignore it.
+  const Pose* gripper_pose = nullptr;
 };
 
 class EncodedObservation {
@@ -74,7 +77,8 @@ class NoisePredictor {
   std::int64_t ParameterCount() const;
 
   // Batched encode. kInvalidArgument (naming the request index and field) for a cloud
-  // with too few points, non-finite values or a wrong instruction length.
+  // with too few points, non-finite values, a wrong instruction length, or no (or a
+  // non-finite) gripper pose for a model with proprioception.
   StatusOr<std::vector<EncodedObservation>> Encode(const std::vector<Observation>& batch) const;
 
   // Batched step; `outputs` is resized to the batch. Thread-safe (const, no shared state).

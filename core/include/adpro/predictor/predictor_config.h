@@ -42,6 +42,10 @@ struct PredictorConfig {
   int horizon = 1;           // actions per trajectory
   int action_dim = 9;        // normalized position (3) + 6-D rotation (6)
   double width_scale_m = 0.2;  // the width head predicts width / width_scale_m
+  // The network reads the gripper's pose now (world_T_gripper, encoded as an action),
+  // added to the instruction token: tensor proprio_token (dim x action_dim). Optional in
+  // config.json (absent: false).
+  bool proprioception = false;
   WorkspaceBounds workspace;
   ScheduleConfig schedule;
   std::string json;          // the file's text, as loaded (for replies and logs)
