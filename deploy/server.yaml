@@ -45,8 +45,8 @@ engine:
   max_deadline_ms: 120000
 
 policy:                       # what a request leaves to the server
-  steps: 10                   # DDPM steps when the request says 0 (ADP's 10)
-  inc_start_step: 10          # M: INC starts at timestep M - 1 (10 with the self-filter below, docs/policy.md)
+  steps: 3                    # DDPM steps when the request says 0 (ADP-3: docs/policy.md, "Fewer steps")
+  inc_start_step: 3           # M: INC starts at timestep M - 1; a request with INC may ask for at most M steps
   inc_min_fitness: 0.3        # below: full-noise start, said in the reply
   guidance_rate: 1.0          # DSG's mix, tuned on validation seeds (docs/policy.md, "Tuned ablations")
   guidance_points: 512       # gripper points the Chamfer guidance moves (validation: as 1024, half the cost)

@@ -32,7 +32,7 @@ using namespace std::chrono_literals;
 class DenoiseServiceTest : public ::testing::Test {
  protected:
   // A request for episode i: fast settings (no registration) unless asked otherwise.
-  static msg::DenoiseRequest Request(std::size_t i, std::uint64_t seed, bool inc = false, unsigned steps = 10) {
+  static msg::DenoiseRequest Request(std::size_t i, std::uint64_t seed, bool inc = false, unsigned steps = 0) {
     return TestRequest(i, seed, inc, steps);
   }
 
@@ -66,7 +66,7 @@ TEST_F(DenoiseServiceTest, HappyPathRepliesWithActionsModelAndTiming) {
   EXPECT_NEAR(std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]), 1.0, 1e-6);
   EXPECT_EQ(r.reply.model_name(), "adp-reference");
   EXPECT_EQ(r.reply.model_version(), 1u);
-  EXPECT_EQ(r.reply.steps_run(), 10u);
+  EXPECT_EQ(r.reply.steps_run(), 3u);  // the server's default (deploy/server.yaml)
   EXPECT_GT(r.reply.timing_ms().registration(), 0.0f);
   EXPECT_GT(r.reply.timing_ms().total(), 0.0f);
   EXPECT_LE(r.reply.timing_ms().total(), r.latency_ms);

@@ -23,7 +23,8 @@ TEST(ServerConfigTest, TheShippedConfigParsesWithTheSelfFilterOn) {
   EXPECT_DOUBLE_EQ(c->policy.inc_self_filter.margin_m, 0.0005);
   EXPECT_DOUBLE_EQ(c->policy.registration.features.normal_radius_m, 0.012);
   EXPECT_DOUBLE_EQ(c->policy.registration.features.feature_radius_m, 0.03);
-  EXPECT_EQ(c->policy.inc_start_step, 10);
+  EXPECT_EQ(c->policy.inc_start_step, 3);
+  EXPECT_EQ(c->policy.sampler.steps, 3);
   EXPECT_EQ(c->policy.registration.max_attempts, 3);
   EXPECT_EQ(c->policy.registration.refinement.max_points, 512u);
   EXPECT_EQ(c->policy.registration.num_points, 3072u);

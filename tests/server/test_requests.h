@@ -20,7 +20,8 @@ inline const std::vector<task::Episode>& TestEpisodes() {
 }
 
 // A request for episode i % 4.
-inline msg::DenoiseRequest TestRequest(std::size_t i, std::uint64_t seed, bool inc = false, unsigned steps = 10) {
+// steps 0: the server's default (with INC at most its M).
+inline msg::DenoiseRequest TestRequest(std::size_t i, std::uint64_t seed, bool inc = false, unsigned steps = 0) {
   const auto& episodes = TestEpisodes();
   msg::DenoiseRequest r = client::RequestFromEpisode(episodes[i % episodes.size()]);
   client::RequestSettings s;

@@ -92,7 +92,7 @@ class RawWriter {
 
 class WireHardeningTest : public ::testing::Test {
  protected:
-  static msg::DenoiseRequest Request(std::uint64_t seed, bool inc = false, unsigned steps = 10) {
+  static msg::DenoiseRequest Request(std::uint64_t seed, bool inc = false, unsigned steps = 0) {
     return TestRequest(seed, seed, inc, steps);
   }
 
@@ -383,7 +383,7 @@ TEST_F(WireHardeningTest, AClientOfAnotherVendorThatLeavesHasItsQueuedWorkDroppe
   // queue holds 64), however fast the engine answers them.
   constexpr int kQueued = 60;
   for (int i = 0; i < kQueued; ++i) {
-    msg::DenoiseRequest r = Request(static_cast<std::uint64_t>(i + 1), /*inc=*/true, 10);
+    msg::DenoiseRequest r = Request(static_cast<std::uint64_t>(i + 1), /*inc=*/true, 3);
     r.client_id("cyclone-robot");
     r.request_id(static_cast<unsigned long long>(i + 1));
     ASSERT_TRUE(other_vendor.Write(CdrBytes<msg::DenoiseRequestPubSubType>(r)));

@@ -35,10 +35,10 @@ class EvalCliTest : public ::testing::Test {
   fs::path out_;
 };
 
-// Without flags adpro-eval's adp10 is the server's policy (deploy/server.yaml), and a knob in
+// Without flags adpro-eval's adp3 is the server's policy (deploy/server.yaml), and a knob in
 // a configuration's name changes that configuration alone.
 TEST_F(EvalCliTest, Adp10IsTheServersPolicyAndAKnobSetsOneConfiguration) {
-  const ToolRun run = Eval("adp10,adp10-nosgc,adp10-nosgc:step_size=30,adp10-noog:inc_start=20:inc_min_fitness=0.5");
+  const ToolRun run = Eval("adp3,adp3-nosgc,adp3-nosgc:step_size=30,adp3-noog:inc_start=20:inc_min_fitness=0.5");
   ASSERT_EQ(run.exit_code, 0) << run.output;
   const auto served = ReadPolicyFromServerConfig(std::string(ADPRO_DEPLOY_DIR) + "/server.yaml");
   ASSERT_TRUE(served.ok()) << served.status().message();
@@ -48,32 +48,32 @@ TEST_F(EvalCliTest, Adp10IsTheServersPolicyAndAKnobSetsOneConfiguration) {
   std::map<std::string, nlohmann::json> rows;
   for (const auto& row : results["rows"]) rows[row["config"].get<std::string>()] = row;
   ASSERT_EQ(rows.size(), 4u) << results.dump(2);
-  const nlohmann::json& adp10 = rows["adp10"];
-  EXPECT_EQ(adp10["inc_start"], served->inc_start_step);
-  EXPECT_EQ(adp10["inc_min_fitness"], served->inc_min_fitness);
-  EXPECT_EQ(adp10["guidance_rate"], served->guidance.guidance_rate);
-  EXPECT_EQ(adp10["step_size"], served->guidance.step_size);
-  EXPECT_TRUE(adp10["use_inc"] && adp10["use_og"] && adp10["use_sgc"]);
-  EXPECT_FALSE(rows["adp10-nosgc"]["use_sgc"].get<bool>());
-  EXPECT_EQ(rows["adp10-nosgc"]["step_size"], served->guidance.step_size);
-  EXPECT_EQ(rows["adp10-nosgc:step_size=30"]["step_size"], 30.0);
-  EXPECT_EQ(rows["adp10-nosgc:step_size=30"]["guidance_rate"], served->guidance.guidance_rate);
-  const nlohmann::json& noog = rows["adp10-noog:inc_start=20:inc_min_fitness=0.5"];
+  const nlohmann::json& adp3 = rows["adp3"];
+  EXPECT_EQ(adp3["inc_start"], served->inc_start_step);
+  EXPECT_EQ(adp3["inc_min_fitness"], served->inc_min_fitness);
+  EXPECT_EQ(adp3["guidance_rate"], served->guidance.guidance_rate);
+  EXPECT_EQ(adp3["step_size"], served->guidance.step_size);
+  EXPECT_TRUE(adp3["use_inc"] && adp3["use_og"] && adp3["use_sgc"]);
+  EXPECT_FALSE(rows["adp3-nosgc"]["use_sgc"].get<bool>());
+  EXPECT_EQ(rows["adp3-nosgc"]["step_size"], served->guidance.step_size);
+  EXPECT_EQ(rows["adp3-nosgc:step_size=30"]["step_size"], 30.0);
+  EXPECT_EQ(rows["adp3-nosgc:step_size=30"]["guidance_rate"], served->guidance.guidance_rate);
+  const nlohmann::json& noog = rows["adp3-noog:inc_start=20:inc_min_fitness=0.5"];
   EXPECT_FALSE(noog["use_og"].get<bool>());
   EXPECT_EQ(noog["inc_start"], 20);
   EXPECT_EQ(noog["inc_min_fitness"], 0.5);
 }
 
 TEST_F(EvalCliTest, AnUnknownOrMalformedKnobIsRefusedNamingIt) {
-  ToolRun run = Eval("adp10:bogus=1");
+  ToolRun run = Eval("adp3:bogus=1");
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_NE(run.output.find("unknown knob 'bogus' (step_size, guidance_rate, inc_start, inc_min_fitness)"),
             std::string::npos)
       << run.output;
-  run = Eval("adp10-nosgc:step_size=3x");
+  run = Eval("adp3-nosgc:step_size=3x");
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_NE(run.output.find("knob 'step_size=3x' is not key=number"), std::string::npos) << run.output;
-  run = Eval("adp10-nosgc:step_size=5000");  // the option's own limit still applies
+  run = Eval("adp3-nosgc:step_size=5000");  // the option's own limit still applies
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_NE(run.output.find("step_size must be in [0, 1000]"), std::string::npos) << run.output;
 }

@@ -1,5 +1,5 @@
 // One tuned policy: what deploy/server.yaml serves, core's PolicyOptions defaults and
-// adpro-eval's "adp10" agree key by key, and the ablations differ only in what they ablate.
+// adpro-eval's "adp3" agree key by key, and the ablations differ only in what they ablate.
 #include "eval/configuration.h"
 
 #include <string>
@@ -21,14 +21,14 @@ PolicyOptions Shipped() {
   return p.ok() ? *p : PolicyOptions{};
 }
 
-TEST(EvalConfigurationTest, TheShippedPolicyCoresDefaultsAndAdp10AreOnePolicy) {
+TEST(EvalConfigurationTest, TheShippedPolicyCoresDefaultsAndAdp3AreOnePolicy) {
   const PolicyOptions shipped = Shipped();
   EXPECT_EQ(DifferingPolicyKeys(shipped, PolicyOptions{}), Keys{});
-  const auto adp10 = ParseConfiguration("adp10", shipped);
-  ASSERT_TRUE(adp10.ok()) << adp10.status().ToString();
-  EXPECT_EQ(DifferingPolicyKeys(adp10->options, shipped), Keys{});
-  EXPECT_FALSE(adp10->registration_only);
-  const auto from_defaults = ParseConfiguration("adp10", PolicyOptions{});
+  const auto adp3 = ParseConfiguration("adp3", shipped);
+  ASSERT_TRUE(adp3.ok()) << adp3.status().ToString();
+  EXPECT_EQ(DifferingPolicyKeys(adp3->options, shipped), Keys{});
+  EXPECT_FALSE(adp3->registration_only);
+  const auto from_defaults = ParseConfiguration("adp3", PolicyOptions{});
   ASSERT_TRUE(from_defaults.ok());
   EXPECT_EQ(DifferingPolicyKeys(from_defaults->options, shipped), Keys{});
 }
@@ -53,9 +53,9 @@ TEST(EvalConfigurationTest, EveryKeyThatDiffersIsNamed) {
 
 TEST(EvalConfigurationTest, AnAblationChangesOnlyWhatItsNameSays) {
   const PolicyOptions shipped = Shipped();
-  const auto noinc = ParseConfiguration("adp10-noinc", shipped);
-  const auto nosgc = ParseConfiguration("adp10-nosgc:step_size=30", shipped);
-  const auto noog = ParseConfiguration("adp10-noog:inc_start=20", shipped);
+  const auto noinc = ParseConfiguration("adp3-noinc", shipped);
+  const auto nosgc = ParseConfiguration("adp3-nosgc:step_size=30", shipped);
+  const auto noog = ParseConfiguration("adp3-noog:inc_start=20", shipped);
   const auto ddpm = ParseConfiguration("ddpm100", shipped);
   ASSERT_TRUE(noinc.ok() && nosgc.ok() && noog.ok() && ddpm.ok());
   EXPECT_EQ(DifferingPolicyKeys(noinc->options, shipped), (Keys{"use_inc"}));

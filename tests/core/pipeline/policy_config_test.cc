@@ -12,7 +12,8 @@ namespace {
 TEST(PolicyConfigTest, ReadsTheServersDefaultPolicy) {
   const auto p = ReadPolicyFromServerConfig(std::string(ADPRO_DEPLOY_DIR) + "/server.yaml");
   ASSERT_TRUE(p.ok()) << p.status().ToString();
-  EXPECT_EQ(p->inc_start_step, 10);
+  EXPECT_EQ(p->inc_start_step, 3);
+  EXPECT_EQ(p->sampler.steps, 3);
   EXPECT_TRUE(p->inc_self_filter.enabled);
   EXPECT_DOUBLE_EQ(p->registration.features.normal_radius_m, 0.012);
   EXPECT_DOUBLE_EQ(p->registration.features.feature_radius_m, 0.03);

@@ -66,7 +66,6 @@ TEST_F(PolicyTest, BadInputIsRefusedNamingTheField) {
 
 TEST_F(PolicyTest, IncStartsFromTheRegisteredPoseOrSaysWhyNot) {
   PolicyOptions options;
-  options.sampler.steps = 10;
   options.use_og = false;
   auto prepared = PrepareRequest(input_, options, model_->config(), *schedule_);
   ASSERT_TRUE(prepared.ok()) << prepared.status().ToString();

@@ -25,8 +25,8 @@
 namespace adpro {
 
 struct PolicyOptions {
-  // DDPM, 10 steps (ADP's setting); start_step is set by INC.
-  SamplerOptions sampler{SamplerKind::kDdpm, /*steps=*/10, /*ddim_eta=*/0.0, /*start_step=*/0};
+  // DDPM, 3 steps from INC's start (ADP-3, chosen on validation); start_step is set by INC.
+  SamplerOptions sampler{SamplerKind::kDdpm, /*steps=*/3, /*ddim_eta=*/0.0, /*start_step=*/0};
   bool use_inc = true;           // task-aware initialization from the registration
   bool use_og = true;            // observation guidance (Chamfer on Tweedie's estimate)
   bool use_sgc = true;           // spherical Gaussian constraint on the guided step
@@ -34,8 +34,8 @@ struct PolicyOptions {
   ChamferOptions chamfer;
   // The defaults below are the policy adpro-server serves, chosen on place-twin's validation
   // split (docs/policy.md, docs/registration.md); deploy/server.yaml states the same values
-  // and a test checks that the two and adpro-eval's adp10 agree key by key.
-  int inc_start_step = 10;       // M: INC starts from timestep M - 1 (of T); 10 with the self-filter on
+  // and a test checks that the two and adpro-eval's adp3 agree key by key.
+  int inc_start_step = 3;        // M: INC starts from timestep M - 1 (of T); a request asks for at most M steps
   double inc_min_fitness = 0.3;  // below: full-noise start, reported as a fallback
   std::size_t guidance_points = 512;  // gripper points the Chamfer guidance moves (seeded subsample)
   std::uint64_t seed = 1;        // drives subsampling, noise and sampling
