@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # Benchmark B6 (issue 15): ADP's promise in server terms, in one run on one machine.
 #   1. INC registration per request at concurrency 1 (the reply's timing_ms.registration,
-#      p50 and p99), the server's default policy (ADP-10: INC + OG + SGC);
-#   2. capacity at concurrency 16 and 32: the default ADP-10 policy against the same server
+#      p50 and p99), the server's default policy (ADP-3 since 2026-12-24, ADP-10 before: INC + OG + SGC);
+#   2. capacity at concurrency 16 and 32: the default ADP policy against the same server
 #      running DDPM-100 without INC and OG (the vanilla policy ADP claims to beat);
-#   3. scaling: the ADP-10 server pinned to 1 core against 2 cores (taskset; the engine
+#   3. scaling: the ADP server pinned to 1 core against 2 cores (taskset; the engine
 #      sizes itself from its affinity mask), with the CPU the load generator took.
 # Payloads: --episodes distinct place-twin test episodes (default 64: more clouds than the
 # server's feature cache holds, so no request reuses another's features, as for a robot
@@ -58,15 +58,15 @@ load() {  # name, concurrency list, window s, adpro load flags...
   cat "$out/b6_$name.md"
 }
 
-echo "== 1. registration at concurrency 1, ${c1_s} s (ADP-10, 2 cores)"
+echo "== 1. registration at concurrency 1, ${c1_s} s (the default ADP, 2 cores)"
 start_server adp_2cores 0,1
 load c1 1 "$c1_s"
-echo "== 2. ADP-10 at 16 and 32"
+echo "== 2. the default ADP at 16 and 32"
 load adp_2cores 16,32 "$window"
 echo "== 2. DDPM-100 without INC and OG at 16 and 32"
 load ddpm_2cores 16,32 "$window" "${ddpm[@]}"
 stop_server
-echo "== 3. ADP-10 on 1 core"
+echo "== 3. the default ADP on 1 core"
 start_server adp_1core 0
 load adp_1core 16,32 "$window"
 stop_server
@@ -85,7 +85,7 @@ reg = c1["server_registration_ms"]
 print(f"INC registration at concurrency 1: p50 {reg['p50']:.1f} ms, p99 {reg['p99']:.1f} ms "
       f"(target <= 8 / <= 20); client p50 {c1['latency_ms']['p50']:.1f} ms, {c1['throughput_rps']:.1f} req/s\n")
 adp, ddpm, one = levels("adp_2cores"), levels("ddpm_2cores"), levels("adp_1core")
-print("| concurrency | ADP-10 req/s (2 cores) | DDPM-100 req/s (2 cores) | ADP / DDPM | ADP-10 req/s (1 core) | 2 cores / 1 core |")
+print("| concurrency | ADP req/s (2 cores) | DDPM-100 req/s (2 cores) | ADP / DDPM | ADP req/s (1 core) | 2 cores / 1 core |")
 print("|---|---|---|---|---|---|")
 for c in sorted(adp):
     a, d, o = adp[c]["throughput_rps"], ddpm[c]["throughput_rps"], one[c]["throughput_rps"]
