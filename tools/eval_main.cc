@@ -3,7 +3,7 @@
 // so that its time is the latency a robot would see.
 //
 //   adpro-eval --split test --episodes 500 --copies 1,2
-//       --configs ddpm100,ddim10,ddim25,adp10,adp10-noinc --out docs/benchmarks/policy
+//       --configs ddpm100,ddim10,ddim25,adp3,adp3-noinc --out docs/benchmarks/policy
 //
 // The policy is the one adpro-server serves: the `policy:` section of --policy (or
 // --policy-config; deploy/server.yaml by default, whose values are core's defaults); the
@@ -12,7 +12,7 @@
 // Configuration names: ddpm<N>, ddim<N> (vanilla, from pure noise), adp<N> (INC + OG +
 // SGC on DDPM) with optional suffixes -noinc, -noog, -nosgc, -paper, -dsg (the guided step),
 // and "registration" (the registered pose itself, no diffusion). A configuration may set its
-// own knobs after colons, e.g. adp10-nosgc:step_size=10 or adp10-noog:inc_start=20:inc_min_fitness=0.5
+// own knobs after colons, e.g. adp3-nosgc:step_size=10 or adp10-noog:inc_start=20:inc_min_fitness=0.5
 // (keys: step_size, guidance_rate, inc_start, inc_min_fitness), so that an ablation's knob
 // is swept on the same episodes and registrations as the method it is compared with.
 // Tune on --split validation; report on test.
@@ -95,7 +95,7 @@ int main(int argc, char** argv) {
   int episodes = 100;
   std::uint64_t first = 0;
   std::vector<int> copies_list = {1};
-  std::vector<std::string> config_names = {"ddpm100", "ddim10", "ddim25", "adp10"};
+  std::vector<std::string> config_names = {"ddpm100", "ddim10", "ddim25", "adp3"};
   std::string out_dir;
   // The policy is the server's (the `policy:` section of its config); each flag below
   // overrides one knob of it, for studies on the validation split.
@@ -398,7 +398,7 @@ int main(int argc, char** argv) {
                       {"success_high", hi}, {"median_position_error_m", Median(pos)},
                       {"median_rotation_error_deg", Median(rot)}, {"median_time_ms", Median(time)},
                       {"inc_used", static_cast<double>(inc) / n},
-                      // This configuration's own knobs (its name may set them: "adp10-nosgc:step_size=30").
+                      // This configuration's own knobs (its name may set them: "adp3-nosgc:step_size=30").
                       {"use_inc", c.options.use_inc}, {"use_og", c.options.use_og}, {"use_sgc", c.options.use_sgc},
                       {"inc_start", c.options.inc_start_step}, {"inc_min_fitness", c.options.inc_min_fitness},
                       {"guidance_rate", c.options.guidance.guidance_rate}, {"step_size", c.options.guidance.step_size}});
