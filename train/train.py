@@ -130,8 +130,6 @@ def main():
                     help="continue from this exported model (its weights, EMA, curve and provenance)")
     ap.add_argument("--warmup", type=int, default=300, help="learning-rate warm-up iterations")
     ap.add_argument("--min-snr-gamma", type=float, default=5.0, help="loss weighting; inf = plain MSE")
-    ap.add_argument("--rotation-weight", type=float, default=1.0,
-                    help="weight of the six rotation terms of the epsilon loss against the three of the position")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--step-layers", type=int, default=None,
@@ -178,8 +176,6 @@ def main():
     width_target = train["target_width"] / config["width_scale_m"]
 
     schedule = DdpmSchedule(100)
-    dim_weight = torch.tensor([1.0] * 3 + [args.rotation_weight] * 6)
-    dim_weight = dim_weight * 9 / dim_weight.sum()  # the loss's scale kept as it was
     optimizer = torch.optim.AdamW(model.parameters(), lr=args.lr, betas=(0.95, 0.999), weight_decay=1e-4)
     history = {"loss": [], "validation": []}
     previous = None
@@ -187,23 +183,22 @@ def main():
     if args.init_from:
         # Continue a finished run: its exported EMA weights start both the model and the EMA.
         start = model_lib.load(args.init_from)
-        missing, unexpected = model.load_state_dict(
-            start.state_dict(), strict=args.step_layers is None and not grown_proprioception)
-        if grown_proprioception:
-            if args.step_layers is None and (unexpected or any(not k.startswith("proprio_token.") for k in missing)):
-                sys.exit(f"--proprioception: the loaded weights do not fit (missing {missing[:3]}, "
-                         f"unexpected {unexpected[:3]})")
-            model_lib.zero_proprioception(model)
-            print("added the gripper's pose as an input, at zero", flush=True)
-        if args.step_layers is not None:
-            new_layers = tuple(f"step_layers.{i}." for i in range(grown_from, args.step_layers)) + \
-                (("proprio_token.",) if grown_proprioception else ())
-            if unexpected or not all(k.startswith(new_layers) for k in missing):
-                sys.exit(f"--step-layers: the loaded weights do not fit the grown network "
+        grown = args.step_layers is not None or grown_proprioception
+        missing, unexpected = model.load_state_dict(start.state_dict(), strict=not grown)
+        if grown:
+            new_tensors = tuple(f"step_layers.{i}." for i in range(grown_from, args.step_layers)) \
+                if args.step_layers is not None else ()
+            new_tensors += ("proprio_token.",) if grown_proprioception else ()
+            if unexpected or not all(k.startswith(new_tensors) for k in missing):
+                sys.exit(f"the loaded weights do not fit the grown network "
                          f"(missing {missing[:3]}, unexpected {unexpected[:3]})")
+        if args.step_layers is not None:
             model_lib.zero_new_step_layers(model, grown_from)
             print(f"grew the step network from {grown_from} to {args.step_layers} layers "
                   f"({len(missing)} new tensors)", flush=True)
+        if grown_proprioception:
+            model_lib.zero_proprioception(model)
+            print("added the gripper's pose as an input, at zero", flush=True)
         previous = loaded_config["training"]
         with open(os.path.join(args.init_from, "training_history.json")) as f:
             history = json.load(f)
@@ -238,10 +233,7 @@ def main():
         # sat at the prior's loss for 1000+ iterations.
         snr = schedule.abar[t].float() / (1 - schedule.abar[t].float())
         weight = torch.clamp(snr, max=args.min_snr_gamma) / snr
-        # A unit of the normalized position is 25 cm, of the 6-D rotation about 60 degrees:
-        # at the success tolerance (1 cm, 10 degrees) the rotation's terms are four times
-        # looser, so unweighted the loss spends the network on the position.
-        loss_eps = (weight.unsqueeze(-1).unsqueeze(-1) * dim_weight * (eps - noise) ** 2).mean()
+        loss_eps = (weight.unsqueeze(-1).unsqueeze(-1) * (eps - noise) ** 2).mean()
         loss_width = F.mse_loss(width[..., 0], width_target[idx].unsqueeze(1).expand(-1, draws))
         loss = loss_eps + loss_width
         optimizer.zero_grad(set_to_none=True)
@@ -281,7 +273,7 @@ def main():
         "seed": args.seed, "train_episodes": int(episodes),
         "validation_episodes": int(val["scene"].shape[0]), "iterations": iteration,
         "batch_episodes": args.batch, "noise_draws": args.noise_draws, "lr": args.lr,
-        "min_snr_gamma": args.min_snr_gamma, "rotation_weight": args.rotation_weight,
+        "min_snr_gamma": args.min_snr_gamma,
         **({"step_layers_grown_from": grown_from} if args.step_layers is not None else {}),
         **({"proprioception_added": True} if grown_proprioception else {}),
         "minutes": round((time.time() - started) / 60, 1), "torch": torch.__version__,

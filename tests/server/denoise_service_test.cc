@@ -265,7 +265,7 @@ TEST_F(DenoiseServiceTest, SixteenConcurrentClientsGetOnlyTheirOwnReplies) {
 // episode 7 with two twins (found with adpro-eval, twin_choice on and off, for the default
 // model; model-dependent) the reply over DDS places the gripper on the instructed twin, and
 // the same server with the choice off does not (the registration alone lands on the other
-// twin and the ten guided steps do not leave it). The reply's note says
+// twin and the guided steps do not leave it). The reply's note says
 // that the model's probe made the choice (by the twin choice, or by the probe start that
 // runs before it).
 TEST_F(DenoiseServiceTest, TheServedPolicyPlacesOnTheInstructedTwin) {

@@ -37,7 +37,7 @@ class EvalCliTest : public ::testing::Test {
 
 // Without flags adpro-eval's adp3 is the server's policy (deploy/server.yaml), and a knob in
 // a configuration's name changes that configuration alone.
-TEST_F(EvalCliTest, Adp10IsTheServersPolicyAndAKnobSetsOneConfiguration) {
+TEST_F(EvalCliTest, Adp3IsTheServersPolicyAndAKnobSetsOneConfiguration) {
   const ToolRun run = Eval("adp3,adp3-nosgc,adp3-nosgc:step_size=30,adp3-noog:inc_start=20:inc_min_fitness=0.5");
   ASSERT_EQ(run.exit_code, 0) << run.output;
   const auto served = ReadPolicyFromServerConfig(std::string(ADPRO_DEPLOY_DIR) + "/server.yaml");

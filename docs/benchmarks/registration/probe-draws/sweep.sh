@@ -7,6 +7,7 @@
 # docs/benchmarks/registration/inc-paths-1224/paths.py OUT/inc_4_0_a.json.
 # Usage: sweep.sh OUT   (from anywhere; needs the release build)
 set -euo pipefail
+# --inc-start 10: ADP-10 (M = 10), the policy served when this sweep ran; the server serves ADP-3 since 2026-12-24 (docs/policy.md).
 cd "$(dirname "$0")/../../../.."
 out="${1:?out dir}"; mkdir -p "$out"
 yaml() {  # the served config with $1 draws
@@ -15,12 +16,12 @@ yaml() {  # the served config with $1 draws
 }
 for k in 1 2 3 4 8; do
   yaml "$k"
-  build/release/tools/adpro-eval --policy "$out/policy_$k.yaml" --split validation --episodes 400 --copies 1,2 \
+  build/release/tools/adpro-eval --inc-start 10 --policy "$out/policy_$k.yaml" --split validation --episodes 400 --copies 1,2 \
     --configs registration,adp10 --out "$out/val_$k" > "$out/val_$k.log" 2>/dev/null
 done
 for first in 400 800; do
   for k in 1 4; do
-    build/release/tools/adpro-eval --policy "$out/policy_$k.yaml" --split validation --first "$first" --episodes 400 \
+    build/release/tools/adpro-eval --inc-start 10 --policy "$out/policy_$k.yaml" --split validation --first "$first" --episodes 400 \
       --copies 1,2 --configs registration,adp10 --out "$out/val${first}_$k" > "$out/val${first}_$k.log" 2>/dev/null
   done
 done

@@ -5,6 +5,7 @@
 # INC time of off and served with adpro-bench-inc (one thread), alternating.
 # Usage: sweep.sh OUT   (from anywhere; needs the release build)
 set -euo pipefail
+# --inc-start 10: ADP-10 (M = 10), the policy served when this sweep ran; the server serves ADP-3 since 2026-12-24 (docs/policy.md).
 cd "$(dirname "$0")/../../../.."
 out="${1:?out dir}"; mkdir -p "$out"
 yaml() {  # the served config with the threshold set to $1
@@ -14,11 +15,11 @@ yaml() {  # the served config with the threshold set to $1
 }
 for f in 0 0.65 0.7 0.75 0.8; do
   yaml "$f"
-  build/release/tools/adpro-eval --policy "$out/policy_$f.yaml" --split validation --episodes 400 --copies 1,2 \
+  build/release/tools/adpro-eval --inc-start 10 --policy "$out/policy_$f.yaml" --split validation --episodes 400 --copies 1,2 \
     --configs registration,adp10 --out "$out/val_$f" > "$out/val_$f.log" 2>/dev/null
 done
 for f in 0 0.75; do
-  build/release/tools/adpro-eval --policy "$out/policy_$f.yaml" --split validation --first 400 --episodes 400 \
+  build/release/tools/adpro-eval --inc-start 10 --policy "$out/policy_$f.yaml" --split validation --first 400 --episodes 400 \
     --copies 1,2 --configs registration,adp10 --out "$out/val400_$f" > "$out/val400_$f.log" 2>/dev/null
 done
 for run in 1 2; do

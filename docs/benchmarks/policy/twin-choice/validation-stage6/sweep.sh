@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Validation sweep of the twin choice's knobs (one at a time around the served values), registration alone and ADP-10.
 set -euo pipefail
+# --inc-start 10: ADP-10 (M = 10), the policy served when this sweep ran; the server serves ADP-3 since 2026-12-24 (docs/policy.md).
 cd "$(dirname "$0")/../../../../.."
 model="${1:?model dir}"; out="${2:?out dir}"
 mkdir -p "$out"
 run() {  # name, flags...
   local name=$1; shift
-  build/release/tools/adpro-eval --model "$model" --split validation --episodes 200 --copies 1,2 \
+  build/release/tools/adpro-eval --inc-start 10 --model "$model" --split validation --episodes 200 --copies 1,2 \
     --configs registration,adp10 "$@" --out "$out/$name" 2>/dev/null > "$out/$name.txt"
   echo "$name $(grep -E '^twin' "$out/$name.txt")"
   grep -E '^\| [12] ' "$out/$name.txt"
