@@ -77,7 +77,7 @@ policy:                       # what a request leaves to the server
   gripper_self_filter: true
   palm_underside_z_m: 0.03
   gripper_margin_m: 0.0005
-  # With two look-alike objects the registration lands on either; a 10-step DDIM probe of
+  # With two look-alike objects the registration lands on either; a 3-step DDIM probe of
   # the network (which reads the instruction) picks: when the probe's gripper position is
   # more than twin_choice_disagreement_m from the registered one, the held object is
   # registered again on the scene within twin_choice_crop_radius_m of the probe, less the
@@ -93,7 +93,7 @@ policy:                       # what a request leaves to the server
   # validation episodes the check changed no answer (docs/registration.md). Turn it on with
   # probe_start off.
   twin_choice: true
-  twin_choice_probe_steps: 10
+  twin_choice_probe_steps: 3
   twin_choice_disagreement_m: 0.04
   twin_choice_crop_radius_m: 0.14
   twin_choice_exclusion_m: 0.01
@@ -104,7 +104,9 @@ policy:                       # what a request leaves to the server
   # INC from the probe, in this order, the first that fits being the start:
   # 1. its placement refined on the scene within probe_start_crop_margin_m of the held
   #    object's box (no descriptors, no matching, probe_start_points per cloud), taken at
-  #    probe_start_min_fitness;
+  #    probe_start_min_fitness; below probe_start_confirm_below_fitness (0 = off) it is
+  #    confirmed first: its half turn and the other draws' placements (below) are screened
+  #    on its crop, the best refined, and that is taken when it fits better;
   # 2. with probe_start_turns > 0 or probe_start_draws > 1: the placement, its turns about
   #    the vertical (that many, evenly spaced) and the placements of the probe's other
   #    probe_start_draws - 1 noise draws (run in one batch with it), refined on one crop
@@ -122,6 +124,7 @@ policy:                       # what a request leaves to the server
   probe_start: true
   probe_start_crop_margin_m: 0.03
   probe_start_min_fitness: 0.8
+  probe_start_confirm_below_fitness: 0.815
   probe_start_points: 512
   probe_start_draws: 4
   probe_start_search_radius_m: 0.1

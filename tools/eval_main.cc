@@ -113,6 +113,7 @@ int main(int argc, char** argv) {
     std::optional<std::size_t> probe_start_points;
     std::optional<int> probe_start_draws;
     std::optional<double> probe_start_crop_margin, probe_start_min_fitness, probe_search_radius, probe_search_min_fitness;
+    std::optional<double> probe_start_confirm_below;
     std::optional<int> probe_start_turns, probe_start_turn_screen_iterations;
     std::optional<std::size_t> probe_start_turn_screen_points;
     std::optional<double> probe_start_turn_min_fitness;
@@ -164,6 +165,8 @@ int main(int argc, char** argv) {
                  "override: the local refinement sees the scene within this (m) of the probe's placed object");
   app.add_option("--probe-start-min-fitness", over.probe_start_min_fitness,
                  "override: the locally refined fitness that makes it INC's start");
+  app.add_option("--probe-start-confirm-below", over.probe_start_confirm_below,
+                 "override: a placement taken below this fitness is screened against its turns and the other draws (0 = off)");
   app.add_option("--probe-start-points", over.probe_start_points,
                  "override: points per cloud for the local refinement (0 = the registration's)");
   app.add_option("--probe-start-draws", over.probe_start_draws,
@@ -217,6 +220,7 @@ int main(int argc, char** argv) {
   apply(over.probe_start, &base.inc_probe_start.enabled);
   apply(over.probe_start_crop_margin, &base.inc_probe_start.crop_margin_m);
   apply(over.probe_start_min_fitness, &base.inc_probe_start.min_fitness);
+  apply(over.probe_start_confirm_below, &base.inc_probe_start.confirm_below_fitness);
   apply(over.probe_start_points, &base.inc_probe_start.points);
   apply(over.probe_start_draws, &base.inc_probe_start.draws);
   apply(over.probe_search_radius, &base.inc_probe_start.search_radius_m);
@@ -271,7 +275,7 @@ int main(int argc, char** argv) {
   const auto started = Clock::now();
   adpro::FeatureCache cache;
   int twin_probed = 0, twin_searched = 0, twin_switched = 0, turn_checked = 0, turned = 0, probe_refined = 0, probe_turned = 0,
-      probe_other_draw = 0, searched_near_probe = 0, near_probe_kept = 0, search_crop_refined = 0;
+      probe_other_draw = 0, probe_confirmed = 0, searched_near_probe = 0, near_probe_kept = 0, search_crop_refined = 0;
   for (const int copies : copies_list) {
     adpro::task::PlaceTwinOptions task_options;
     task_options.copies = copies;
@@ -304,6 +308,7 @@ int main(int argc, char** argv) {
         probe_refined += choice.probe_refined;
         probe_turned += choice.probe_turned;
         probe_other_draw += choice.probe_draw > 0;
+        probe_confirmed += choice.probe_confirmed;
         searched_near_probe += choice.searched_near_probe;
         near_probe_kept += choice.near_probe_kept;
         search_crop_refined += choice.search_crop_refined;
@@ -363,10 +368,11 @@ int main(int argc, char** argv) {
   std::fprintf(stderr, "\n");
   if (any_inc) {
     std::printf("twin choice: probed %d, searched again %d, switched %d, turns tried %d, turned %d, probe start "
-                "taken %d (of them turned %d, from another draw %d), local answer taken on the search's crop %d, registered near the "
-                "probe %d (kept near the probe, either way: %d), of %d registrations\n",
+                "taken %d (of them turned %d, from another draw %d, confirmed against their alternatives %d), local answer "
+                "taken on the search's crop %d, registered near the probe %d (kept near the probe, either way: %d), of %d "
+                "registrations\n",
                 twin_probed, twin_searched, twin_switched, turn_checked, turned, probe_refined, probe_turned,
-                probe_other_draw, search_crop_refined, searched_near_probe, near_probe_kept, total);
+                probe_other_draw, probe_confirmed, search_crop_refined, searched_near_probe, near_probe_kept, total);
   }
 
   // Summary per (copies, configuration).

@@ -38,7 +38,7 @@ TEST(EvalConfigurationTest, EveryKeyThatDiffersIsNamed) {
   const PolicyOptions base;
   std::vector<std::string> keys;
   VisitPolicyKeys([&keys](const char* key, const auto&) { keys.push_back(key); }, base);
-  ASSERT_EQ(keys.size(), 40u);
+  ASSERT_EQ(keys.size(), 41u);
   PolicyOptions other = base;
   other.registration.screen_outer_iterations += 1;
   other.inc_self_filter.enabled = !other.inc_self_filter.enabled;

@@ -18,6 +18,9 @@ Status ProbeStartOptions::Validate() const {
     return InvalidArgument("probe_start.crop_margin_m must be in (0, 1] m");
   }
   if (!(min_fitness >= 0.0 && min_fitness <= 1.0)) return InvalidArgument("probe_start.min_fitness must be in [0, 1]");
+  if (!(confirm_below_fitness >= 0.0 && confirm_below_fitness <= 1.0)) {
+    return InvalidArgument("probe_start.confirm_below_fitness must be in [0, 1] (0 = off)");
+  }
   if (draws < 1 || draws > 16) return InvalidArgument("probe_start.draws must be in [1, 16]");
   if (points != 0 && points < 32) return InvalidArgument("probe_start.points must be 0 (the registration's) or >= 32");
   if (!(std::isfinite(search_radius_m) && search_radius_m >= 0.0 && search_radius_m <= 10.0)) {
@@ -92,12 +95,13 @@ Status TooFewAround(std::size_t points) {
                             "placement, need " + std::to_string(kProbeCropMinPoints));
 }
 
-// `held` refined onto `crop` from one start, no cache (the crop is new each time, and the
-// held object's features depend on it).
+// `held` refined onto `crop` from one start; `cache` only for a request's own (the crop is
+// new each time, and the held object's features depend on it).
 StatusOr<RegistrationResult> RefineOneStart(const PointCloud& held, const PointCloud& crop,
-                                            const RegistrationOptions& local, const Eigen::Matrix4d& start) {
+                                            const RegistrationOptions& local, const Eigen::Matrix4d& start,
+                                            FeatureCache* cache = nullptr) {
   if (crop.size() < kProbeCropMinPoints) return TooFewAround(crop.size());
-  auto refined = RefineRegistration(held, crop, local, {start}, nullptr);
+  auto refined = RefineRegistration(held, crop, local, {start}, cache);
   if (!refined.ok()) return refined.status();
   return std::move((*refined)[0]);
 }
@@ -106,10 +110,11 @@ StatusOr<RegistrationResult> RefineOneStart(const PointCloud& held, const PointC
 
 StatusOr<RegistrationResult> RefineFromProbe(const PointCloud& held, const PointCloud& scene, const Pose& probe,
                                              const Pose& world_T_gripper_current,
-                                             const RegistrationOptions& registration, const ProbeStartOptions& options) {
+                                             const RegistrationOptions& registration, const ProbeStartOptions& options,
+                                             FeatureCache* cache) {
   const Eigen::Matrix4d start = (probe * world_T_gripper_current.Inverse()).Matrix();
   const PointCloud around = SceneAround(scene, TransformedCloud(held, start), options.crop_margin_m);
-  return RefineOneStart(held, around, LocalRefinementOptions(registration, options), start);
+  return RefineOneStart(held, around, LocalRefinementOptions(registration, options), start, cache);
 }
 
 StatusOr<RegistrationResult> RefineOnSearchCrop(const PointCloud& held, const PointCloud& crop,
@@ -176,6 +181,52 @@ StatusOr<ProbeTurnsResult> RefineFromProbeTurns(const PointCloud& held, const Po
   out.refined.target_features_cached = winner.target_features_cached;
   out.refined.time_ms.features += winner.time_ms.features;
   out.refined.time_ms.refine += screening_refine_ms;
+  out.refined.time_ms.total =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - begin).count();
+  return out;
+}
+
+StatusOr<ProbeTurnsResult> ConfirmProbePlacement(const PointCloud& held, const PointCloud& scene, const Pose& probe,
+                                                 const RegistrationResult& placed,
+                                                 const Pose& world_T_gripper_current,
+                                                 const RegistrationOptions& registration,
+                                                 const ProbeStartOptions& options,
+                                                 const std::vector<Pose>& other_draws, FeatureCache* cache) {
+  const auto begin = std::chrono::steady_clock::now();
+  // RefineFromProbe's crop, point for point, so that its features come from the cache.
+  const Eigen::Matrix4d probe_start = (probe * world_T_gripper_current.Inverse()).Matrix();
+  const PointCloud around = SceneAround(scene, TransformedCloud(held, probe_start), options.crop_margin_m);
+  if (around.size() < kProbeCropMinPoints) return TooFewAround(around.size());
+  // The alternatives: half a turn first, then the other draws.
+  const Eigen::Vector3d center = Centroid(TransformedCloud(held, placed.target_T_source));
+  std::vector<Eigen::Matrix4d> starts = {TurnAboutVertical(center, M_PI) * placed.target_T_source};
+  for (const Pose& draw : other_draws) starts.push_back((draw * world_T_gripper_current.Inverse()).Matrix());
+  RegistrationOptions screening = LocalRefinementOptions(registration, options);
+  screening.refinement.max_points = options.turn_screen_points;
+  screening.refinement.outer_iterations = options.turn_screen_iterations;
+  auto screened = RefineRegistration(held, around, screening, starts, cache);
+  if (!screened.ok()) return screened.status();
+  int best = -1;
+  for (std::size_t k = 0; k < screened->size(); ++k) {
+    const StatusOr<RegistrationResult>& r = (*screened)[k];
+    if (r.ok() && (best < 0 || r->fitness > (*screened)[static_cast<std::size_t>(best)]->fitness)) {
+      best = static_cast<int>(k);
+    }
+  }
+  ProbeTurnsResult out{placed, 0, 0};
+  if (best < 0) return out;
+  // The best alternative is refined even when its screening scores below the placement: the
+  // placement has converged and a few screening iterations have not (validation chose this).
+  auto refined = RefineRegistration(held, around, LocalRefinementOptions(registration, options),
+                                    {(*screened)[static_cast<std::size_t>(best)]->target_T_source}, cache);
+  if (!refined.ok()) return refined.status();
+  if (!(*refined)[0].ok() || (*refined)[0]->fitness <= placed.fitness) return out;
+  out.refined = std::move(*(*refined)[0]);
+  out.turn = best == 0 ? 1 : 0;
+  out.draw = best == 0 ? 0 : best;
+  out.refined.coarse_target_T_source = starts[static_cast<std::size_t>(best)];
+  out.refined.attempts = static_cast<int>(starts.size());
+  out.refined.answer_attempt = best + 1;
   out.refined.time_ms.total =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - begin).count();
   return out;

@@ -213,17 +213,27 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
     probe_draws = RunProbe(input, options, predictor, schedule, scene_input, gripper_input, ps.draws, &out);
     if (!probe_draws.empty()) guess = probe_draws.front().pose;
     if (guess) {
+      std::vector<Pose> other_draws;
+      for (std::size_t d = 1; d < probe_draws.size(); ++d) other_draws.push_back(probe_draws[d].pose);
+      // This request's own: the placement's crop and the held object, for its confirmation.
+      FeatureCache placement_features(FeatureCacheOptions{/*max_entries=*/2});
       StatusOr<RegistrationResult> refined = RefineFromProbe(held, input.scene, *guess, input.world_T_gripper_current,
-                                                             registration, ps);
+                                                             registration, ps, &placement_features);
       if (refined.ok()) out.probe_start_fitness = refined->fitness;
       if (refined.ok() && refined->fitness >= ps.min_fitness &&
           refined->fitness >= options.inc_min_fitness) {
         out.probe_refined = true;
-        return refined;
+        if (refined->fitness >= ps.confirm_below_fitness) return refined;
+        out.probe_confirmed = true;
+        StatusOr<ProbeTurnsResult> confirmed =
+            ConfirmProbePlacement(held, input.scene, *guess, *refined, input.world_T_gripper_current, registration, ps,
+                                  other_draws, &placement_features);
+        if (!confirmed.ok()) return refined;
+        out.probe_turned = confirmed->turn != 0;
+        out.probe_draw = probe_draws[static_cast<std::size_t>(confirmed->draw)].index;
+        return std::move(confirmed->refined);
       }
       if (refined.ok()) keep_best_local(std::move(*refined));
-      std::vector<Pose> other_draws;
-      for (std::size_t d = 1; d < probe_draws.size(); ++d) other_draws.push_back(probe_draws[d].pose);
       if (ps.turns > 0 || !other_draws.empty()) {
         StatusOr<ProbeTurnsResult> turns = RefineFromProbeTurns(held, input.scene, *guess, input.world_T_gripper_current,
                                                                 registration, ps, other_draws);

@@ -8,6 +8,7 @@
 #include "adpro/geometry/vertical_turn.h"
 #include "adpro/pipeline/inc_registration.h"
 #include "adpro/pipeline/policy.h"
+#include "adpro/registration/feature_cache.h"
 #include "adpro/task/place_twin.h"
 
 namespace adpro {
@@ -145,6 +146,66 @@ TEST(ProbeStartTest, TheRefinementOnTheSearchCropKeepsEveryPointOfIt) {
   EXPECT_NE(refused.status().message().find(std::to_string(kProbeCropMinPoints)), std::string::npos);
 }
 
+// The confirmation of a placement that fits: a placement half a turn off (the refinement from
+// there stays there) is replaced by its half turn, with the crop's features from the first
+// refinement's cache; a placement at the truth is kept against a worse alternative, and a
+// right draw replaces a wrong placement. Validation episode 0, one twin.
+TEST(ProbeStartTest, TheConfirmationReplacesAPlacementOnlyWithOneThatFitsBetter) {
+  task::PlaceTwinOptions task_options;
+  task_options.copies = 1;
+  auto episode = task::GeneratePlaceTwin(task_options, 1'000'000);
+  ASSERT_TRUE(episode.ok());
+  const PointCloud held = HeldObjectPoints(episode->gripper, episode->world_T_gripper_current,
+                                           episode->gripper_width_current_m, PolicyOptions{}.inc_self_filter);
+  const Pose& truth = episode->world_T_gripper_target;
+  const Pose& current = episode->world_T_gripper_current;
+  const PointCloud placed_at_truth = TransformedCloud(held, (truth * current.Inverse()).Matrix());
+  const Pose half_turned = Pose::FromMatrix(TurnAboutVertical(Centroid(placed_at_truth), M_PI)) * truth;
+  const RegistrationOptions registration = PolicyOptions{}.registration;
+  const ProbeStartOptions options;
+  const auto placement = [&](const RegistrationResult& r) {
+    return task::EvaluatePlacement(*episode, Pose::FromMatrix(r.target_T_source) * current);
+  };
+
+  FeatureCache cache(FeatureCacheOptions{/*max_entries=*/2});
+  const StatusOr<RegistrationResult> wrong =
+      RefineFromProbe(held, episode->scene, half_turned, current, registration, options, &cache);
+  ASSERT_TRUE(wrong.ok()) << wrong.status().ToString();
+  ASSERT_FALSE(placement(*wrong).success) << "the refinement from half a turn off should stay there";
+  const FeatureCacheStats before = cache.Stats();
+  const StatusOr<ProbeTurnsResult> turned =
+      ConfirmProbePlacement(held, episode->scene, half_turned, *wrong, current, registration, options, {}, &cache);
+  ASSERT_TRUE(turned.ok()) << turned.status().ToString();
+  EXPECT_EQ(turned->turn, 1);
+  EXPECT_EQ(turned->draw, 0);
+  EXPECT_GT(turned->refined.fitness, wrong->fitness);
+  const task::PlacementResult found = placement(turned->refined);
+  EXPECT_TRUE(found.success) << found.position_error_m << " m, " << found.rotation_error_rad << " rad";
+  EXPECT_EQ(cache.Stats().misses, before.misses) << "the crop and the held object are the first refinement's";
+  EXPECT_GT(cache.Stats().hits, before.hits);
+
+  // From the truth: its half turn fits worse, and the placement is kept as it was.
+  const StatusOr<RegistrationResult> right =
+      RefineFromProbe(held, episode->scene, truth, current, registration, options, &cache);
+  ASSERT_TRUE(right.ok()) << right.status().ToString();
+  ASSERT_TRUE(placement(*right).success);
+  const StatusOr<ProbeTurnsResult> kept =
+      ConfirmProbePlacement(held, episode->scene, truth, *right, current, registration, options, {half_turned}, &cache);
+  ASSERT_TRUE(kept.ok()) << kept.status().ToString();
+  EXPECT_EQ(kept->turn, 0);
+  EXPECT_EQ(kept->draw, 0);
+  EXPECT_TRUE(kept->refined.target_T_source.isApprox(right->target_T_source));
+  EXPECT_EQ(kept->refined.fitness, right->fitness);
+
+  // Another draw at the truth replaces the wrong placement and is named by its place.
+  const StatusOr<ProbeTurnsResult> drawn = ConfirmProbePlacement(held, episode->scene, half_turned, *wrong, current,
+                                                                 registration, options, {half_turned, truth}, &cache);
+  ASSERT_TRUE(drawn.ok()) << drawn.status().ToString();
+  EXPECT_EQ(drawn->draw, 2);
+  EXPECT_EQ(drawn->turn, 0);
+  EXPECT_TRUE(placement(drawn->refined).success);
+}
+
 TEST(ProbeStartTest, ABadValueNamesTheField) {
   ProbeStartOptions o;
   EXPECT_TRUE(o.Validate().ok());
@@ -153,6 +214,11 @@ TEST(ProbeStartTest, ABadValueNamesTheField) {
   o = ProbeStartOptions{};
   o.min_fitness = 1.5;
   EXPECT_NE(o.Validate().message().find("probe_start.min_fitness"), std::string::npos);
+  o = ProbeStartOptions{};
+  o.confirm_below_fitness = 1.1;
+  EXPECT_NE(o.Validate().message().find("probe_start.confirm_below_fitness must be in [0, 1]"), std::string::npos);
+  o.confirm_below_fitness = 0.0;
+  EXPECT_TRUE(o.Validate().ok()) << "0 is off";
   o = ProbeStartOptions{};
   o.search_radius_m = -0.1;
   EXPECT_NE(o.Validate().message().find("probe_start.search_radius_m"), std::string::npos);

@@ -258,6 +258,33 @@ TEST_F(TwinChoiceTest, TheProbesOtherDrawsJoinItsTurns) {
   EXPECT_EQ(drawn.report.probe.orientation.coeffs(), alone.report.probe.orientation.coeffs());
 }
 
+// A placement that only just fits is confirmed: on validation episode 14 (two twins) the
+// probe's placement fits at ~0.80 half a turn off, and without the confirmation that is the
+// start (the threshold 0 turns the confirmation off); with it, its half turn fits better on
+// the same crop and replaces it, still with no registration.
+TEST_F(TwinChoiceTest, ThePlacementThatJustFitsIsConfirmedAgainstItsHalfTurn) {
+  PolicyOptions unconfirmed;
+  unconfirmed.inc_probe_start.confirm_below_fitness = 0.0;
+  const Outcome taken = Register(2, 14, unconfirmed);
+  ASSERT_TRUE(taken.result.ok()) << taken.result.status().ToString();
+  EXPECT_TRUE(taken.report.probe_refined);
+  EXPECT_FALSE(taken.report.probe_confirmed);
+  ASSERT_LT(taken.result->fitness, PolicyOptions{}.inc_probe_start.confirm_below_fitness);
+  EXPECT_GT(taken.placement.rotation_error_rad, M_PI / 2) << "the placement is half a turn off";
+
+  const PolicyOptions served;
+  const Outcome confirmed = Register(2, 14, served);
+  ASSERT_TRUE(confirmed.result.ok()) << confirmed.result.status().ToString();
+  EXPECT_TRUE(confirmed.report.probe_refined);
+  EXPECT_TRUE(confirmed.report.probe_confirmed);
+  EXPECT_TRUE(confirmed.report.probe_turned);
+  EXPECT_EQ(confirmed.report.probe_draw, 0);
+  EXPECT_EQ(confirmed.report.probe_start_fitness, taken.report.probe_start_fitness);
+  EXPECT_GT(confirmed.result->fitness, taken.result->fitness);
+  EXPECT_EQ(confirmed.result->fgr.mutual_matches, 0u) << "no registration ran";
+  EXPECT_TRUE(confirmed.placement.success) << HowFarOff(confirmed.placement);
+}
+
 // When neither the placement nor its turns fit on their small crops, the better of them is
 // refined again on the search's crop: taken there when it fits, with no registration, and
 // the search runs only when it does not.

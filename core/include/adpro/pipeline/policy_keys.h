@@ -44,6 +44,7 @@ void VisitPolicyKeys(Visit&& visit, Policy&... p) {
   visit("probe_start", p.inc_probe_start.enabled...);
   visit("probe_start_crop_margin_m", p.inc_probe_start.crop_margin_m...);
   visit("probe_start_min_fitness", p.inc_probe_start.min_fitness...);
+  visit("probe_start_confirm_below_fitness", p.inc_probe_start.confirm_below_fitness...);
   visit("probe_start_points", p.inc_probe_start.points...);
   visit("probe_start_draws", p.inc_probe_start.draws...);
   visit("probe_start_search_radius_m", p.inc_probe_start.search_radius_m...);

@@ -17,6 +17,7 @@
 
 #include "adpro/cloud/point_cloud.h"
 #include "adpro/geometry/pose.h"
+#include "adpro/registration/feature_cache.h"
 #include "adpro/registration/registration.h"
 #include "adpro/status.h"
 
@@ -27,6 +28,14 @@ struct ProbeStartOptions {
   bool enabled = true;
   double crop_margin_m = 0.03;  // the scene within this of the held object's box as the probe places it
   double min_fitness = 0.8;     // the refined fitness that makes it INC's start
+  // A placement taken below this fitness is confirmed first (ConfirmProbePlacement): its half
+  // turn and the other draws' placements, screened on its own crop with its features, the best
+  // refined; that replaces it only when it fits better. 0 = off. Most placements that just pass
+  // min_fitness are right; the wrong ones sit 10-20 deg off in the refinement's local minimum
+  // (where another draw starts nearer the truth) or half a turn off. 0.815 was chosen on
+  // validation: higher bands gained more but moved the registration's median
+  // (docs/registration.md, "The placement confirmed").
+  double confirm_below_fitness = 0.815;
   std::size_t points = 512;     // points kept per cloud for the refinement (0: the registration's num_points)
   // The probe's noise draws, run in one batch with the first (the probe). The network is
   // unsure of the yaw about the vertical (its draws scatter by ~10 deg at the median), so
@@ -82,11 +91,13 @@ PointCloud SceneAround(const PointCloud& scene, const PointCloud& placed, double
 // around where `probe` (a gripper pose) places it: RefineRegistration with the features
 // reduced to what the refinement reads (FeatureOptions::descriptors off) and no cache (the
 // crop is new each time, and the held object's features depend on it: radii not set are
-// derived from the coarser of the two clouds). kFailedPrecondition when the crop holds
+// derived from the coarser of the two clouds), except `cache` when given: a request's own,
+// for ConfirmProbePlacement on the same crop. kFailedPrecondition when the crop holds
 // fewer than kProbeCropMinPoints. The caller compares the fitness with options.min_fitness.
 StatusOr<RegistrationResult> RefineFromProbe(const PointCloud& held, const PointCloud& scene, const Pose& probe,
                                              const Pose& world_T_gripper_current,
-                                             const RegistrationOptions& registration, const ProbeStartOptions& options);
+                                             const RegistrationOptions& registration, const ProbeStartOptions& options,
+                                             FeatureCache* cache = nullptr);
 
 // `held` refined onto `crop` from `target_T_source`, with the registration's cloud size and
 // the features reduced to what the refinement reads: the local answer scored as the search
@@ -118,5 +129,19 @@ StatusOr<ProbeTurnsResult> RefineFromProbeTurns(const PointCloud& held, const Po
                                                 const RegistrationOptions& registration,
                                                 const ProbeStartOptions& options,
                                                 const std::vector<Pose>& other_draws = {});
+
+// The placement `placed` (RefineFromProbe's answer for `probe`, its features left in `cache`)
+// against its alternatives on the same crop, with the crop's features from `cache`: `placed`
+// turned half a turn about the vertical through the placed object, and the placements of
+// `other_draws`, each screened as RefineFromProbeTurns screens (turn_screen_points,
+// turn_screen_iterations); the best fully refined. The result is that refinement (turn = 1:
+// the half turn; draw = d: other_draws[d - 1]) when it fits better than `placed`, else
+// `placed` (turn = draw = 0). kFailedPrecondition as RefineFromProbe.
+StatusOr<ProbeTurnsResult> ConfirmProbePlacement(const PointCloud& held, const PointCloud& scene, const Pose& probe,
+                                                 const RegistrationResult& placed,
+                                                 const Pose& world_T_gripper_current,
+                                                 const RegistrationOptions& registration,
+                                                 const ProbeStartOptions& options,
+                                                 const std::vector<Pose>& other_draws, FeatureCache* cache);
 
 }  // namespace adpro

@@ -25,7 +25,7 @@ struct PolicyOptions;
 
 struct TwinChoiceOptions {
   bool enabled = true;
-  int probe_steps = 10;               // DDIM steps of the probe, from pure noise
+  int probe_steps = 3;                // DDIM steps of the probe, from pure noise
   double disagreement_m = 0.04;       // probe's gripper position this far from the registered one: search again
   double crop_radius_m = 0.14;        // the second search sees the scene within this (horizontally) of the probe
   double exclusion_m = 0.01;          // ... less the points this near the held object as first placed
@@ -60,6 +60,7 @@ struct TwinChoiceReport {
   bool probe_refined = false; // the probe's placement, refined locally, is the answer (no global registration)
   bool probe_turned = false;  // ... and it was one of its turns (ProbeStartOptions::turns), not the placement itself
   int probe_draw = 0;         // ... and which of the probe's draws (0 the probe itself; ProbeStartOptions::draws)
+  bool probe_confirmed = false;  // ... taken below ProbeStartOptions::confirm_below_fitness: its alternatives were screened
   bool searched_near_probe = false;  // it did not fit, and the registration searched near the probe first
   bool near_probe_kept = false;      // ... and that answer was kept (the whole scene was not searched)
   bool search_crop_refined = false;  // the kept answer near the probe is the local one refined on the search's crop (no search)
