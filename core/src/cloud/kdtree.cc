@@ -55,7 +55,8 @@ using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<fl
 // nanoflann rather than PCL's KdTreeFLANN: FLANN opens an OpenMP region for every single
 // query, which cost more than the search itself in the per-point feature passes.
 struct PointKdTree::Impl {
-  explicit Impl(const PointCloud& c) : cloud(c), adaptor{&cloud}, tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10)) {
+  Impl(const PointCloud& c, int leaf_size)
+      : cloud(c), adaptor{&cloud}, tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(leaf_size)) {
     if (!cloud.empty()) tree.buildIndex();
   }
   PointCloud cloud;  // owned copy: the caller's cloud may move or die
@@ -63,7 +64,8 @@ struct PointKdTree::Impl {
   Tree tree;
 };
 
-PointKdTree::PointKdTree(const PointCloud& cloud) : impl_(std::make_unique<Impl>(cloud)) {}
+PointKdTree::PointKdTree(const PointCloud& cloud, int leaf_size)
+    : impl_(std::make_unique<Impl>(cloud, std::max(1, leaf_size))) {}
 
 PointKdTree::~PointKdTree() = default;
 

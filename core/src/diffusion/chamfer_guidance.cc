@@ -30,6 +30,10 @@ Eigen::Matrix<double, 6, 1> Rotation6dGradient(const Eigen::Matrix<double, 6, 1>
   return out;
 }
 
+namespace {
+constexpr int kSceneTreeLeafSize = 64;
+}  // namespace
+
 ChamferGuidance::ChamferGuidance(const PointCloud& gripper_world, const Pose& world_T_gripper_current,
                                  const PointCloud& scene_world, const WorkspaceBounds& bounds,
                                  const ChamferOptions& options)
@@ -39,7 +43,10 @@ ChamferGuidance::ChamferGuidance(const PointCloud& gripper_world, const Pose& wo
   for (const auto& p : gripper_world.points) {
     gripper_local_.points.push_back(gripper_T_world.Apply(p.cast<double>()).cast<float>());
   }
-  scene_tree_ = std::make_unique<PointKdTree>(scene_);
+  // Built for every request and asked a few thousand nearest points (guidance points x
+  // evaluations), so its build is most of its cost: large leaves halve it, and the searches
+  // stay as fast (docs/policy.md, "The guidance's scene tree").
+  scene_tree_ = std::make_unique<PointKdTree>(scene_, kSceneTreeLeafSize);
 }
 
 ChamferGuidance::~ChamferGuidance() = default;

@@ -40,6 +40,28 @@ TEST(KdTreeTest, NearestWithinAgreesWithNearestAndTheLimit) {
   EXPECT_TRUE(std::isinf(PointKdTree(PointCloud{}).Nearest1Within(Eigen::Vector3f::Zero(), 1.f).squared_distance));
 }
 
+// The leaf size changes how the tree is built, not what it answers: the nearest point and
+// its distance are the brute-force scan's (to float rounding) for every leaf size (0 is
+// taken as 1).
+TEST(KdTreeTest, EveryLeafSizeGivesTheBruteForceNearest) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-0.1f, 0.1f);
+  PointCloud cloud;
+  for (int i = 0; i < 1500; ++i) cloud.points.emplace_back(u(rng), u(rng), u(rng));
+  for (const int leaf : {0, 1, PointKdTree::kDefaultLeafSize, 64, 4096}) {
+    const PointKdTree tree(cloud, leaf);
+    for (int k = 0; k < 300; ++k) {
+      const Eigen::Vector3f q(2 * u(rng), 2 * u(rng), 2 * u(rng));
+      float best = std::numeric_limits<float>::infinity();
+      for (const auto& p : cloud.points) best = std::min(best, (p - q).squaredNorm());
+      const Neighbor nearest = tree.Nearest1(q);
+      ASSERT_LT(nearest.index, cloud.size());
+      EXPECT_NEAR(nearest.squared_distance, best, 1e-6f * best) << "leaf size " << leaf;
+      EXPECT_NEAR((cloud.points[nearest.index] - q).squaredNorm(), best, 1e-6f * best) << "leaf size " << leaf;
+    }
+  }
+}
+
 // The buffered Nearest: the k smallest distances of a brute-force scan, closest first, each
 // with a point at that distance; duplicates (equal distances) included; and the caller's
 // storage reused once it has held k.

@@ -20,7 +20,10 @@ struct Neighbor {
 
 class PointKdTree {
  public:
-  explicit PointKdTree(const PointCloud& cloud);
+  // `leaf_size`: the most points a leaf holds. Larger leaves build faster and search a
+  // little slower; the answers are the same.
+  static constexpr int kDefaultLeafSize = 10;
+  explicit PointKdTree(const PointCloud& cloud, int leaf_size = kDefaultLeafSize);
   ~PointKdTree();
   PointKdTree(const PointKdTree&) = delete;
   PointKdTree& operator=(const PointKdTree&) = delete;
