@@ -90,6 +90,14 @@ RegistrationOptions LocalRefinementOptions(const RegistrationOptions& registrati
   return WithoutDescriptors(registration, options.points);
 }
 
+// ... as it screens a start (the turns, the other draws): fewer points, fewer iterations.
+RegistrationOptions ScreeningOptions(const RegistrationOptions& registration, const ProbeStartOptions& options) {
+  RegistrationOptions screening = LocalRefinementOptions(registration, options);
+  screening.refinement.max_points = options.turn_screen_points;
+  screening.refinement.outer_iterations = options.turn_screen_iterations;
+  return screening;
+}
+
 Status TooFewAround(std::size_t points) {
   return FailedPrecondition("probe start: " + std::to_string(points) + " scene points around the probe's "
                             "placement, need " + std::to_string(kProbeCropMinPoints));
@@ -152,10 +160,7 @@ StatusOr<ProbeTurnsResult> RefineFromProbeTurns(const PointCloud& held, const Po
   // Screen every start, then refine the best fully from where its screening left it; the
   // features are computed once (a cache of this call's two clouds).
   FeatureCache features(FeatureCacheOptions{/*max_entries=*/2});
-  RegistrationOptions screening = LocalRefinementOptions(registration, options);
-  screening.refinement.max_points = options.turn_screen_points;
-  screening.refinement.outer_iterations = options.turn_screen_iterations;
-  auto screened = RefineRegistration(held, around, screening, starts, &features);
+  auto screened = RefineRegistration(held, around, ScreeningOptions(registration, options), starts, &features);
   if (!screened.ok()) return screened.status();
   int best = -1;
   double screening_refine_ms = 0.0;
@@ -201,10 +206,7 @@ StatusOr<ProbeTurnsResult> ConfirmProbePlacement(const PointCloud& held, const P
   const Eigen::Vector3d center = Centroid(TransformedCloud(held, placed.target_T_source));
   std::vector<Eigen::Matrix4d> starts = {TurnAboutVertical(center, M_PI) * placed.target_T_source};
   for (const Pose& draw : other_draws) starts.push_back((draw * world_T_gripper_current.Inverse()).Matrix());
-  RegistrationOptions screening = LocalRefinementOptions(registration, options);
-  screening.refinement.max_points = options.turn_screen_points;
-  screening.refinement.outer_iterations = options.turn_screen_iterations;
-  auto screened = RefineRegistration(held, around, screening, starts, cache);
+  auto screened = RefineRegistration(held, around, ScreeningOptions(registration, options), starts, cache);
   if (!screened.ok()) return screened.status();
   int best = -1;
   for (std::size_t k = 0; k < screened->size(); ++k) {
