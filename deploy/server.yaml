@@ -106,7 +106,9 @@ policy:                       # what a request leaves to the server
   #    object's box (no descriptors, no matching, probe_start_points per cloud), taken at
   #    probe_start_min_fitness; below probe_start_confirm_below_fitness (0 = off) it is
   #    confirmed first: its half turn and the other draws' placements (below) are screened
-  #    on its crop, the best refined, and that is taken when it fits better;
+  #    on its crop, the best refined, and that is taken when it fits better (0.815: +10 of
+  #    2400 validation episodes for ~3.5 ms on 10-13% of the requests, which moves the
+  #    median; off here);
   # 2. with probe_start_turns > 0 or probe_start_draws > 1: the placement, its turns about
   #    the vertical (that many, evenly spaced) and the placements of the probe's other
   #    probe_start_draws - 1 noise draws (run in one batch with it), refined on one crop
@@ -124,7 +126,7 @@ policy:                       # what a request leaves to the server
   probe_start: true
   probe_start_crop_margin_m: 0.03
   probe_start_min_fitness: 0.8
-  probe_start_confirm_below_fitness: 0.815
+  probe_start_confirm_below_fitness: 0
   probe_start_points: 512
   probe_start_draws: 4
   probe_start_search_radius_m: 0.1

@@ -259,21 +259,22 @@ TEST_F(TwinChoiceTest, TheProbesOtherDrawsJoinItsTurns) {
 }
 
 // A placement that only just fits is confirmed: on validation episode 14 (two twins) the
-// probe's placement fits at ~0.80 half a turn off, and without the confirmation that is the
-// start (the threshold 0 turns the confirmation off); with it, its half turn fits better on
-// the same crop and replaces it, still with no registration.
+// probe's placement fits at ~0.80 half a turn off, and without the confirmation (the served
+// default, threshold 0) that is the start; with it (0.815), its half turn fits better on the
+// same crop and replaces it, still with no registration.
 TEST_F(TwinChoiceTest, ThePlacementThatJustFitsIsConfirmedAgainstItsHalfTurn) {
-  PolicyOptions unconfirmed;
-  unconfirmed.inc_probe_start.confirm_below_fitness = 0.0;
+  const PolicyOptions unconfirmed;
+  ASSERT_EQ(unconfirmed.inc_probe_start.confirm_below_fitness, 0.0);
   const Outcome taken = Register(2, 14, unconfirmed);
   ASSERT_TRUE(taken.result.ok()) << taken.result.status().ToString();
   EXPECT_TRUE(taken.report.probe_refined);
   EXPECT_FALSE(taken.report.probe_confirmed);
-  ASSERT_LT(taken.result->fitness, PolicyOptions{}.inc_probe_start.confirm_below_fitness);
+  PolicyOptions confirming;
+  confirming.inc_probe_start.confirm_below_fitness = 0.815;
+  ASSERT_LT(taken.result->fitness, confirming.inc_probe_start.confirm_below_fitness);
   EXPECT_GT(taken.placement.rotation_error_rad, M_PI / 2) << "the placement is half a turn off";
 
-  const PolicyOptions served;
-  const Outcome confirmed = Register(2, 14, served);
+  const Outcome confirmed = Register(2, 14, confirming);
   ASSERT_TRUE(confirmed.result.ok()) << confirmed.result.status().ToString();
   EXPECT_TRUE(confirmed.report.probe_refined);
   EXPECT_TRUE(confirmed.report.probe_confirmed);

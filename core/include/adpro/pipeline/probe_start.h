@@ -32,10 +32,11 @@ struct ProbeStartOptions {
   // turn and the other draws' placements, screened on its own crop with its features, the best
   // refined; that replaces it only when it fits better. 0 = off. Most placements that just pass
   // min_fitness are right; the wrong ones sit 10-20 deg off in the refinement's local minimum
-  // (where another draw starts nearer the truth) or half a turn off. 0.815 was chosen on
-  // validation: higher bands gained more but moved the registration's median
-  // (docs/registration.md, "The placement confirmed").
-  double confirm_below_fitness = 0.815;
+  // (where another draw starts nearer the truth) or half a turn off. Off by default: at 0.815
+  // it gained 10 of 2400 validation episodes, but its ~3.5 ms on the 10-13% of requests in the
+  // band moves the registration's median from the fast path into the band
+  // (docs/registration.md, "The probe's steps, and the placement confirmed").
+  double confirm_below_fitness = 0.0;
   std::size_t points = 512;     // points kept per cloud for the refinement (0: the registration's num_points)
   // The probe's noise draws, run in one batch with the first (the probe). The network is
   // unsure of the yaw about the vertical (its draws scatter by ~10 deg at the median), so

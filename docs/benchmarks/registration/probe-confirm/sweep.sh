@@ -19,6 +19,6 @@ run() {  # name, then adpro-eval overrides
 }
 run served
 for steps in 2 4 5 10; do run "probe_steps_$steps" --twin-probe-steps "$steps"; done
-run confirm_off --probe-start-confirm-below 0
+run confirm_0.815 --probe-start-confirm-below 0.815
 for below in 0.81 0.825 0.85; do run "confirm_$below" --probe-start-confirm-below "$below"; done
 for fitness in 0.825 0.85; do run "min_fitness_$fitness" --probe-start-confirm-below 0 --probe-start-min-fitness "$fitness"; done
