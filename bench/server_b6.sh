@@ -11,7 +11,8 @@
 # whose scene and held object change every time).
 # Writes docs/benchmarks/server/b6.md and the JSON of every level beside it.
 #   bash bench/server_b6.sh [--quick]        (after building the release preset)
-# B6_CONFIG names another server YAML (an A/B of one policy setting on the same binary).
+# B6_CONFIG names another server YAML (an A/B of one policy setting on the same binary). Its
+# relative paths (the model repository) are relative to its folder: keep the copy in deploy/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -36,6 +37,16 @@ start_server() {  # name, cpu list, flags...
   taskset -c "$cpus" "$build/server/adpro-server" --config "$config" --domain "$domain" --service adpro_b6 \
     "$@" >"$out/b6_server_$name.log" 2>&1 &
   server=$!
+  # A config it refuses stops it at once: say why rather than wait for a server that will
+  # not come (the load below waits up to 60 s for one to match).
+  for _ in $(seq 20); do
+    if ! kill -0 "$server" 2>/dev/null; then
+      echo "b6: adpro-server ($config) exited; its log ends:" >&2
+      tail -n 3 "$out/b6_server_$name.log" >&2
+      exit 1
+    fi
+    sleep 0.1
+  done
 }
 cpu_s() {  # user + system CPU seconds of a process so far
   awk '{ printf "%.2f", ($14 + $15) / 100 }' "/proc/$1/stat"
@@ -49,10 +60,15 @@ load() {  # name, concurrency list, window s, adpro load flags...
   local before_server before_machine
   before_server=$(cpu_s "$server")
   before_machine=$(machine_busy_s)
-  "$build/client/adpro" load --domain "$domain" \
+  if ! "$build/client/adpro" load --domain "$domain" \
     --service adpro_b6 "${profiles[@]}" --wait-ms 60000 --timeout-ms 30000 --no-progress --episodes "$episodes" \
     --warmup "$warmup" --duration "$win" --concurrency "$levels" --json "$out/b6_$name.json" "$@" \
-    >"$out/b6_$name.md"
+    >"$out/b6_$name.md"; then
+    kill -0 "$server" 2>/dev/null || echo "b6: the server ($config) is not running" >&2
+    echo "b6: adpro load failed; the server's log ($out/b6_server_*.log) ends:" >&2
+    tail -n 3 "$out"/b6_server_*.log >&2 || true
+    exit 1
+  fi
   # The machine's busy time less the server's: the load generator (and whatever else ran).
   echo "$before_server $(cpu_s "$server") $before_machine $(machine_busy_s)" >"$out/b6_$name.cpu"
   cat "$out/b6_$name.md"
