@@ -34,6 +34,7 @@ start_server_named() {  # name, flags...
   "$build/server/adpro-server" --config deploy/server.yaml --domain "$domain" --service adpro_b4 "$@" \
     >"$out/server_$name.log" 2>&1 &
   server=$!
+  ensure_server_started "$out/server_$name.log"
 }
 load() {  # name, warm-up s, window s, adpro load flags...
   local name=$1 warm=$2 window=$3

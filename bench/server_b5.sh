@@ -33,6 +33,7 @@ start_server() {  # log name
   "$build/server/adpro-server" --config deploy/server.yaml --domain "$domain" --service adpro_b5 \
     --model-repository "$repo" >"$out/server_b5_$1.log" 2>&1 &
   server=$!
+  ensure_server_started "$out/server_b5_$1.log"
 }
 new_version() {  # version [broken]
   local v=$1

@@ -37,16 +37,7 @@ start_server() {  # name, cpu list, flags...
   taskset -c "$cpus" "$build/server/adpro-server" --config "$config" --domain "$domain" --service adpro_b6 \
     "$@" >"$out/b6_server_$name.log" 2>&1 &
   server=$!
-  # A config it refuses stops it at once: say why rather than wait for a server that will
-  # not come (the load below waits up to 60 s for one to match).
-  for _ in $(seq 20); do
-    if ! kill -0 "$server" 2>/dev/null; then
-      echo "b6: adpro-server ($config) exited; its log ends:" >&2
-      tail -n 3 "$out/b6_server_$name.log" >&2
-      exit 1
-    fi
-    sleep 0.1
-  done
+  ensure_server_started "$out/b6_server_$name.log"
 }
 cpu_s() {  # user + system CPU seconds of a process so far
   awk '{ printf "%.2f", ($14 + $15) / 100 }' "/proc/$1/stat"
