@@ -37,7 +37,8 @@ start_server() {  # name, cpu list, flags...
   taskset -c "$cpus" "$build/server/adpro-server" --config "$config" --domain "$domain" --service adpro_b6 \
     "$@" >"$out/b6_server_$name.log" 2>&1 &
   server=$!
-  ensure_server_started "$out/b6_server_$name.log"
+  server_log="$out/b6_server_$name.log"
+  ensure_server_started "$server_log"
 }
 cpu_s() {  # user + system CPU seconds of a process so far
   awk '{ printf "%.2f", ($14 + $15) / 100 }' "/proc/$1/stat"
@@ -56,8 +57,8 @@ load() {  # name, concurrency list, window s, adpro load flags...
     --warmup "$warmup" --duration "$win" --concurrency "$levels" --json "$out/b6_$name.json" "$@" \
     >"$out/b6_$name.md"; then
     kill -0 "$server" 2>/dev/null || echo "b6: the server ($config) is not running" >&2
-    echo "b6: adpro load failed; the server's log ($out/b6_server_*.log) ends:" >&2
-    tail -n 3 "$out"/b6_server_*.log >&2 || true
+    echo "b6: adpro load failed; $server_log ends:" >&2
+    tail -n 3 "$server_log" >&2 || true
     exit 1
   fi
   # The machine's busy time less the server's: the load generator (and whatever else ran).

@@ -12,7 +12,7 @@
 // Configuration names: ddpm<N>, ddim<N> (vanilla, from pure noise), adp<N> (INC + OG +
 // SGC on DDPM) with optional suffixes -noinc, -noog, -nosgc, -paper, -dsg (the guided step),
 // and "registration" (the registered pose itself, no diffusion). A configuration may set its
-// own knobs after colons, e.g. adp3-nosgc:step_size=10 or adp10-noog:inc_start=20:inc_min_fitness=0.5
+// own knobs after colons, e.g. adp3-nosgc:step_size=10 or adp3-noog:inc_start=20:inc_min_fitness=0.5
 // (keys: step_size, guidance_rate, inc_start, inc_min_fitness), so that an ablation's knob
 // is swept on the same episodes and registrations as the method it is compared with.
 // Tune on --split validation; report on test.
@@ -166,7 +166,7 @@ int main(int argc, char** argv) {
   app.add_option("--probe-start-min-fitness", over.probe_start_min_fitness,
                  "override: the locally refined fitness that makes it INC's start");
   app.add_option("--probe-start-confirm-below", over.probe_start_confirm_below,
-                 "override: a placement taken below this fitness is screened against its turns and the other draws (0 = off)");
+                 "override: a placement taken below this fitness is screened against its half turn and the other draws (0 = off)");
   app.add_option("--probe-start-points", over.probe_start_points,
                  "override: points per cloud for the local refinement (0 = the registration's)");
   app.add_option("--probe-start-draws", over.probe_start_draws,

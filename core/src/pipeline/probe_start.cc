@@ -116,13 +116,18 @@ StatusOr<RegistrationResult> RefineOneStart(const PointCloud& held, const PointC
 
 }  // namespace
 
-StatusOr<RegistrationResult> RefineFromProbe(const PointCloud& held, const PointCloud& scene, const Pose& probe,
+PointCloud ProbePlacementCrop(const PointCloud& held, const PointCloud& scene, const Pose& probe,
+                              const Pose& world_T_gripper_current, const ProbeStartOptions& options) {
+  const Eigen::Matrix4d start = (probe * world_T_gripper_current.Inverse()).Matrix();
+  return SceneAround(scene, TransformedCloud(held, start), options.crop_margin_m);
+}
+
+StatusOr<RegistrationResult> RefineFromProbe(const PointCloud& held, const PointCloud& crop, const Pose& probe,
                                              const Pose& world_T_gripper_current,
                                              const RegistrationOptions& registration, const ProbeStartOptions& options,
                                              FeatureCache* cache) {
   const Eigen::Matrix4d start = (probe * world_T_gripper_current.Inverse()).Matrix();
-  const PointCloud around = SceneAround(scene, TransformedCloud(held, start), options.crop_margin_m);
-  return RefineOneStart(held, around, LocalRefinementOptions(registration, options), start, cache);
+  return RefineOneStart(held, crop, LocalRefinementOptions(registration, options), start, cache);
 }
 
 StatusOr<RegistrationResult> RefineOnSearchCrop(const PointCloud& held, const PointCloud& crop,
@@ -191,22 +196,19 @@ StatusOr<ProbeTurnsResult> RefineFromProbeTurns(const PointCloud& held, const Po
   return out;
 }
 
-StatusOr<ProbeTurnsResult> ConfirmProbePlacement(const PointCloud& held, const PointCloud& scene, const Pose& probe,
+StatusOr<ProbeTurnsResult> ConfirmProbePlacement(const PointCloud& held, const PointCloud& crop,
                                                  const RegistrationResult& placed,
                                                  const Pose& world_T_gripper_current,
                                                  const RegistrationOptions& registration,
                                                  const ProbeStartOptions& options,
                                                  const std::vector<Pose>& other_draws, FeatureCache* cache) {
   const auto begin = std::chrono::steady_clock::now();
-  // RefineFromProbe's crop, point for point, so that its features come from the cache.
-  const Eigen::Matrix4d probe_start = (probe * world_T_gripper_current.Inverse()).Matrix();
-  const PointCloud around = SceneAround(scene, TransformedCloud(held, probe_start), options.crop_margin_m);
-  if (around.size() < kProbeCropMinPoints) return TooFewAround(around.size());
+  if (crop.size() < kProbeCropMinPoints) return TooFewAround(crop.size());
   // The alternatives: half a turn first, then the other draws.
   const Eigen::Vector3d center = Centroid(TransformedCloud(held, placed.target_T_source));
   std::vector<Eigen::Matrix4d> starts = {TurnAboutVertical(center, M_PI) * placed.target_T_source};
   for (const Pose& draw : other_draws) starts.push_back((draw * world_T_gripper_current.Inverse()).Matrix());
-  auto screened = RefineRegistration(held, around, ScreeningOptions(registration, options), starts, cache);
+  auto screened = RefineRegistration(held, crop, ScreeningOptions(registration, options), starts, cache);
   if (!screened.ok()) return screened.status();
   int best = -1;
   for (std::size_t k = 0; k < screened->size(); ++k) {
@@ -219,7 +221,7 @@ StatusOr<ProbeTurnsResult> ConfirmProbePlacement(const PointCloud& held, const P
   if (best < 0) return out;
   // The best alternative is refined even when its screening scores below the placement: the
   // placement has converged and a few screening iterations have not (validation chose this).
-  auto refined = RefineRegistration(held, around, LocalRefinementOptions(registration, options),
+  auto refined = RefineRegistration(held, crop, LocalRefinementOptions(registration, options),
                                     {(*screened)[static_cast<std::size_t>(best)]->target_T_source}, cache);
   if (!refined.ok()) return refined.status();
   if (!(*refined)[0].ok() || (*refined)[0]->fitness <= placed.fitness) return out;

@@ -215,10 +215,14 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
     if (guess) {
       std::vector<Pose> other_draws;
       for (std::size_t d = 1; d < probe_draws.size(); ++d) other_draws.push_back(probe_draws[d].pose);
-      // This request's own: the placement's crop and the held object, for its confirmation.
-      FeatureCache placement_features(FeatureCacheOptions{/*max_entries=*/2});
-      StatusOr<RegistrationResult> refined = RefineFromProbe(held, input.scene, *guess, input.world_T_gripper_current,
-                                                             registration, ps, &placement_features);
+      const PointCloud crop = ProbePlacementCrop(held, input.scene, *guess, input.world_T_gripper_current, ps);
+      // Only when a confirmation may follow: this request's own features of the crop and the
+      // held object, for it to reuse (else the cache's hashing would be work for nothing).
+      std::optional<FeatureCache> placement_features;
+      if (ps.confirm_below_fitness > 0.0) placement_features.emplace(FeatureCacheOptions{/*max_entries=*/2});
+      FeatureCache* const cache_for_confirmation = placement_features ? &*placement_features : nullptr;
+      StatusOr<RegistrationResult> refined = RefineFromProbe(held, crop, *guess, input.world_T_gripper_current,
+                                                             registration, ps, cache_for_confirmation);
       if (refined.ok()) out.probe_start_fitness = refined->fitness;
       if (refined.ok() && refined->fitness >= ps.min_fitness &&
           refined->fitness >= options.inc_min_fitness) {
@@ -226,8 +230,8 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
         if (refined->fitness >= ps.confirm_below_fitness) return refined;
         out.probe_confirmed = true;
         StatusOr<ProbeTurnsResult> confirmed =
-            ConfirmProbePlacement(held, input.scene, *guess, *refined, input.world_T_gripper_current, registration, ps,
-                                  other_draws, &placement_features);
+            ConfirmProbePlacement(held, crop, *refined, input.world_T_gripper_current, registration, ps, other_draws,
+                                  cache_for_confirmation);
         if (!confirmed.ok()) return refined;
         out.probe_turned = confirmed->turn != 0;
         out.probe_draw = probe_draws[static_cast<std::size_t>(confirmed->draw)].index;

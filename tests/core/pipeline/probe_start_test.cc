@@ -63,7 +63,8 @@ TEST(ProbeStartTest, TheTurnedStartsFindAProbeAQuarterTurnOff) {
                                    Pose::FromMatrix(r.target_T_source) * episode->world_T_gripper_current);
   };
   const StatusOr<RegistrationResult> alone =
-      RefineFromProbe(held, episode->scene, probe, episode->world_T_gripper_current, registration, options);
+      RefineFromProbe(held, ProbePlacementCrop(held, episode->scene, probe, episode->world_T_gripper_current, options),
+                      probe, episode->world_T_gripper_current, registration, options);
   ASSERT_TRUE(alone.ok()) << alone.status().ToString();
   EXPECT_FALSE(placement(*alone).success) << "the refinement alone should stay a quarter turn off";
   const StatusOr<ProbeTurnsResult> turns =
@@ -168,13 +169,14 @@ TEST(ProbeStartTest, TheConfirmationReplacesAPlacementOnlyWithOneThatFitsBetter)
   };
 
   FeatureCache cache(FeatureCacheOptions{/*max_entries=*/2});
+  const PointCloud wrong_crop = ProbePlacementCrop(held, episode->scene, half_turned, current, options);
   const StatusOr<RegistrationResult> wrong =
-      RefineFromProbe(held, episode->scene, half_turned, current, registration, options, &cache);
+      RefineFromProbe(held, wrong_crop, half_turned, current, registration, options, &cache);
   ASSERT_TRUE(wrong.ok()) << wrong.status().ToString();
   ASSERT_FALSE(placement(*wrong).success) << "the refinement from half a turn off should stay there";
   const FeatureCacheStats before = cache.Stats();
   const StatusOr<ProbeTurnsResult> turned =
-      ConfirmProbePlacement(held, episode->scene, half_turned, *wrong, current, registration, options, {}, &cache);
+      ConfirmProbePlacement(held, wrong_crop, *wrong, current, registration, options, {}, &cache);
   ASSERT_TRUE(turned.ok()) << turned.status().ToString();
   EXPECT_EQ(turned->turn, 1);
   EXPECT_EQ(turned->draw, 0);
@@ -185,12 +187,13 @@ TEST(ProbeStartTest, TheConfirmationReplacesAPlacementOnlyWithOneThatFitsBetter)
   EXPECT_GT(cache.Stats().hits, before.hits);
 
   // From the truth: its half turn fits worse, and the placement is kept as it was.
+  const PointCloud right_crop = ProbePlacementCrop(held, episode->scene, truth, current, options);
   const StatusOr<RegistrationResult> right =
-      RefineFromProbe(held, episode->scene, truth, current, registration, options, &cache);
+      RefineFromProbe(held, right_crop, truth, current, registration, options, &cache);
   ASSERT_TRUE(right.ok()) << right.status().ToString();
   ASSERT_TRUE(placement(*right).success);
   const StatusOr<ProbeTurnsResult> kept =
-      ConfirmProbePlacement(held, episode->scene, truth, *right, current, registration, options, {half_turned}, &cache);
+      ConfirmProbePlacement(held, right_crop, *right, current, registration, options, {half_turned}, &cache);
   ASSERT_TRUE(kept.ok()) << kept.status().ToString();
   EXPECT_EQ(kept->turn, 0);
   EXPECT_EQ(kept->draw, 0);
@@ -198,8 +201,8 @@ TEST(ProbeStartTest, TheConfirmationReplacesAPlacementOnlyWithOneThatFitsBetter)
   EXPECT_EQ(kept->refined.fitness, right->fitness);
 
   // Another draw at the truth replaces the wrong placement and is named by its place.
-  const StatusOr<ProbeTurnsResult> drawn = ConfirmProbePlacement(held, episode->scene, half_turned, *wrong, current,
-                                                                 registration, options, {half_turned, truth}, &cache);
+  const StatusOr<ProbeTurnsResult> drawn =
+      ConfirmProbePlacement(held, wrong_crop, *wrong, current, registration, options, {half_turned, truth}, &cache);
   ASSERT_TRUE(drawn.ok()) << drawn.status().ToString();
   EXPECT_EQ(drawn->draw, 2);
   EXPECT_EQ(drawn->turn, 0);

@@ -88,14 +88,20 @@ PointCloud SceneInBox(const PointCloud& scene, const Eigen::AlignedBox3f& box, d
 // The scene points within margin_m of the axis-aligned box around `placed`.
 PointCloud SceneAround(const PointCloud& scene, const PointCloud& placed, double margin_m);
 
-// `held` (world frame, with the gripper at world_T_gripper_current) refined onto the scene
-// around where `probe` (a gripper pose) places it: RefineRegistration with the features
-// reduced to what the refinement reads (FeatureOptions::descriptors off) and no cache (the
-// crop is new each time, and the held object's features depend on it: radii not set are
-// derived from the coarser of the two clouds), except `cache` when given: a request's own,
-// for ConfirmProbePlacement on the same crop. kFailedPrecondition when the crop holds
-// fewer than kProbeCropMinPoints. The caller compares the fitness with options.min_fitness.
-StatusOr<RegistrationResult> RefineFromProbe(const PointCloud& held, const PointCloud& scene, const Pose& probe,
+// The scene within options.crop_margin_m of the box around `held` (world frame, with the
+// gripper at world_T_gripper_current) as `probe` (a gripper pose) places it: the crop the
+// probe's placement is refined and confirmed on.
+PointCloud ProbePlacementCrop(const PointCloud& held, const PointCloud& scene, const Pose& probe,
+                              const Pose& world_T_gripper_current, const ProbeStartOptions& options);
+
+// `held` refined onto `crop` (ProbePlacementCrop's for `probe`) from where `probe` places it:
+// RefineRegistration with the features reduced to what the refinement reads
+// (FeatureOptions::descriptors off) and no cache (the crop is new each time, and the held
+// object's features depend on it: radii not set are derived from the coarser of the two
+// clouds), except `cache` when given: a request's own, for ConfirmProbePlacement on the same
+// crop. kFailedPrecondition when the crop holds fewer than kProbeCropMinPoints. The caller
+// compares the fitness with options.min_fitness.
+StatusOr<RegistrationResult> RefineFromProbe(const PointCloud& held, const PointCloud& crop, const Pose& probe,
                                              const Pose& world_T_gripper_current,
                                              const RegistrationOptions& registration, const ProbeStartOptions& options,
                                              FeatureCache* cache = nullptr);
@@ -113,7 +119,8 @@ struct ProbeTurnsResult {
   // its start's place in that order (turn + 1, or turns + 1 + draw for another draw), coarse_target_T_source is the winning start, time_ms covers the screening.
   RegistrationResult refined;
   // Which start won: 0 the probe's own placement (on the larger crop of all the turns),
-  // k > 0 the placement turned by k / (turns + 1) of a full turn.
+  // k > 0 the placement turned by k / (turns + 1) of a full turn (ConfirmProbePlacement,
+  // which tries only the half turn: 1).
   int turn = 0;
   // Which start won among the other draws: 0 the probe or one of its turns, d > 0
   // other_draws[d - 1] as that draw placed it (turn is then 0).
@@ -131,14 +138,14 @@ StatusOr<ProbeTurnsResult> RefineFromProbeTurns(const PointCloud& held, const Po
                                                 const ProbeStartOptions& options,
                                                 const std::vector<Pose>& other_draws = {});
 
-// The placement `placed` (RefineFromProbe's answer for `probe`, its features left in `cache`)
+// The placement `placed` (RefineFromProbe's answer on `crop`, its features left in `cache`)
 // against its alternatives on the same crop, with the crop's features from `cache`: `placed`
 // turned half a turn about the vertical through the placed object, and the placements of
 // `other_draws`, each screened as RefineFromProbeTurns screens (turn_screen_points,
 // turn_screen_iterations); the best fully refined. The result is that refinement (turn = 1:
 // the half turn; draw = d: other_draws[d - 1]) when it fits better than `placed`, else
 // `placed` (turn = draw = 0). kFailedPrecondition as RefineFromProbe.
-StatusOr<ProbeTurnsResult> ConfirmProbePlacement(const PointCloud& held, const PointCloud& scene, const Pose& probe,
+StatusOr<ProbeTurnsResult> ConfirmProbePlacement(const PointCloud& held, const PointCloud& crop,
                                                  const RegistrationResult& placed,
                                                  const Pose& world_T_gripper_current,
                                                  const RegistrationOptions& registration,
