@@ -64,6 +64,7 @@ adpro_add_test(core_registration_test
     core/registration/registration_test.cc
     core/registration/pair_features_test.cc
     core/registration/radius_grid_test.cc
+    core/registration/local_surface_test.cc
     core/registration/nearest_selection_test.cc
     core/registration/point_spacing_test.cc
     core/registration/second_nearest_grid_test.cc
@@ -74,6 +75,8 @@ adpro_add_test(core_registration_test
 target_include_directories(core_registration_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src/registration)
 # The matching test's reference loop must not be fused into FMAs either (feature_matching.cc).
 set_source_files_properties(core/registration/feature_matching_test.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# ... nor the local surface test's lane sums (local_surface.h).
+set_source_files_properties(core/registration/local_surface_test.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 adpro_add_test(tools_synthetic_pairs_test
   SOURCES tools/synthetic_pairs_test.cc

@@ -7,6 +7,7 @@ add_library(adpro_registration
   nearest_selection.cc
   radius_grid.cc
   pair_features.cc
+  local_surface.cc
   features.cc
   feature_matching.cc
   feature_screening.cc
@@ -35,3 +36,6 @@ set_source_files_properties(feature_screening.cc PROPERTIES COMPILE_OPTIONS "-ff
 set_source_files_properties(second_nearest_grid.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 # The radius search's squared distances must be the same bits in every kernel (no FMA).
 set_source_files_properties(radius_grid.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# The local surface sums run in vector lanes that must give the same bits in every clone
+# and in the scalar tail (no FMA; local_surface.h).
+set_source_files_properties(local_surface.cc PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=off")

@@ -11,6 +11,7 @@
 #include <spdlog/spdlog.h>
 
 #include "kept_scratch.h"
+#include "local_surface.h"
 #include "nearest_selection.h"
 #include "pair_features.h"
 #include "radius_grid.h"
@@ -153,21 +154,13 @@ void OrientNormalsConsistently(const PointCloud& cloud, const Eigen::Vector3f& c
 // curve, by more where the sampling is sparse.
 void SmoothOntoLocalSurface(const PointCloud& cloud, std::size_t i, float radius2, const std::vector<Neighbor>& found,
                             Eigen::Vector3f* smoothed) {
-  thread_local std::vector<Eigen::Vector3d> local;
-  local.clear();
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d second = Eigen::Matrix3d::Zero();
-  for (const Neighbor& nb : found) {
-    if (nb.squared_distance > radius2) continue;
-    const Eigen::Vector3d d = (cloud.points[nb.index] - cloud.points[i]).cast<double>();
-    local.push_back(d);
-    mean += d;
-    second.noalias() += d * d.transpose();
-  }
-  const std::size_t count = local.size();
+  thread_local internal::LocalOffsets local;
+  internal::GatherLocalOffsets(cloud, i, found.data(), found.data() + found.size(), radius2, &local);
+  const int count = local.count();
   if (count < 3) return;
-  mean /= static_cast<double>(count);
-  const Eigen::Matrix3d cov = second / static_cast<double>(count) - mean * mean.transpose();
+  const internal::OffsetMoments moments = internal::SumOffsetMoments(local);
+  const Eigen::Vector3d mean = moments.sum / static_cast<double>(count);
+  const Eigen::Matrix3d cov = moments.second / static_cast<double>(count) - mean * mean.transpose();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
   eig.computeDirect(cov);
   const Eigen::Matrix3d frame = eig.eigenvectors();  // columns: normal, then the two tangents
@@ -176,22 +169,13 @@ void SmoothOntoLocalSurface(const PointCloud& cloud, std::size_t i, float radius
   // The point itself is the origin: in the frame centred at `mean` it is at -mean.
   const Eigen::Vector3d p = frame.transpose() * -mean;
   double height = 0.0;  // h at the point's (x, y); the plane alone gives 0
-  if (count >= kQuadricMinNeighbors) {
+  if (count >= static_cast<int>(kQuadricMinNeighbors)) {
     // Least squares for z = c . (1, x, y, x^2, xy, y^2) in the tangent frame, through its
-    // normal equations, summed point by point (the lower triangle, which the LDLT reads).
-    Eigen::Matrix<double, 6, 6> normal_matrix = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> moment = Eigen::Matrix<double, 6, 1>::Zero();
-    for (std::size_t j = 0; j < count; ++j) {
-      const Eigen::Vector3d q = frame.transpose() * (local[j] - mean);
-      const double b[6] = {1.0, q.y(), q.z(), q.y() * q.y(), q.y() * q.z(), q.z() * q.z()};
-      for (int r = 0; r < 6; ++r) {
-        for (int c = 0; c <= r; ++c) normal_matrix(r, c) += b[r] * b[c];
-        moment[r] += b[r] * q.x();
-      }
-    }
-    const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(normal_matrix);
+    // normal equations.
+    const internal::QuadricNormalEquations equations = internal::SumQuadricNormalEquations(local, frame, mean);
+    const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(equations.normal_matrix);
     if (ldlt.info() == Eigen::Success) {
-      const Eigen::Matrix<double, 6, 1> c = ldlt.solve(moment);
+      const Eigen::Matrix<double, 6, 1> c = ldlt.solve(equations.moment);
       Eigen::Matrix<double, 6, 1> at;
       at << 1.0, p.y(), p.z(), p.y() * p.y(), p.y() * p.z(), p.z() * p.z();
       const double h = c.dot(at);
@@ -276,21 +260,16 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
       thread_local std::vector<Neighbor> found;
       grid.Neighbors(cloud.points[i], options.max_feature_neighbors, &found);
       neighbors.Set(i, found);
-      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-      int count = 0;
-      // One pass: sums of p and p p^T over the neighbours inside the normal radius,
-      // relative to the query point (keeps the covariance well conditioned far from the origin).
-      Eigen::Matrix3d second = Eigen::Matrix3d::Zero();
-      for (const auto& nb : neighbors.Of(i)) {
-        if (nb.squared_distance > normal_r2) continue;
-        const Eigen::Vector3d d = (cloud.points[nb.index] - cloud.points[i]).cast<double>();
-        mean += d;
-        second.noalias() += d * d.transpose();
-        ++count;
-      }
+      // Sums of p and p p^T over the neighbours inside the normal radius, relative to the
+      // query point (keeps the covariance well conditioned far from the origin).
+      thread_local internal::LocalOffsets offsets;
+      const NeighborLists::Range near = neighbors.Of(i);
+      internal::GatherLocalOffsets(cloud, i, near.begin(), near.end(), normal_r2, &offsets);
+      const int count = offsets.count();
       if (count < 3) continue;
-      mean /= count;
-      const Eigen::Matrix3d cov = second / count - mean * mean.transpose();
+      const internal::OffsetMoments moments = internal::SumOffsetMoments(offsets);
+      const Eigen::Vector3d mean = moments.sum / static_cast<double>(count);
+      const Eigen::Matrix3d cov = moments.second / static_cast<double>(count) - mean * mean.transpose();
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
       eig.computeDirect(cov);
       const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
