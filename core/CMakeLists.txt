@@ -60,7 +60,7 @@ add_library(adpro::predictor ALIAS adpro_predictor)
 target_include_directories(adpro_predictor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(adpro_predictor PRIVATE EIGEN_MAX_ALIGN_BYTES=16)
 # The grouping must choose the same points as PyTorch: no fused multiply-add there.
-set_source_files_properties(src/predictor/point_groups.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+set_source_files_properties(src/predictor/point_groups.cc PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=off")
 # The dense kernels: fully vectorized, every multiply-add fused where the ISA has FMA
 # (dense.h says why); -fno-trapping-math (which changes no value) lets GCC vectorize the
 # clamps and selects in exp.

@@ -25,7 +25,8 @@ struct PointGroups {
 std::vector<Eigen::Vector3f> NormalizeToWorkspace(const PointCloud& cloud, const WorkspaceBounds& bounds);
 
 // Centers = points[0, groups); then the k nearest points of each center (ties to the lower
-// index). Requires points.size() >= groups and >= k.
+// index), each group's rows in the points' order: the PointNet max-pools a group, so its
+// order changes nothing downstream (model.py's topk gives them nearest first). Requires points.size() >= groups and >= k.
 PointGroups GroupPoints(const std::vector<Eigen::Vector3f>& points, int groups, int k, float local_scale);
 
 }  // namespace adpro::predictor_internal

@@ -1,8 +1,10 @@
 // The grouping against its definition: each center's k nearest points by (squared distance,
-// index), nearest first, as a partial sort gives them; ties (duplicate points) included.
+// index), as a partial sort chooses them, ties (duplicate points) included; a group's rows
+// are compared as a set (the PointNet max-pools them: their order is free).
 #include "point_groups.h"
 
 #include <algorithm>
+#include <array>
 #include <numeric>
 #include <random>
 #include <vector>
@@ -31,20 +33,26 @@ std::vector<std::int32_t> NearestByDefinition(const std::vector<Eigen::Vector3f>
   return order;
 }
 
+using Row = std::array<float, 3>;
+
 void ExpectDefinition(const std::vector<Eigen::Vector3f>& points, int groups, int k) {
   const float scale = 10.f;
   const PointGroups got = GroupPoints(points, groups, k, scale);
   ASSERT_EQ(got.local.rows(), static_cast<Eigen::Index>(groups) * k);
   for (int g = 0; g < groups; ++g) {
     const Eigen::Vector3f& c = points[static_cast<std::size_t>(g)];
-    const std::vector<std::int32_t> want = NearestByDefinition(points, static_cast<std::size_t>(g), k);
-    for (int j = 0; j < k; ++j) {
-      const Eigen::Vector3f& p = points[static_cast<std::size_t>(want[static_cast<std::size_t>(j)])];
-      for (int a = 0; a < 3; ++a) {
-        ASSERT_EQ(got.local(static_cast<Eigen::Index>(g) * k + j, a), (p[a] - c[a]) * scale)
-            << "group " << g << ", neighbour " << j << ", axis " << a;
-      }
+    std::vector<Row> want, have;
+    for (std::int32_t i : NearestByDefinition(points, static_cast<std::size_t>(g), k)) {
+      const Eigen::Vector3f& p = points[static_cast<std::size_t>(i)];
+      want.push_back({(p.x() - c.x()) * scale, (p.y() - c.y()) * scale, (p.z() - c.z()) * scale});
     }
+    for (int j = 0; j < k; ++j) {
+      const Eigen::Index row = static_cast<Eigen::Index>(g) * k + j;
+      have.push_back({got.local(row, 0), got.local(row, 1), got.local(row, 2)});
+    }
+    std::sort(want.begin(), want.end());
+    std::sort(have.begin(), have.end());
+    ASSERT_EQ(have, want) << "group " << g;
   }
 }
 
@@ -64,6 +72,13 @@ TEST(PointGroupsTest, TheKNearestOfEachCenterByDistanceThenIndex) {
   std::shuffle(lattice.begin(), lattice.end(), rng);
   ExpectDefinition(lattice, 8, 64);
   ExpectDefinition(lattice, 4, static_cast<int>(lattice.size()));  // every point
+  // Every distance zero: the k-th is the smallest possible one.
+  ExpectDefinition(std::vector<Eigen::Vector3f>(50, Eigen::Vector3f(0.5f, -0.25f, 0.f)), 2, 10);
+  // Distances that overflow to infinity (points far outside the workspace, still finite).
+  std::vector<Eigen::Vector3f> far = points;
+  far.resize(200);
+  for (int i = 100; i < 200; ++i) far[static_cast<std::size_t>(i)] = Eigen::Vector3f(3e19f * static_cast<float>(i % 2 ? 1 : -1), 0.f, 0.f);
+  ExpectDefinition(far, 4, 150);
 }
 
 }  // namespace
