@@ -26,17 +26,27 @@ inline double Total(const Lanes& v) {
 
 void GatherLocalOffsets(const PointCloud& cloud, std::size_t i, const Neighbor* first, const Neighbor* last,
                         float radius2, LocalOffsets* out) {
-  out->x.clear();
-  out->y.clear();
-  out->z.clear();
-  const Eigen::Vector3f& p = cloud.points[i];
-  for (const Neighbor* nb = first; nb != last; ++nb) {
-    if (nb->squared_distance > radius2) continue;
-    const Eigen::Vector3f d = cloud.points[nb->index] - p;
-    out->x.push_back(static_cast<double>(d.x()));
-    out->y.push_back(static_cast<double>(d.y()));
-    out->z.push_back(static_cast<double>(d.z()));
+  const std::size_t capacity = static_cast<std::size_t>(last - first);
+  if (out->x.size() < capacity) {
+    out->x.resize(capacity);
+    out->y.resize(capacity);
+    out->z.resize(capacity);
   }
+  double* xs = out->x.data();
+  double* ys = out->y.data();
+  double* zs = out->z.data();
+  const Eigen::Vector3f p = cloud.points[i];
+  int n = 0;
+  // Every neighbour is written and only those within the radius advance n: no branch to
+  // mispredict where about half of them are within it.
+  for (const Neighbor* nb = first; nb != last; ++nb) {
+    const Eigen::Vector3f& q = cloud.points[nb->index];
+    xs[n] = static_cast<double>(q.x() - p.x());
+    ys[n] = static_cast<double>(q.y() - p.y());
+    zs[n] = static_cast<double>(q.z() - p.z());
+    n += nb->squared_distance <= radius2 ? 1 : 0;
+  }
+  out->n = n;
 }
 
 ADPRO_SIMD_CLONES

@@ -22,9 +22,11 @@ inline constexpr int kSurfaceLanes = 4;
 
 // Offsets q_j - p_i (computed in float, as the points are, then widened) of the neighbours
 // within sqrt(radius2), one array per coordinate.
+// The arrays only grow (a thread keeps one between points); count is how many are set.
 struct LocalOffsets {
   std::vector<double> x, y, z;
-  int count() const { return static_cast<int>(x.size()); }
+  int n = 0;
+  int count() const { return n; }
 };
 
 void GatherLocalOffsets(const PointCloud& cloud, std::size_t i, const Neighbor* first, const Neighbor* last,

@@ -20,6 +20,7 @@ LocalOffsets RandomOffsets(int count, unsigned seed) {
     out.y.push_back(u(rng));
     out.z.push_back(0.2 * u(rng));
   }
+  out.n = count;
   return out;
 }
 
@@ -42,6 +43,15 @@ TEST(LocalSurfaceTest, GathersTheOffsetsWithinTheRadiusOnly) {
   ASSERT_EQ(offsets.count(), 3);
   EXPECT_EQ(offsets.x[1], static_cast<double>(0.01f));
   EXPECT_EQ(offsets.z[2], static_cast<double>(-0.005f));
+  // Reused for a point with fewer neighbours: the entries beyond its count are not summed.
+  const std::vector<Neighbor> two = {{1, 0.f}, {0, 1e-4f}};
+  GatherLocalOffsets(cloud, 1, two.data(), two.data() + two.size(), 2e-4f, &offsets);
+  LocalOffsets fresh;
+  GatherLocalOffsets(cloud, 1, two.data(), two.data() + two.size(), 2e-4f, &fresh);
+  ASSERT_EQ(offsets.count(), 2);
+  EXPECT_EQ(SumOffsetMoments(offsets).sum, SumOffsetMoments(fresh).sum);
+  EXPECT_EQ(SumOffsetMoments(offsets).second, SumOffsetMoments(fresh).second);
+  EXPECT_EQ(SumOffsetMoments(fresh).sum.x(), static_cast<double>(-0.01f));
 }
 
 TEST(LocalSurfaceTest, MomentsAreTheLaneSumsBitForBitAtEveryTail) {
@@ -98,6 +108,7 @@ TEST(LocalSurfaceTest, TheNormalEquationsRecoverAnExactQuadric) {
     d.y.push_back(offset.y());
     d.z.push_back(offset.z());
   }
+  d.n = static_cast<int>(d.x.size());
   const QuadricNormalEquations e = SumQuadricNormalEquations(d, frame, mean);
   const Eigen::Matrix<double, 6, 1> solved = e.normal_matrix.ldlt().solve(e.moment);
   EXPECT_TRUE(solved.isApprox(c, 1e-6)) << solved.transpose();
