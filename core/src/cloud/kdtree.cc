@@ -109,4 +109,18 @@ Neighbor PointKdTree::Nearest1Within(const Eigen::Vector3f& query, float limit2)
   return result.Result();
 }
 
+Neighbor PointKdTree::Nearest1Within(const Eigen::Vector3f& query, float limit2, std::uint32_t hint) const {
+  if (hint >= impl_->cloud.size()) return Nearest1Within(query, limit2);
+  // Any bound at or above the nearest point's distance gives the same point: the search
+  // visits a subset of the nodes, in the same order, and keeps the first point it finds at
+  // the least distance. The hint's distance is widened by a few roundings so that the
+  // tree's cell distances, summed otherwise, cannot prune the hint's own cell.
+  const Eigen::Vector3f& h = impl_->cloud.points[hint];
+  const float dx = query.x() - h.x(), dy = query.y() - h.y(), dz = query.z() - h.z();
+  const float bound2 = (dx * dx + dy * dy + dz * dz) * 1.0001f + std::numeric_limits<float>::min();
+  if (!(bound2 < limit2)) return Nearest1Within(query, limit2);
+  const Neighbor nn = Nearest1Within(query, bound2);
+  return nn.squared_distance <= bound2 ? nn : Nearest1Within(query, limit2);
+}
+
 }  // namespace adpro

@@ -112,6 +112,10 @@ StatusOr<RefineResult> Refine(const PointCloud& source, const PointCloud& matche
 
   std::vector<internal::AlignmentPair> slots(residual_points.size());
   std::vector<std::uint8_t> found(residual_points.size());
+  // Each point's correspondence of the last outer iteration: the pose moved little since,
+  // so its distance bounds the new nearest one and prunes that search from the start (the
+  // same point as without the hint: PointKdTree::Nearest1Within).
+  std::vector<std::uint32_t> last_match(residual_points.size());
   RefineResult result;
   for (int outer = 0; outer < options.outer_iterations; ++outer) {
     // Geometric shrink of the correspondence radius over the first half of the iterations.
@@ -130,10 +134,14 @@ StatusOr<RefineResult> Refine(const PointCloud& source, const PointCloud& matche
     internal::ParallelFor(residual_points.size(), threads, [&](std::size_t begin, std::size_t end) {
       for (std::size_t k = begin; k < end; ++k) {
         const Eigen::Vector3f& s = residual_points.points[k];
-        const Neighbor nn = tree.Nearest1Within(rf * s + tf, radius2);
+        const Eigen::Vector3f query = rf * s + tf;
+        const Neighbor nn = outer > 0 && found[k]
+                                ? tree.Nearest1Within(query, radius2, last_match[k])
+                                : tree.Nearest1Within(query, radius2);
         found[k] = nn.squared_distance <= radius2;
         if (!found[k]) continue;
         const std::uint32_t m = nn.index;
+        last_match[k] = m;
         internal::AlignmentPair& pair = slots[k];
         pair.source = s.cast<double>();
         pair.target = matched_target[m].cast<double>();

@@ -40,6 +40,34 @@ TEST(KdTreeTest, NearestWithinAgreesWithNearestAndTheLimit) {
   EXPECT_TRUE(std::isinf(PointKdTree(PointCloud{}).Nearest1Within(Eigen::Vector3f::Zero(), 1.f).squared_distance));
 }
 
+// A hint changes how fast the search is, not what it answers: the same point and distance
+// as without it, for hints near and far, on duplicated points (ties), and for a hint that is
+// not a point of the tree.
+TEST(KdTreeTest, AHintGivesTheSamePointAsNoHint) {
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<float> u(-0.05f, 0.05f);
+  PointCloud cloud;
+  for (int i = 0; i < 1500; ++i) cloud.points.emplace_back(u(rng), u(rng), 0.2f * u(rng));
+  for (int i = 0; i < 300; ++i) cloud.points.push_back(cloud.points[static_cast<std::size_t>(i)]);  // ties
+  const PointKdTree tree(cloud);
+  std::uniform_int_distribution<std::uint32_t> any(0, static_cast<std::uint32_t>(cloud.size() - 1));
+  int found = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const Eigen::Vector3f q = k % 3 == 0 ? cloud.points[any(rng)] : Eigen::Vector3f(u(rng), u(rng), u(rng));
+    const float limit2 = k % 5 == 0 ? 1e-6f : 4e-4f;
+    const Neighbor plain = tree.Nearest1Within(q, limit2);
+    const std::uint32_t near_hint = tree.Nearest1(q + Eigen::Vector3f(0.002f, -0.001f, 0.f)).index;
+    for (const std::uint32_t hint : {near_hint, any(rng), static_cast<std::uint32_t>(cloud.size() + 7)}) {
+      const Neighbor hinted = tree.Nearest1Within(q, limit2, hint);
+      ASSERT_EQ(hinted.index, plain.index) << k;
+      ASSERT_EQ(hinted.squared_distance, plain.squared_distance) << k;
+    }
+    found += std::isfinite(plain.squared_distance) ? 1 : 0;
+  }
+  EXPECT_GT(found, 1000);
+  EXPECT_LT(found, 3000);
+}
+
 // The leaf size changes how the tree is built, not what it answers: the nearest point and
 // its distance are the brute-force scan's (to float rounding) for every leaf size (0 is
 // taken as 1).

@@ -39,6 +39,9 @@ class PointKdTree {
   // none: the same point as Nearest1 where that one is within the limit, found faster
   // because the limit prunes the search from the start.
   Neighbor Nearest1Within(const Eigen::Vector3f& query, float limit2) const;
+  // The same point, found faster when the tree's point `hint` is near the query (the last
+  // answer of a query that moved a little): its distance bounds the search.
+  Neighbor Nearest1Within(const Eigen::Vector3f& query, float limit2, std::uint32_t hint) const;
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
