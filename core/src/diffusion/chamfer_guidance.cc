@@ -1,6 +1,10 @@
 #include "adpro/diffusion/chamfer_guidance.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+
+#include <Eigen/Geometry>
 
 namespace adpro {
 
@@ -31,7 +35,15 @@ Eigen::Matrix<double, 6, 1> Rotation6dGradient(const Eigen::Matrix<double, 6, 1>
 }
 
 namespace {
+
+// The whole scene's tree, when needed: asked a few points per request at most, so large
+// leaves that build fast (docs/policy.md, "The guidance's scene tree").
 constexpr int kSceneTreeLeafSize = 64;
+// The crop around the moved gripper: its box widened by this much. A gripper point whose
+// nearest scene point in the crop is nearer than the crop's walls has that point as its
+// nearest in the whole scene; a wider crop answers more points and costs more to build.
+constexpr float kCropMarginM = 0.05f;
+
 }  // namespace
 
 ChamferGuidance::ChamferGuidance(const PointCloud& gripper_world, const Pose& world_T_gripper_current,
@@ -43,13 +55,65 @@ ChamferGuidance::ChamferGuidance(const PointCloud& gripper_world, const Pose& wo
   for (const auto& p : gripper_world.points) {
     gripper_local_.points.push_back(gripper_T_world.Apply(p.cast<double>()).cast<float>());
   }
-  // Built for every request and asked a few thousand nearest points (guidance points x
-  // evaluations), so its build is most of its cost: large leaves halve it, and the searches
-  // stay as fast (docs/policy.md, "The guidance's scene tree").
-  scene_tree_ = std::make_unique<PointKdTree>(scene_, kSceneTreeLeafSize);
 }
 
 ChamferGuidance::~ChamferGuidance() = default;
+
+const PointKdTree& ChamferGuidance::WholeSceneTree() const {
+  std::call_once(scene_tree_once_, [this] { scene_tree_ = std::make_unique<PointKdTree>(scene_, kSceneTreeLeafSize); });
+  return *scene_tree_;
+}
+
+std::size_t ChamferGuidance::whole_scene_queries() const {
+  const std::lock_guard<std::mutex> lock(count_mutex_);
+  return whole_scene_queries_;
+}
+
+const ChamferGuidance::Crop& ChamferGuidance::CropAround(const std::vector<Eigen::Vector3f>& queries) const {
+  std::call_once(crop_once_, [&] {
+    Eigen::AlignedBox3f box;
+    for (const Eigen::Vector3f& q : queries) box.extend(q);
+    crop_.lo = box.min() - Eigen::Vector3f::Constant(kCropMarginM);
+    crop_.hi = box.max() + Eigen::Vector3f::Constant(kCropMarginM);
+    PointCloud points;
+    for (std::size_t j = 0; j < scene_.size(); ++j) {
+      const Eigen::Vector3f& p = scene_.points[j];
+      if ((p.array() >= crop_.lo.array()).all() && (p.array() <= crop_.hi.array()).all()) {
+        points.points.push_back(p);
+        crop_.index.push_back(static_cast<std::uint32_t>(j));
+      }
+    }
+    crop_.tree = std::make_unique<PointKdTree>(points);
+  });
+  return crop_;
+}
+
+std::vector<std::uint32_t> ChamferGuidance::NearestScenePoints(const std::vector<Eigen::Vector3f>& queries) const {
+  const Crop& crop = CropAround(queries);
+  std::vector<std::uint32_t> nearest(queries.size());
+  std::size_t whole = 0;
+  for (std::size_t i = 0; i < queries.size(); ++i) {
+    const Eigen::Vector3f& q = queries[i];
+    // Every scene point outside the crop is at least `wall` from q (beyond one of its
+    // walls) when q is inside it.
+    const float wall = std::min((q - crop.lo).minCoeff(), (crop.hi - q).minCoeff());
+    if (wall > 0.f) {
+      const Neighbor nn = crop.tree->Nearest1(q);
+      // A little below wall^2, for the roundings of the two squared distances.
+      if (nn.squared_distance < wall * wall * 0.9999f) {
+        nearest[i] = crop.index[nn.index];
+        continue;
+      }
+    }
+    nearest[i] = WholeSceneTree().Nearest1(q).index;
+    ++whole;
+  }
+  if (whole > 0) {
+    const std::lock_guard<std::mutex> lock(count_mutex_);
+    whole_scene_queries_ += whole;
+  }
+  return nearest;
+}
 
 StatusOr<ChamferValue> ChamferGuidance::Evaluate(const float* action) const {
   Rotation6d a6;
@@ -66,10 +130,14 @@ StatusOr<ChamferValue> ChamferGuidance::Evaluate(const float* action) const {
   std::vector<Eigen::Vector3d> moved(n);
   std::vector<Eigen::Vector3d> g(n, Eigen::Vector3d::Zero());  // d loss / d x_i
   ChamferValue value;
-  for (std::size_t i = 0; i < n; ++i) moved[i] = r * gripper_local_.points[i].cast<double>() + t;
+  std::vector<Eigen::Vector3f> queries(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const Neighbor nn = scene_tree_->Nearest1(moved[i].cast<float>());
-    const Eigen::Vector3d diff = moved[i] - scene_.points[nn.index].cast<double>();
+    moved[i] = r * gripper_local_.points[i].cast<double>() + t;
+    queries[i] = moved[i].cast<float>();
+  }
+  const std::vector<std::uint32_t> nearest = NearestScenePoints(queries);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d diff = moved[i] - scene_.points[nearest[i]].cast<double>();
     const double d2 = diff.squaredNorm();
     if (options_.variant == ChamferVariant::kRobust) {
       const double mu = options_.robust_mu_m2;

@@ -1,5 +1,7 @@
 #include "adpro/diffusion/chamfer_guidance.h"
 
+#include <algorithm>
+#include <limits>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -87,6 +89,48 @@ TEST_P(ChamferGuidanceTest, DescentMovesTowardsTheTarget) {
   const Pose after = *PoseFromAction(bounds, action.data());
   EXPECT_LT((Eigen::Vector3d(after.position) - Eigen::Vector3d(episode->world_T_gripper_target.position)).norm(),
             (Eigen::Vector3d(off.position) - Eigen::Vector3d(episode->world_T_gripper_target.position)).norm());
+}
+
+// The guidance looks the scene up in a crop around its first evaluation's gripper, and in the
+// whole scene only where the crop cannot prove its answer: the loss is the brute-force one
+// wherever the gripper goes, and near the first pose few points need the whole scene (those
+// of the palm far above everything), far from it many.
+TEST(ChamferGuidanceCropTest, GivesTheWholeScenesNearestPointsWhereverTheGripperGoes) {
+  auto episode = task::GeneratePlaceTwin({}, 5);
+  ASSERT_TRUE(episode.ok());
+  const WorkspaceBounds bounds = task::PlaceTwinWorkspace();
+  const ChamferGuidance guidance(episode->gripper, episode->world_T_gripper_current, episode->scene, bounds, {});
+  const Pose gripper_T_world = episode->world_T_gripper_current.Inverse();
+  const auto brute_force_loss = [&](const Pose& action) {
+    double loss = 0.0;
+    for (const auto& g : episode->gripper.points) {
+      const Eigen::Vector3f local = gripper_T_world.Apply(g.cast<double>()).cast<float>();
+      const Eigen::Vector3d x = action.Rotation() * local.cast<double>() + Eigen::Vector3d(action.position);
+      double best = std::numeric_limits<double>::infinity();
+      for (const auto& q : episode->scene.points) best = std::min(best, (x - q.cast<double>()).squaredNorm());
+      loss += best / static_cast<double>(episode->gripper.size());
+    }
+    return loss;
+  };
+  const auto expect_brute_force = [&](const Pose& pose) {
+    const auto action = ActionFromPose(bounds, pose);
+    const auto value = guidance.Evaluate(action.data());
+    ASSERT_TRUE(value.ok());
+    // The action as the guidance decodes it (the float round trip).
+    const Pose decoded = *PoseFromAction(bounds, action.data());
+    EXPECT_NEAR(value->loss, brute_force_loss(decoded), 1e-9 + 1e-6 * value->loss);
+  };
+  Pose near = episode->world_T_gripper_target;
+  expect_brute_force(near);  // the crop is built here
+  near.position += Vector3(0.01, -0.008, 0.004);
+  expect_brute_force(near);
+  const std::size_t near_queries = guidance.whole_scene_queries();
+  EXPECT_LT(near_queries, 2 * episode->gripper.size() / 10);
+  Pose far = episode->world_T_gripper_target;
+  far.position += Vector3(-0.15, 0.2, 0.08);
+  far.orientation = Quaternion(far.Rotation() * Eigen::AngleAxisd(1.2, Eigen::Vector3d(0, 0, 1)));
+  expect_brute_force(far);
+  EXPECT_GT(guidance.whole_scene_queries() - near_queries, episode->gripper.size() / 4);
 }
 
 INSTANTIATE_TEST_SUITE_P(Variants, ChamferGuidanceTest,

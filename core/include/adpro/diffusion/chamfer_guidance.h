@@ -2,14 +2,16 @@
 // a candidate action and the scene, and its gradient with respect to the normalized 9-D
 // action in closed form (ALGORITHMS.md §5): through the position normalization and through
 // the Gram-Schmidt decoding of the 6-D rotation. Nearest neighbours are held fixed per
-// evaluation (the Chamfer distance is piecewise smooth); the scene's kd-tree is built once
-// per request.
+// evaluation (the Chamfer distance is piecewise smooth). Each evaluation finds them in a
+// kd-tree over the scene near the moved gripper (ScenePointsNear); the whole scene's tree is
+// built only when a point's nearest scene point may lie outside that crop.
 //
 // The gripper cloud arrives in world frame at the current gripper pose; it is carried into
 // the gripper frame once (s_i = world_T_gripper_current^-1 g_i), and an action A =
 // world_T_gripper moves it to x_i = R s_i + t.
 #pragma once
 #include <memory>
+#include <mutex>
 #include <vector>
 
 #include <Eigen/Core>
@@ -45,15 +47,39 @@ class ChamferGuidance {
   ~ChamferGuidance();
 
   // Loss and gradient at a normalized action (9 floats: position in [-1, 1]^3, 6-D
-  // rotation). kInvalidArgument when the 6-D part does not define a rotation.
+  // rotation). kInvalidArgument when the 6-D part does not define a rotation. Safe to call
+  // from several threads at once.
   StatusOr<ChamferValue> Evaluate(const float* action) const;
 
+  // Tests: how many nearest points the whole scene's tree answered so far (0 while no
+  // evaluation needed it, so the tree was not built).
+  std::size_t whole_scene_queries() const;
+
  private:
+  // The scene index nearest to each of `queries` (the same point as a search of the whole
+  // scene, up to exact ties).
+  std::vector<std::uint32_t> NearestScenePoints(const std::vector<Eigen::Vector3f>& queries) const;
+  const PointKdTree& WholeSceneTree() const;
+
+  // The scene inside the first evaluation's moved gripper box widened by kCropMarginM: the
+  // later evaluations move the gripper little.
+  struct Crop {
+    Eigen::Vector3f lo, hi;
+    std::vector<std::uint32_t> index;  // scene index of each crop point
+    std::unique_ptr<PointKdTree> tree;
+  };
+  const Crop& CropAround(const std::vector<Eigen::Vector3f>& queries) const;
+
   PointCloud gripper_local_;
   PointCloud scene_;
   WorkspaceBounds bounds_;
   ChamferOptions options_;
-  std::unique_ptr<PointKdTree> scene_tree_;
+  mutable std::once_flag crop_once_;
+  mutable Crop crop_;
+  mutable std::once_flag scene_tree_once_;
+  mutable std::unique_ptr<PointKdTree> scene_tree_;  // built on first need
+  mutable std::mutex count_mutex_;
+  mutable std::size_t whole_scene_queries_ = 0;
 };
 
 // d L / d (a1, a2) of the Gram-Schmidt 6-D rotation, given G = d L / d R (3x3, entries
