@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <utility>
 
 #include <Eigen/Geometry>
 
@@ -71,19 +72,23 @@ std::size_t ChamferGuidance::whole_scene_queries() const {
 
 const ChamferGuidance::Crop& ChamferGuidance::CropAround(const std::vector<Eigen::Vector3f>& queries) const {
   std::call_once(crop_once_, [&] {
+    // Built aside and moved in at the end: a build that throws leaves crop_ as it was, and
+    // call_once runs it again on the next call.
+    Crop crop;
     Eigen::AlignedBox3f box;
     for (const Eigen::Vector3f& q : queries) box.extend(q);
-    crop_.lo = box.min() - Eigen::Vector3f::Constant(kCropMarginM);
-    crop_.hi = box.max() + Eigen::Vector3f::Constant(kCropMarginM);
+    crop.lo = box.min() - Eigen::Vector3f::Constant(kCropMarginM);
+    crop.hi = box.max() + Eigen::Vector3f::Constant(kCropMarginM);
     PointCloud points;
     for (std::size_t j = 0; j < scene_.size(); ++j) {
       const Eigen::Vector3f& p = scene_.points[j];
-      if ((p.array() >= crop_.lo.array()).all() && (p.array() <= crop_.hi.array()).all()) {
+      if ((p.array() >= crop.lo.array()).all() && (p.array() <= crop.hi.array()).all()) {
         points.points.push_back(p);
-        crop_.index.push_back(static_cast<std::uint32_t>(j));
+        crop.index.push_back(static_cast<std::uint32_t>(j));
       }
     }
-    crop_.tree = std::make_unique<PointKdTree>(points);
+    crop.tree = std::make_unique<PointKdTree>(points);
+    crop_ = std::move(crop);
   });
   return crop_;
 }

@@ -38,13 +38,14 @@ void GatherLocalOffsets(const PointCloud& cloud, std::size_t i, const Neighbor* 
   const Eigen::Vector3f p = cloud.points[i];
   int n = 0;
   // Every neighbour is written and only those within the radius advance n: no branch to
-  // mispredict where about half of them are within it.
+  // mispredict where about half of them are within it. (A NaN distance counts as within,
+  // as it always did here.)
   for (const Neighbor* nb = first; nb != last; ++nb) {
     const Eigen::Vector3f& q = cloud.points[nb->index];
     xs[n] = static_cast<double>(q.x() - p.x());
     ys[n] = static_cast<double>(q.y() - p.y());
     zs[n] = static_cast<double>(q.z() - p.z());
-    n += nb->squared_distance <= radius2 ? 1 : 0;
+    n += nb->squared_distance > radius2 ? 0 : 1;
   }
   out->n = n;
 }

@@ -1,8 +1,11 @@
 #include "adpro/diffusion/chamfer_guidance.h"
 
 #include <algorithm>
+#include <array>
 #include <limits>
 #include <random>
+#include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -131,6 +134,31 @@ TEST(ChamferGuidanceCropTest, GivesTheWholeScenesNearestPointsWhereverTheGripper
   far.orientation = Quaternion(far.Rotation() * Eigen::AngleAxisd(1.2, Eigen::Vector3d(0, 0, 1)));
   expect_brute_force(far);
   EXPECT_GT(guidance.whole_scene_queries() - near_queries, episode->gripper.size() / 4);
+}
+
+// Evaluations from several threads at once, the first of them building the crop, give what
+// one thread gives.
+TEST(ChamferGuidanceCropTest, ConcurrentEvaluationsGiveTheSequentialValues) {
+  auto episode = task::GeneratePlaceTwin({}, 9);
+  ASSERT_TRUE(episode.ok());
+  const WorkspaceBounds bounds = task::PlaceTwinWorkspace();
+  std::vector<std::array<float, 9>> actions;
+  for (int k = 0; k < 8; ++k) {
+    Pose pose = episode->world_T_gripper_target;
+    pose.position += Vector3(0.004 * k, -0.003 * k, 0.0);
+    actions.push_back(ActionFromPose(bounds, pose));
+  }
+  const ChamferGuidance sequential(episode->gripper, episode->world_T_gripper_current, episode->scene, bounds, {});
+  std::vector<double> expected;
+  for (const auto& a : actions) expected.push_back(sequential.Evaluate(a.data())->loss);
+  const ChamferGuidance shared(episode->gripper, episode->world_T_gripper_current, episode->scene, bounds, {});
+  std::vector<double> got(actions.size());
+  std::vector<std::thread> threads;
+  for (std::size_t k = 0; k < actions.size(); ++k) {
+    threads.emplace_back([&, k] { got[k] = shared.Evaluate(actions[k].data())->loss; });
+  }
+  for (auto& t : threads) t.join();
+  for (std::size_t k = 0; k < actions.size(); ++k) EXPECT_NEAR(got[k], expected[k], 1e-12 + 1e-9 * expected[k]) << k;
 }
 
 INSTANTIATE_TEST_SUITE_P(Variants, ChamferGuidanceTest,

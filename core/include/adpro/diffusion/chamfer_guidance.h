@@ -57,12 +57,14 @@ class ChamferGuidance {
 
  private:
   // The scene index nearest to each of `queries` (the same point as a search of the whole
-  // scene, up to exact ties).
+  // scene, up to exact ties between two scene points: then either may come back, which of
+  // them depending on where the crop lies).
   std::vector<std::uint32_t> NearestScenePoints(const std::vector<Eigen::Vector3f>& queries) const;
   const PointKdTree& WholeSceneTree() const;
 
   // The scene inside the first evaluation's moved gripper box widened by kCropMarginM: the
-  // later evaluations move the gripper little.
+  // later evaluations move the gripper little (with INC the first is already near the
+  // registered start; without it the crop answers less and the whole scene's tree more).
   struct Crop {
     Eigen::Vector3f lo, hi;
     std::vector<std::uint32_t> index;  // scene index of each crop point
