@@ -18,6 +18,7 @@ add_library(adpro_core
   src/cloud/ply_io.cc
   src/cloud/voxel_grid.cc
   src/cloud/kdtree.cc
+  src/cloud/nearest_cut.cc
   src/diffusion/noise_schedule.cc
   src/diffusion/chamfer_guidance.cc
   src/task/shapes.cc
@@ -25,6 +26,10 @@ add_library(adpro_core
   src/task/place_twin.cc)
 add_library(adpro::core ALIAS adpro_core)
 target_include_directories(adpro_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# The nearest cut's counting loop vectorizes at -O3 (it only compares: every clone counts alike).
+set_source_files_properties(src/cloud/nearest_cut.cc PROPERTIES COMPILE_OPTIONS -O3)
+# Internal headers shared by the libraries below (cloud/nearest_cut.h, simd_clones.h).
+target_include_directories(adpro_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(adpro_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_link_libraries(adpro_core
   PUBLIC Eigen3::Eigen spdlog::spdlog
@@ -58,6 +63,7 @@ add_library(adpro_predictor
   src/predictor/gemm_reference.cc)
 add_library(adpro::predictor ALIAS adpro_predictor)
 target_include_directories(adpro_predictor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(adpro_predictor PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_definitions(adpro_predictor PRIVATE EIGEN_MAX_ALIGN_BYTES=16)
 # The grouping must choose the same points as PyTorch: no fused multiply-add there.
 set_source_files_properties(src/predictor/point_groups.cc PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=off")

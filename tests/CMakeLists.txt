@@ -72,7 +72,7 @@ adpro_add_test(core_registration_test
     core/registration/alignment_cost_test.cc
   LIBS adpro::registration Ceres::ceres)
 # Internal headers of the registration (pair_features.h, radius_grid.h, alignment_cost.h).
-target_include_directories(core_registration_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src/registration)
+target_include_directories(core_registration_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src/registration ${PROJECT_SOURCE_DIR}/core/src)
 # The matching test's reference loop must not be fused into FMAs either (feature_matching.cc).
 set_source_files_properties(core/registration/feature_matching_test.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 # ... nor the local surface test's lane sums (local_surface.h).

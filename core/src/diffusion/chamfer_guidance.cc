@@ -65,10 +65,7 @@ const PointKdTree& ChamferGuidance::WholeSceneTree() const {
   return *scene_tree_;
 }
 
-std::size_t ChamferGuidance::whole_scene_queries() const {
-  const std::lock_guard<std::mutex> lock(count_mutex_);
-  return whole_scene_queries_;
-}
+std::size_t ChamferGuidance::whole_scene_queries() const { return whole_scene_queries_.load(); }
 
 const ChamferGuidance::Crop& ChamferGuidance::CropAround(const std::vector<Eigen::Vector3f>& queries) const {
   std::call_once(crop_once_, [&] {
@@ -113,10 +110,7 @@ std::vector<std::uint32_t> ChamferGuidance::NearestScenePoints(const std::vector
     nearest[i] = WholeSceneTree().Nearest1(q).index;
     ++whole;
   }
-  if (whole > 0) {
-    const std::lock_guard<std::mutex> lock(count_mutex_);
-    whole_scene_queries_ += whole;
-  }
+  if (whole > 0) whole_scene_queries_ += whole;
   return nearest;
 }
 

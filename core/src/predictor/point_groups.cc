@@ -1,8 +1,8 @@
 #include "point_groups.h"
 
-#include <algorithm>
-#include <cstring>
 #include <numeric>
+
+#include "cloud/nearest_cut.h"
 
 namespace adpro::predictor_internal {
 namespace {
@@ -31,64 +31,26 @@ std::vector<Eigen::Vector3f> NormalizeToWorkspace(const PointCloud& cloud, const
   return out;
 }
 
-namespace {
-
-// How many of the n keys are <= t: a compare-and-add loop that vectorizes.
-std::size_t CountAtMost(const std::uint32_t* keys, std::size_t n, std::uint32_t t) {
-  std::size_t count = 0;
-  for (std::size_t i = 0; i < n; ++i) count += keys[i] <= t ? 1u : 0u;
-  return count;
-}
-
-// The k-th smallest (1-based) of n keys, 1 <= k <= n: the least t with at least k keys <= t,
-// by bisection over the key range. 32 vectorized counts instead of a selection whose
-// comparisons mispredict half the time.
-std::uint32_t KthSmallest(const std::uint32_t* keys, std::size_t n, std::size_t k) {
-  std::uint32_t lo = keys[0], hi = keys[0];
-  for (std::size_t i = 1; i < n; ++i) {
-    lo = std::min(lo, keys[i]);
-    hi = std::max(hi, keys[i]);
-  }
-  while (lo < hi) {  // invariant: the answer is in [lo, hi]
-    const std::uint32_t mid = lo + (hi - lo) / 2;
-    if (CountAtMost(keys, n, mid) >= k) {
-      hi = mid;
-    } else {
-      lo = mid + 1;
-    }
-  }
-  return lo;
-}
-
-}  // namespace
-
 PointGroups GroupPoints(const std::vector<Eigen::Vector3f>& points, int groups, int k, float local_scale) {
   const std::size_t n = points.size();
   PointGroups out;
   out.centers.resize(groups, 3);
   out.local.resize(static_cast<Eigen::Index>(groups) * k, 3);
   std::vector<std::int32_t> order(n);
-  // The squared distances' bit patterns: for floats >= +0 (sums of squares; +inf included)
-  // they order as the floats do, and equal floats have equal bits.
-  std::vector<std::uint32_t> keys(n);
+  std::vector<float> d(n);
   for (int g = 0; g < groups; ++g) {
     const Eigen::Vector3f& c = points[static_cast<std::size_t>(g)];
     for (int a = 0; a < 3; ++a) out.centers(g, a) = c[a];
-    for (std::size_t i = 0; i < n; ++i) {
-      const float d = SquaredDistance(c, points[i]);
-      std::memcpy(&keys[i], &d, sizeof d);
-    }
+    for (std::size_t i = 0; i < n; ++i) d[i] = SquaredDistance(c, points[i]);
     // (distance, index) is a strict total order, so the k nearest are unique: the points
-    // nearer than the k-th smallest distance, then those at it in index order. They are
-    // kept in index order: the PointNet pools them with a max, which no order changes.
+    // nearer than the k-th smallest distance, then those at it in index order (the
+    // registration's cut, ties to the earlier entries). They are kept in index order: the
+    // PointNet pools them with a max, which no order changes.
     if (static_cast<std::size_t>(k) < n) {
-      const std::uint32_t kth = KthSmallest(keys.data(), n, static_cast<std::size_t>(k));
-      // kth > 0 whenever fewer than k keys are 0, so kth - 1 does not wrap.
-      const std::size_t less = kth > 0 ? CountAtMost(keys.data(), n, kth - 1) : 0;
-      const std::size_t ties_kept = static_cast<std::size_t>(k) - less;
-      std::size_t kept = 0, at_kth = 0;
+      internal::NearestCutFilter filter(internal::FindNearestCut(d.data(), n, static_cast<std::size_t>(k)));
+      std::size_t kept = 0;
       for (std::size_t i = 0; i < n; ++i) {
-        if (keys[i] < kth || (keys[i] == kth && at_kth++ < ties_kept)) order[kept++] = static_cast<std::int32_t>(i);
+        if (filter.Keeps(d[i])) order[kept++] = static_cast<std::int32_t>(i);
       }
     } else {
       std::iota(order.begin(), order.end(), 0);

@@ -18,7 +18,7 @@ add_library(adpro_registration
   feature_cache.cc
   registration.cc)
 add_library(adpro::registration ALIAS adpro_registration)
-target_include_directories(adpro_registration PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(adpro_registration PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/..)
 
 target_link_libraries(adpro_registration
   PUBLIC adpro::core

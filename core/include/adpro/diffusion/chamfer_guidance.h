@@ -10,6 +10,7 @@
 // the gripper frame once (s_i = world_T_gripper_current^-1 g_i), and an action A =
 // world_T_gripper moves it to x_i = R s_i + t.
 #pragma once
+#include <atomic>
 #include <memory>
 #include <mutex>
 #include <vector>
@@ -80,8 +81,7 @@ class ChamferGuidance {
   mutable Crop crop_;
   mutable std::once_flag scene_tree_once_;
   mutable std::unique_ptr<PointKdTree> scene_tree_;  // built on first need
-  mutable std::mutex count_mutex_;
-  mutable std::size_t whole_scene_queries_ = 0;
+  mutable std::atomic<std::size_t> whole_scene_queries_{0};
 };
 
 // d L / d (a1, a2) of the Gram-Schmidt 6-D rotation, given G = d L / d R (3x3, entries
