@@ -212,3 +212,10 @@ add_test(NAME deploy_installed_package_test
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/installed_package_test.sh ${PROJECT_BINARY_DIR} 227
     ${adpro_controller_args})
 set_tests_properties(deploy_installed_package_test PROPERTIES TIMEOUT 600 ENVIRONMENT CMAKE=${CMAKE_COMMAND})
+
+# Our libraries instantiate every Eigen template they call (tests/core/no_external_eigen_test.sh).
+add_test(NAME core_no_external_eigen_test
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/core/no_external_eigen_test.sh
+    $<TARGET_FILE:adpro_core> $<TARGET_FILE:adpro_registration> $<TARGET_FILE:adpro_predictor>
+    $<TARGET_FILE:adpro_pipeline> $<TARGET_FILE:adpro_serving> $<TARGET_FILE:adpro_server_lib>
+    $<TARGET_FILE:adpro_client> $<TARGET_FILE:adpro_client_tools>)

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <utility>
 
+#include <Eigen/Geometry>  // cross(): without it the call resolves to an out-of-line instantiation in a shared library
+
 namespace adpro::internal {
 namespace {
 
@@ -52,7 +54,15 @@ bool AlignmentCost::Evaluate(double const* const* parameters, double* residuals,
     if (p.plane) {
       residuals[row] = k * p.normal.dot(x - p.target);
       if (jq != nullptr) {
-        Eigen::Map<Eigen::Matrix<double, 1, 4>>(jq + 4 * row) = k * p.normal.transpose() * RotatedPointJacobian(v, w, p.source);
+        // n^T of RotatedPointJacobian, in closed form: n^T [s]x = (n x s)^T, so
+        //   n^T d/dv = 2 (-w (n x s) + (v.s) n + (n.v) s - 2 (n.s) v),   n^T d/dw = 2 n.(v x s).
+        const Eigen::Vector3d& n = p.normal;
+        const Eigen::Vector3d& s = p.source;
+        const Eigen::Vector3d dv = 2.0 * k * (-w * n.cross(s) + v.dot(s) * n + n.dot(v) * s - 2.0 * n.dot(s) * v);
+        jq[4 * row + 0] = dv.x();
+        jq[4 * row + 1] = dv.y();
+        jq[4 * row + 2] = dv.z();
+        jq[4 * row + 3] = 2.0 * k * n.dot(vxs);
       }
       if (jt != nullptr) Eigen::Map<Eigen::Matrix<double, 1, 3>>(jt + 3 * row) = k * p.normal.transpose();
       row += 1;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <memory>
+#include <numeric>
 #include <string>
 
 #include <ceres/ceres.h>
@@ -50,7 +51,7 @@ namespace internal {
 
 void ScoreWithTree(const PointCloud& source, const PointKdTree& tree,
                    const Eigen::Matrix4d& target_T_source, double inlier_distance_m, double* fitness,
-                   double* inlier_rmse_m) {
+                   double* inlier_rmse_m, const std::vector<std::uint32_t>& hints) {
   *fitness = 0.0;
   *inlier_rmse_m = 0.0;
   if (source.empty()) return;
@@ -59,8 +60,12 @@ void ScoreWithTree(const PointCloud& source, const PointKdTree& tree,
   const double limit2 = inlier_distance_m * inlier_distance_m;
   std::size_t inliers = 0;
   double sum2 = 0.0;
-  for (const auto& s : source.points) {
-    const double d2 = tree.Nearest1Within(r * s + t, static_cast<float>(limit2)).squared_distance;
+  const bool hinted = hints.size() == source.size();
+  for (std::size_t i = 0; i < source.size(); ++i) {
+    const Eigen::Vector3f query = r * source.points[i] + t;
+    const double d2 = (hinted ? tree.Nearest1Within(query, static_cast<float>(limit2), hints[i])
+                              : tree.Nearest1Within(query, static_cast<float>(limit2)))
+                          .squared_distance;
     if (d2 <= limit2) {
       ++inliers;
       sum2 += d2;
@@ -102,9 +107,17 @@ StatusOr<RefineResult> Refine(const PointCloud& source, const PointCloud& matche
   const bool project = options.match_smoothed_points;
   const std::vector<Eigen::Vector3f>& matched_target = project ? target.smoothed_points : target.cloud.points;
   const PointKdTree& tree = project ? prepared.smoothed_tree() : prepared.tree();
-  const PointCloud residual_points = options.max_points > 0
-                                         ? RandomSubsample(matched_source, options.max_points, options.seed)
-                                         : matched_source;
+  // Residual point k is source point residual_index[k] (the seeded sample RandomSubsample draws).
+  std::vector<std::size_t> residual_index;
+  if (options.max_points > 0 && options.max_points < matched_source.size()) {
+    residual_index = RandomSubsampleIndices(matched_source.size(), options.max_points, options.seed);
+  } else {
+    residual_index.resize(matched_source.size());
+    std::iota(residual_index.begin(), residual_index.end(), std::size_t{0});
+  }
+  PointCloud residual_points;
+  residual_points.points.reserve(residual_index.size());
+  for (std::size_t i : residual_index) residual_points.points.push_back(matched_source.points[i]);
   Eigen::Quaterniond q(Eigen::Matrix3d(initial_target_T_source.topLeftCorner<3, 3>()));
   q.normalize();
   Eigen::Vector3d t = initial_target_T_source.topRightCorner<3, 1>();
@@ -212,8 +225,14 @@ StatusOr<RefineResult> Refine(const PointCloud& source, const PointCloud& matche
   result.target_T_source.topLeftCorner<3, 3>() = q.toRotationMatrix();
   result.target_T_source.topRightCorner<3, 1>() = t;
   result.inlier_distance_m = inlier_distance;
+  // The last correspondences as the score's hints: the smoothed target shares the target's
+  // indices, and a point's correspondence lies near where it lands.
+  std::vector<std::uint32_t> hints(source.size(), internal::kNoHint);
+  for (std::size_t k = 0; k < residual_index.size(); ++k) {
+    if (found[k]) hints[residual_index[k]] = last_match[k];
+  }
   internal::ScoreWithTree(source, prepared.tree(), result.target_T_source, inlier_distance, &result.fitness,
-                          &result.inlier_rmse_m);
+                          &result.inlier_rmse_m, hints);
   return result;
 }
 

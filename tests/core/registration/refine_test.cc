@@ -1,7 +1,12 @@
 #include "adpro/registration/refine.h"
 
+#include <random>
+#include <vector>
+
 #include <gtest/gtest.h>
 
+#include "adpro/cloud/kdtree.h"
+#include "alignment_score.h"
 #include "registration_test_util.h"
 
 namespace adpro {
@@ -88,6 +93,39 @@ TEST(RefineTest, ScoreIsOneAtTheTruthAndLowerElsewhere) {
   EXPECT_DOUBLE_EQ(rmse, 0.0);
   ScoreAlignment(shape, shape, test::MakeTransform(0.3, {0, 0, 1}, {0, 0, 0}), 1e-3, &fitness, &rmse);
   EXPECT_LT(fitness, 0.5);
+}
+
+// The refinement hands the score its last correspondences as hints. A hint only bounds each
+// search, so any hint (good, random, out of range, none) gives the same bits.
+TEST(RefineTest, HintsLeaveTheScoreUnchanged) {
+  const PointCloud source = test::AsymmetricShape(1500, 7);
+  const PointCloud target = test::AsymmetricShape(2000, 8);
+  const PointKdTree tree(target);
+  std::mt19937 rng(3);
+  for (double angle : {0.0, 0.02, 0.2}) {
+    const Eigen::Matrix4d pose = test::MakeTransform(angle, {1, 2, 0}, {0.002, -0.001, 0.0});
+    for (double inlier : {1e-3, 4e-3, 1.0}) {
+      double fitness = -1, rmse = -1;
+      internal::ScoreWithTree(source, tree, pose, inlier, &fitness, &rmse);
+      ASSERT_GT(fitness, 0.0);
+      // Good hints: each point's nearest target point at a nearby pose.
+      const Eigen::Matrix4d near = test::MakeTransform(0.01, {0, 1, 1}, {0.001, 0, 0}) * pose;
+      std::vector<std::uint32_t> good(source.size()), random(source.size()), mixed(source.size());
+      for (std::size_t i = 0; i < source.size(); ++i) {
+        const Eigen::Vector3f moved = (near.topLeftCorner<3, 3>() * source.points[i].cast<double>() +
+                                       near.topRightCorner<3, 1>()).cast<float>();
+        good[i] = tree.Nearest1(moved).index;
+        random[i] = static_cast<std::uint32_t>(rng() % target.size());
+        mixed[i] = i % 3 == 0 ? internal::kNoHint : i % 3 == 1 ? static_cast<std::uint32_t>(target.size() + i) : good[i];
+      }
+      for (const auto* hints : {&good, &random, &mixed}) {
+        double hinted_fitness = -1, hinted_rmse = -1;
+        internal::ScoreWithTree(source, tree, pose, inlier, &hinted_fitness, &hinted_rmse, *hints);
+        EXPECT_EQ(hinted_fitness, fitness) << "angle " << angle << " inlier " << inlier;
+        EXPECT_EQ(hinted_rmse, rmse) << "angle " << angle << " inlier " << inlier;
+      }
+    }
+  }
 }
 
 }  // namespace

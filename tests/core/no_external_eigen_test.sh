@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Every Eigen template our code calls is instantiated in our own objects. A translation unit
+# that uses a member declared in Eigen/Core but defined in another module header (cross()
+# lives in Eigen/Geometry) without including that header still compiles and links: the call
+# binds to whatever shared library happens to export that instantiation (PCL's did), as an
+# out-of-line call through the PLT, compiled with that library's flags.
+#   no_external_eigen_test.sh LIBRARY...
+set -euo pipefail
+status=0
+for lib in "$@"; do
+  undefined=$(nm -C --undefined-only "$lib" | grep -E '^ +U Eigen::' || true)
+  if [[ -n "$undefined" ]]; then
+    echo "$lib calls Eigen code it does not instantiate (include the Eigen module header that defines it):"
+    echo "$undefined"
+    status=1
+  fi
+done
+[[ $status -eq 0 ]] && echo "no undefined Eigen symbols in $# libraries"
+exit $status
