@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <optional>
 #include <queue>
 #include <string>
 
@@ -248,9 +249,13 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
   const double grid_ms = ms_since(phase_start);
   const float smoothing_r2 = static_cast<float>(out.smoothing_radius_m * out.smoothing_radius_m);
 
-  // Pass 1: neighbourhoods and normals.
+  // Pass 1: neighbourhoods and normals. Only the descriptors' passes read the neighbour
+  // lists again; without them each point's list is used once, where it is found.
   thread_local internal::KeptScratch<unsigned char> kept_neighbor_slots;
-  NeighborLists neighbors(n, static_cast<std::size_t>(options.max_feature_neighbors), &kept_neighbor_slots);
+  std::optional<NeighborLists> kept_neighbors;
+  if (options.descriptors) {
+    kept_neighbors.emplace(n, static_cast<std::size_t>(options.max_feature_neighbors), &kept_neighbor_slots);
+  }
   out.normals.assign(n, Eigen::Vector3f::Zero());
   out.surface_variation.assign(n, 1.f);
   out.smoothed_points = cloud.points;
@@ -259,12 +264,11 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
     for (std::size_t i = begin; i < end; ++i) {
       thread_local std::vector<Neighbor> found;
       grid.Neighbors(cloud.points[i], options.max_feature_neighbors, &found);
-      neighbors.Set(i, found);
+      if (kept_neighbors) kept_neighbors->Set(i, found);
       // Sums of p and p p^T over the neighbours inside the normal radius, relative to the
       // query point (keeps the covariance well conditioned far from the origin).
       thread_local internal::LocalOffsets offsets;
-      const NeighborLists::Range near = neighbors.Of(i);
-      internal::GatherLocalOffsets(cloud, i, near.begin(), near.end(), normal_r2, &offsets);
+      internal::GatherLocalOffsets(cloud, i, found.data(), found.data() + found.size(), normal_r2, &offsets);
       const int count = offsets.count();
       if (count < 3) continue;
       const internal::OffsetMoments moments = internal::SumOffsetMoments(offsets);
@@ -292,6 +296,7 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
     }
     return out;
   }
+  const NeighborLists& neighbors = *kept_neighbors;
   phase_start = Clock::now();
   OrientNormalsConsistently(cloud, centroid, MstEdges(neighbors, n, normal_r2, out.valid, threads), out.valid,
                             &out.normals);
