@@ -100,9 +100,12 @@ std::vector<std::uint32_t> ChamferGuidance::NearestScenePoints(const std::vector
     // walls) when q is inside it.
     const float wall = std::min((q - crop.lo).minCoeff(), (crop.hi - q).minCoeff());
     if (wall > 0.f) {
-      const Neighbor nn = crop.tree->Nearest1(q);
-      // A little below wall^2, for the roundings of the two squared distances.
-      if (nn.squared_distance < wall * wall * 0.9999f) {
+      // A little below wall^2, for the roundings of the two squared distances. The search
+      // is bounded by it (the largest float below it: the same point as unbounded when
+      // that one is nearer), so it stops early where the crop cannot prove the answer.
+      const float accept2 = wall * wall * 0.9999f;
+      const Neighbor nn = crop.tree->Nearest1Within(q, std::nextafter(accept2, 0.f));
+      if (nn.squared_distance < accept2) {
         nearest[i] = crop.index[nn.index];
         continue;
       }
