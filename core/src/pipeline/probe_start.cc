@@ -165,14 +165,15 @@ StatusOr<ProbeTurnsResult> RefineFromProbeTurns(const PointCloud& held, const Po
   // Screen every start, then refine the best fully from where its screening left it; the
   // features are computed once (a cache of this call's two clouds).
   FeatureCache features(FeatureCacheOptions{/*max_entries=*/2});
+  const auto screening_begin = std::chrono::steady_clock::now();
   auto screened = RefineRegistration(held, around, ScreeningOptions(registration, options), starts, &features);
   if (!screened.ok()) return screened.status();
+  const double screening_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - screening_begin).count();
   int best = -1;
-  double screening_refine_ms = 0.0;
   for (std::size_t k = 0; k < screened->size(); ++k) {
     const StatusOr<RegistrationResult>& r = (*screened)[k];
     if (!r.ok()) continue;
-    screening_refine_ms += r->time_ms.refine;
     if (best < 0 || r->fitness > (*screened)[static_cast<std::size_t>(best)]->fitness) best = static_cast<int>(k);
   }
   if (best < 0) return (*screened)[0].status();
@@ -190,7 +191,8 @@ StatusOr<ProbeTurnsResult> RefineFromProbeTurns(const PointCloud& held, const Po
   out.refined.source_features_cached = winner.source_features_cached;
   out.refined.target_features_cached = winner.target_features_cached;
   out.refined.time_ms.features += winner.time_ms.features;
-  out.refined.time_ms.refine += screening_refine_ms;
+  // The screening's wall time less its features (its starts may have run side by side).
+  out.refined.time_ms.refine += std::max(0.0, screening_ms - winner.time_ms.features);
   out.refined.time_ms.total =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - begin).count();
   return out;

@@ -385,30 +385,37 @@ StatusOr<std::vector<StatusOr<RegistrationResult>>> RefineRegistration(
   StatusOr<PairFeatures> pair = ComputePairFeatures(source, target, options, cache, &shared);
   if (!pair.ok()) return pair.status();
   const RefinementTarget target_search(*pair->target);  // shared by every start
-  std::vector<StatusOr<RegistrationResult>> out;
-  out.reserve(starts.size());
-  for (const Eigen::Matrix4d& initial : starts) {
-    const auto refine_start = Clock::now();
-    StatusOr<RefineResult> refined = RefineAlignment(*pair->source, target_search, initial, options.refinement);
-    if (!refined.ok()) {
-      out.emplace_back(refined.status());
-      continue;
+  // The starts are independent: with threads to spare (a registration alone on the server,
+  // a screening of a dozen turned starts) they are refined side by side, each on one thread
+  // (a refinement's thread count changes no bit, refine.h). Each writes only its own slot.
+  const bool side_by_side = starts.size() >= 2 && pair->threads >= 2;
+  RefineOptions refinement = options.refinement;
+  if (side_by_side) refinement.threads = 1;
+  std::vector<StatusOr<RegistrationResult>> out(starts.size(), Internal("not refined"));
+  internal::ParallelFor(starts.size(), side_by_side ? pair->threads : 1, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t k = begin; k < end; ++k) {
+      const auto refine_start = Clock::now();
+      StatusOr<RefineResult> refined = RefineAlignment(*pair->source, target_search, starts[k], refinement);
+      if (!refined.ok()) {
+        out[k] = refined.status();
+        continue;
+      }
+      RegistrationResult result = shared;
+      result.refinement = *refined;
+      result.refined = true;
+      result.refine_converged = refined->converged;
+      result.coarse_target_T_source = starts[k];
+      result.attempts = 1;
+      result.answer_attempt = 1;
+      result.target_T_source = refined->target_T_source;
+      result.fitness = refined->fitness;
+      result.inlier_rmse_m = refined->inlier_rmse_m;
+      result.inlier_distance_m = refined->inlier_distance_m;
+      result.time_ms.refine = MsSince(refine_start);
+      result.time_ms.total = MsSince(start);
+      out[k] = std::move(result);
     }
-    RegistrationResult result = shared;
-    result.refinement = *refined;
-    result.refined = true;
-    result.refine_converged = refined->converged;
-    result.coarse_target_T_source = initial;
-    result.attempts = 1;
-    result.answer_attempt = 1;
-    result.target_T_source = refined->target_T_source;
-    result.fitness = refined->fitness;
-    result.inlier_rmse_m = refined->inlier_rmse_m;
-    result.inlier_distance_m = refined->inlier_distance_m;
-    result.time_ms.refine = MsSince(refine_start);
-    result.time_ms.total = MsSince(start);
-    out.push_back(std::move(result));
-  }
+  }, /*block=*/1);
   return out;
 }
 

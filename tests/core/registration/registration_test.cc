@@ -195,6 +195,44 @@ TEST(RegistrationTest, RefineRegistrationWithoutDescriptorsAndTheCacheKeepsThemA
   EXPECT_NE(refused.status().message().find("features.descriptors"), std::string::npos) << refused.status().message();
 }
 
+// With threads to spare the starts are refined side by side: every result is the one a
+// single thread gives, in the starts' order, a failing start's error included.
+TEST(RegistrationTest, RefineRegistrationGivesEachStartTheSameAnswerOnAnyThreadCount) {
+  const PointCloud source = test::AsymmetricShape(3000, 41);
+  const Eigen::Matrix4d gt = test::MakeTransform(0.4, {0, 0, 1}, {0.1, 0.2, 0.0});
+  const PointCloud target = test::WithNoise(test::Transformed(test::AsymmetricShape(3000, 42), gt), 0.0005, 43);
+  RegistrationOptions o = TestOptions();
+  o.features.normal_radius_m = 0.012;
+  o.features.feature_radius_m = 0.02;
+  o.features.descriptors = false;
+  o.refinement.max_points = 256;
+  std::vector<Eigen::Matrix4d> starts;
+  for (int k = 0; k < 7; ++k) starts.push_back(test::MakeTransform(0.3 * k, {0, 0, 1}, {0.002 * k, 0, 0}) * gt);
+  starts.push_back(test::MakeTransform(0.0, {0, 0, 1}, {5.0, 5.0, 5.0}) * gt);  // far from everything: an error
+  std::vector<StatusOr<std::vector<StatusOr<RegistrationResult>>>> runs;
+  for (int threads : {1, 2, 3}) {
+    o.features.threads = threads;
+    runs.push_back(RefineRegistration(source, target, o, starts));
+    ASSERT_TRUE(runs.back().ok()) << runs.back().status().ToString();
+    ASSERT_EQ(runs.back()->size(), starts.size());
+  }
+  ASSERT_FALSE((*runs[0]).back().ok());
+  for (std::size_t r = 1; r < runs.size(); ++r) {
+    for (std::size_t k = 0; k < starts.size(); ++k) {
+      const auto& one = (*runs[0])[k];
+      const auto& other = (*runs[r])[k];
+      ASSERT_EQ(one.ok(), other.ok()) << "start " << k;
+      if (!one.ok()) {
+        EXPECT_EQ(one.status().message(), other.status().message());
+        continue;
+      }
+      EXPECT_EQ(other->target_T_source, one->target_T_source) << "start " << k;
+      EXPECT_EQ(other->fitness, one->fitness) << "start " << k;
+      EXPECT_EQ(other->coarse_target_T_source, starts[k]);
+    }
+  }
+}
+
 TEST(RegistrationTest, RefineRegistrationRejectsBadInputLikeRegisterClouds) {
   RegistrationOptions o = TestOptions();
   const auto empty = RefineRegistration(PointCloud{}, test::AsymmetricShape(500, 1), o, {Eigen::Matrix4d::Identity()});

@@ -2,6 +2,8 @@
 
   same_answers.py A.json[.gz] B.json[.gz]   adpro-bench-inc --json: every row's fields but *_ms
   same_answers.py A/results.csv[.gz] B/results.csv[.gz]   adpro-eval: every row's position and rotation error
+  same_answers.py A.json[.gz] B.json[.gz]   adpro-bench-registration --json: every pair's fields but
+                                            the times, to the 6 significant digits adpro-eval's CSV keeps
 
 Prints how many rows differ (0 expected for a change that only makes things faster).
 """
@@ -11,6 +13,14 @@ import json
 import sys
 
 
+def six_digits(v):
+    if isinstance(v, float):
+        return float(f"{v:.6g}")
+    if isinstance(v, list):
+        return [six_digits(x) for x in v]
+    return v
+
+
 def rows(path):
     opener = gzip.open if path.endswith(".gz") else open
     if path.endswith((".csv", ".csv.gz")):
@@ -18,7 +28,11 @@ def rows(path):
             return {(r["config"], r["copies"], r["seed"]): (r["position_error_m"], r["rotation_error_deg"], r["success"])
                     for r in csv.DictReader(f)}
     with opener(path, "rt") as f:
-        data = json.load(f)["rows"]
+        data = json.load(f)
+    if "pairs" in data:
+        return {r["name"]: tuple(sorted((k, six_digits(v)) for k, v in r.items() if "ms" not in k and "time" not in k))
+                for r in data["pairs"]}
+    data = data["rows"]
     return {(r["copies"], r["seed"]): tuple(sorted((k, v) for k, v in r.items() if not k.endswith("_ms")))
             for r in data}
 
