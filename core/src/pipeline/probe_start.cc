@@ -191,7 +191,8 @@ StatusOr<ProbeTurnsResult> RefineFromProbeTurns(const PointCloud& held, const Po
   out.refined.source_features_cached = winner.source_features_cached;
   out.refined.target_features_cached = winner.target_features_cached;
   out.refined.time_ms.features += winner.time_ms.features;
-  // The screening's wall time less its features (its starts may have run side by side).
+  // The screening's wall time less its features (its starts may have run side by side): it
+  // includes building the crop's search trees, which the per-start times did not.
   out.refined.time_ms.refine += std::max(0.0, screening_ms - winner.time_ms.features);
   out.refined.time_ms.total =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - begin).count();

@@ -122,8 +122,8 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
 // part's, as RegisterClouds' for bad input. In each result `fgr` stays empty, attempts is
 // 1 and coarse_target_T_source is its start. With options.features.descriptors off, the
 // features are only what the refinement reads (features.h), a fraction of their cost.
-// With options.features.threads >= 2 the starts are refined side by side (the same results
-// as one after the other).
+// When options.features.threads resolves to >= 2 (0 = every usable CPU) the starts are
+// refined side by side, one thread each: the same results as one after the other.
 StatusOr<std::vector<StatusOr<RegistrationResult>>> RefineRegistration(
     const PointCloud& source, const PointCloud& target, const RegistrationOptions& options,
     const std::vector<Eigen::Matrix4d>& starts, FeatureCache* cache = nullptr);
