@@ -113,10 +113,10 @@ TEST_F(PolicyTest, TheIncNoteNamesTheLocalAnswerOnTheSearchCrop) {
   EXPECT_NE(prepared->inc_note.find("within the search radius of the probe"), std::string::npos) << prepared->inc_note;
 }
 
-// ... and when the start is another noise draw of the probe (validation episode 23 with
+// ... and when the start is another noise draw of the probe (validation episode 180 with
 // two twins: twin_choice_test.cc, TheProbesOtherDrawsJoinItsTurns).
 TEST_F(PolicyTest, TheIncNoteNamesAnotherDrawOfTheProbe) {
-  auto prepared = PrepareEpisode(2, 23, PolicyOptions{}, model_, *schedule_);
+  auto prepared = PrepareEpisode(2, 180, PolicyOptions{}, model_, *schedule_);
   ASSERT_TRUE(prepared.ok()) << prepared.status().ToString();
   ASSERT_TRUE(prepared->inc_used) << prepared->inc_note;
   EXPECT_GT(prepared->twin_choice.probe_draw, 0);

@@ -226,15 +226,15 @@ TEST_F(TwinChoiceTest, TheProbeStartTriesTheTurnsBeforeAnySearch) {
   EXPECT_GE(no_turns.report.search_crop_refine_fitness, 0.0) << "the placement alone goes on to the search's crop";
 }
 
-// The probe's other noise draws: on validation episode 23 (two twins) the probe stands
-// where neither its placement (0.39) nor its turns fit, and with the probe alone the
+// The probe's other noise draws: on validation episode 180 (two twins) the probe stands
+// where neither its placement (0.69) nor its turns fit, and with the probe alone the
 // request goes on to the searches; a later draw of the same probe places the object on the
 // instructed twin, where it fits, and that is the start, with no registration. The extra
 // draws leave the probe itself as it was (the batch does not change a draw).
 TEST_F(TwinChoiceTest, TheProbesOtherDrawsJoinItsTurns) {
   PolicyOptions one;
   one.inc_probe_start.draws = 1;
-  const Outcome alone = Register(2, 23, one);
+  const Outcome alone = Register(2, 180, one);
   ASSERT_TRUE(alone.result.ok()) << alone.result.status().ToString();
   EXPECT_FALSE(alone.report.probe_refined);
   EXPECT_LT(alone.report.probe_turns_fitness, one.inc_probe_start.turn_min_fitness);
@@ -242,7 +242,7 @@ TEST_F(TwinChoiceTest, TheProbesOtherDrawsJoinItsTurns) {
 
   PolicyOptions four;
   four.inc_probe_start.draws = 4;
-  const Outcome drawn = Register(2, 23, four);
+  const Outcome drawn = Register(2, 180, four);
   ASSERT_TRUE(drawn.result.ok()) << drawn.result.status().ToString();
   EXPECT_TRUE(drawn.report.probe_refined);
   EXPECT_GT(drawn.report.probe_draw, 0);
@@ -258,14 +258,14 @@ TEST_F(TwinChoiceTest, TheProbesOtherDrawsJoinItsTurns) {
   EXPECT_EQ(drawn.report.probe.orientation.coeffs(), alone.report.probe.orientation.coeffs());
 }
 
-// A placement that only just fits is confirmed: on validation episode 262 (two twins) the
+// A placement that only just fits is confirmed: on validation episode 1439 (two twins) the
 // probe's placement fits at ~0.80 half a turn off, and without the confirmation (the served
 // default, threshold 0) that is the start; with it (0.815), its half turn fits better on the
 // same crop and replaces it, still with no registration.
 TEST_F(TwinChoiceTest, ThePlacementThatJustFitsIsConfirmedAgainstItsHalfTurn) {
   const PolicyOptions unconfirmed;
   ASSERT_EQ(unconfirmed.inc_probe_start.confirm_below_fitness, 0.0);
-  const Outcome taken = Register(2, 262, unconfirmed);
+  const Outcome taken = Register(2, 1439, unconfirmed);
   ASSERT_TRUE(taken.result.ok()) << taken.result.status().ToString();
   EXPECT_TRUE(taken.report.probe_refined);
   EXPECT_FALSE(taken.report.probe_confirmed);
@@ -274,7 +274,7 @@ TEST_F(TwinChoiceTest, ThePlacementThatJustFitsIsConfirmedAgainstItsHalfTurn) {
   ASSERT_LT(taken.result->fitness, confirming.inc_probe_start.confirm_below_fitness);
   EXPECT_GT(taken.placement.rotation_error_rad, M_PI / 2) << "the placement is half a turn off";
 
-  const Outcome confirmed = Register(2, 262, confirming);
+  const Outcome confirmed = Register(2, 1439, confirming);
   ASSERT_TRUE(confirmed.result.ok()) << confirmed.result.status().ToString();
   EXPECT_TRUE(confirmed.report.probe_refined);
   EXPECT_TRUE(confirmed.report.probe_confirmed);
