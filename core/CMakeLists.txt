@@ -5,6 +5,7 @@ add_library(adpro_core
   src/status.cc
   src/percentile.cc
   src/usable_cpus.cc
+  src/worker_pool.cc
   src/logging.cc
   src/geometry/rotation.cc
   src/geometry/pose.cc
@@ -28,12 +29,13 @@ add_library(adpro::core ALIAS adpro_core)
 target_include_directories(adpro_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # The nearest cut's counting loop vectorizes at -O3 (it only compares: every clone counts alike).
 set_source_files_properties(src/cloud/nearest_cut.cc PROPERTIES COMPILE_OPTIONS -O3)
-# Internal headers shared by the libraries below (cloud/nearest_cut.h, simd_clones.h).
+# Internal headers shared by the libraries below (cloud/nearest_cut.h, simd_clones.h,
+# parallel_for.h).
 target_include_directories(adpro_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(adpro_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_link_libraries(adpro_core
   PUBLIC Eigen3::Eigen spdlog::spdlog
-  PRIVATE ${PCL_IO_LIBRARIES} ${PCL_FILTERS_LIBRARIES} ${PCL_COMMON_LIBRARIES})
+  PRIVATE Threads::Threads ${PCL_IO_LIBRARIES} ${PCL_FILTERS_LIBRARIES} ${PCL_COMMON_LIBRARIES})
 adpro_set_warnings(adpro_core)
 
 # safetensors reading and writing: std + nlohmann-json only, shared by the predictor (built

@@ -17,7 +17,10 @@ endfunction()
 
 adpro_add_test(core_status_test
   SOURCES core/logging_test.cc core/percentile_test.cc core/usable_cpus_test.cc core/random_test.cc
+    core/parallel_for_test.cc
   LIBS adpro::core)
+# Internal headers of core (parallel_for.h, worker_pool.h).
+target_include_directories(core_status_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 
 adpro_add_test(core_geometry_test
   SOURCES

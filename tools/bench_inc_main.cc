@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
   std::uint64_t first = 0;
   std::vector<int> copies_list = {1};
   int threads = 1;
+  int repeats = 1;
   std::optional<double> voxel, normal_radius, feature_radius;
   std::optional<int> max_attempts;
   std::string json_path, log_level = "warn", model_dir;
@@ -52,6 +53,11 @@ int main(int argc, char** argv) {
   app.add_option("--copies", copies_list, "twins in the scene: 1, 2 or both")->capture_default_str()->delimiter(',');
   app.add_option("--threads", threads, "registration threads (the server gives each registration one)")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
+  app.add_option("--repeats", repeats,
+                 "runs per episode, each with its own policy seed (the server draws one per call "
+                 "when the client sends none, as adpro load does)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
   app.add_option("--voxel", voxel, "override: registration voxel grid in meters");
   app.add_option("--normal-radius", normal_radius, "override: normal radius in meters");
   app.add_option("--feature-radius", feature_radius, "override: FPFH radius in meters");
@@ -78,6 +84,7 @@ int main(int argc, char** argv) {
   if (probe_start) options.inc_probe_start.enabled = *probe_start;
   options.registration.features.threads = threads;
   options.registration.fgr.threads = threads;
+  options.registration.refinement.threads = threads;
   auto split = adpro::task::ParseSplit(split_name);
   if (!split.ok()) {
     std::fprintf(stderr, "adpro-bench-inc: --split: %s\n", split.status().message().c_str());
@@ -121,40 +128,46 @@ int main(int argc, char** argv) {
       }
       adpro::PolicyInput input{episode->gripper, episode->scene, episode->instruction,
                                episode->world_T_gripper_current, episode->gripper_width_current_m};
-      adpro::PolicyOptions o = options;
-      o.seed = episode->seed + 1;  // as adpro-eval seeds it
-      adpro::TwinChoiceReport report;
-      const auto t0 = std::chrono::steady_clock::now();
-      auto r = model == nullptr ? adpro::RegisterForInc(input, o, nullptr) : [&] {
-        const adpro::NetworkClouds clouds = adpro::SubsampleForNetwork(input, model->config(), o.seed);
-        return adpro::RegisterAndChooseTwin(input, o, *model, *schedule, clouds.scene, clouds.gripper, nullptr, &report);
-      }();
-      const double inc_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      ++n;
-      probe_started += report.probe_refined;
-      if (!r.ok()) {
-        ++failed;
-        rows.push_back({{"seed", episode->seed}, {"copies", copies}, {"error", r.status().message()}});
-        continue;
+      for (int repeat = 0; repeat < repeats; ++repeat) {
+        adpro::PolicyOptions o = options;
+        // The first run as adpro-eval seeds it; the others far from any episode's seed.
+        o.seed = episode->seed + 1 + static_cast<std::uint64_t>(repeat) * 0x9E3779B97F4A7C15ull;
+        adpro::TwinChoiceReport report;
+        const auto t0 = std::chrono::steady_clock::now();
+        auto r = model == nullptr ? adpro::RegisterForInc(input, o, nullptr) : [&] {
+          const adpro::NetworkClouds clouds = adpro::SubsampleForNetwork(input, model->config(), o.seed);
+          return adpro::RegisterAndChooseTwin(input, o, *model, *schedule, clouds.scene, clouds.gripper, nullptr, &report);
+        }();
+        const double inc_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        ++n;
+        probe_started += report.probe_refined;
+        if (!r.ok()) {
+          ++failed;
+          rows.push_back(
+              {{"seed", episode->seed}, {"repeat", repeat}, {"copies", copies}, {"error", r.status().message()}});
+          continue;
+        }
+        const double t[] = {r->time_ms.features, r->time_ms.matching, r->time_ms.fgr, r->time_ms.refine,
+                            r->time_ms.total, report.probe_ms, inc_ms};
+        for (std::size_t k = 0; k < stages.size(); ++k) stages[k].ms.push_back(t[k]);
+        retried += r->attempts > 1;
+        usable += r->fitness >= o.inc_min_fitness;
+        source_points.push_back(static_cast<double>(r->source_points));
+        target_points.push_back(static_cast<double>(r->target_points));
+        rows.push_back({{"seed", episode->seed}, {"repeat", repeat}, {"copies", copies}, {"features_ms", t[0]},
+                        {"matching_ms", t[1]}, {"fgr_ms", t[2]}, {"refine_ms", t[3]}, {"total_ms", t[4]}, {"probe_ms", t[5]}, {"inc_ms", t[6]},
+                        {"twin_choice", adpro::TwinChoiceOutcomeName(report.outcome())}, {"attempts", r->attempts},
+                        {"fitness", r->fitness}, {"source_points", r->source_points}, {"target_points", r->target_points},
+                        {"probe_turned", report.probe_turned}, {"probe_draw", report.probe_draw},
+                        {"probe_start_fitness", report.probe_start_fitness},
+                        {"probe_turns_fitness", report.probe_turns_fitness},
+                        {"searched_near_probe", report.searched_near_probe}, {"near_probe_kept", report.near_probe_kept},
+                        {"search_crop_refined", report.search_crop_refined},
+                        {"search_crop_refine_fitness", report.search_crop_refine_fitness},
+                        {"placement_ms", report.placement_ms}, {"turns_ms", report.turns_ms},
+                        {"search_crop_ms", report.search_crop_ms},
+                        {"twin_searched", report.searched}, {"turn_checked", report.turn_checked}});
       }
-      const double t[] = {r->time_ms.features, r->time_ms.matching, r->time_ms.fgr, r->time_ms.refine, r->time_ms.total,
-                          report.probe_ms, inc_ms};
-      for (std::size_t k = 0; k < stages.size(); ++k) stages[k].ms.push_back(t[k]);
-      retried += r->attempts > 1;
-      usable += r->fitness >= o.inc_min_fitness;
-      source_points.push_back(static_cast<double>(r->source_points));
-      target_points.push_back(static_cast<double>(r->target_points));
-      rows.push_back({{"seed", episode->seed}, {"copies", copies}, {"features_ms", t[0]}, {"matching_ms", t[1]},
-                      {"fgr_ms", t[2]}, {"refine_ms", t[3]}, {"total_ms", t[4]}, {"probe_ms", t[5]}, {"inc_ms", t[6]},
-                      {"twin_choice", adpro::TwinChoiceOutcomeName(report.outcome())}, {"attempts", r->attempts},
-                      {"fitness", r->fitness}, {"source_points", r->source_points}, {"target_points", r->target_points},
-                      {"probe_turned", report.probe_turned}, {"probe_draw", report.probe_draw},
-                      {"probe_start_fitness", report.probe_start_fitness},
-                      {"probe_turns_fitness", report.probe_turns_fitness},
-                      {"searched_near_probe", report.searched_near_probe}, {"near_probe_kept", report.near_probe_kept},
-                      {"search_crop_refined", report.search_crop_refined},
-                      {"search_crop_refine_fitness", report.search_crop_refine_fitness},
-                      {"twin_searched", report.searched}, {"turn_checked", report.turn_checked}});
     }
   }
   nlohmann::json summary = {{"episodes", n}, {"failed", failed}, {"retried", retried}, {"usable", usable},

@@ -34,6 +34,7 @@
 
 #include "adpro/pipeline/inc_registration.h"
 #include "adpro/pipeline/policy.h"
+#include "adpro/usable_cpus.h"
 #include "adpro/pipeline/policy_config.h"
 #include "adpro/predictor/noise_predictor.h"
 #include "adpro/task/place_twin.h"
@@ -331,8 +332,10 @@ int main(int argc, char** argv) {
           // observation already is not encoded again.
           adpro::EncodedObservation context = prepared->twin_choice.context;
           if (!context.valid()) {
+            // One request at a time, as a server at concurrency 1: the encode on every core.
             auto contexts = model.Encode({{&prepared->scene_input, &prepared->gripper_input, &prepared->instruction,
-                                           &prepared->world_T_gripper_current}});
+                                           &prepared->world_T_gripper_current}},
+                                         adpro::UsableCpuCount());
             if (!contexts.ok()) return 1;
             context = (*contexts)[0];
           }

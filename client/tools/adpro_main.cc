@@ -296,7 +296,8 @@ int main(int argc, char** argv) {
   load->add_option("--json", json_path, "write the results as JSON");
   load->add_option("--csv", csv_path, "write the results as CSV");
   std::string calls_csv_path;
-  load->add_option("--calls-csv", calls_csv_path, "write every call of the windows as CSV (time, code, instance)");
+  load->add_option("--calls-csv", calls_csv_path,
+                   "write every call of the windows as CSV (time, code, instance, the server's registration ms)");
   load->add_flag("!--no-progress", load_options.progress, "no live progress line");
   load->add_flag("--retry-on-server-lost", load_options.retry_on_server_lost,
                  "a call whose instance is lost is sent once more to another");

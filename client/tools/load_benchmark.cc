@@ -75,7 +75,7 @@ class Recorder {
     std::vector<double> latency, overhead, server[5];
     double batch_sum = 0;
     for (const Sample& s : samples_) {
-      out.calls.push_back({s.done_unix_ns, s.latency_ms, s.code, s.instance, s.attempts});
+      out.calls.push_back({s.done_unix_ns, s.latency_ms, s.code, s.instance, s.attempts, s.server[1]});
       if (s.code == CallCode::kTimeout) { ++out.timed_out; continue; }
       if (s.code == CallCode::kServerLost) { ++out.server_lost; continue; }
       if (s.code != CallCode::kOk) { ++out.not_sent; continue; }
@@ -243,11 +243,11 @@ nlohmann::json LoadResultsJson(const std::vector<LevelResult>& results) {
 }
 
 void WriteCallsCsv(const std::vector<LevelResult>& results, std::ostream& out) {
-  out << "mode,load,done_unix_ns,latency_ms,code,instance,attempts\n";
+  out << "mode,load,done_unix_ns,latency_ms,code,instance,attempts,registration_ms\n";
   for (const auto& r : results) {
     for (const auto& c : r.calls) {
       out << r.mode << "," << r.load << "," << c.done_unix_ns << "," << c.latency_ms << "," << CallCodeName(c.code) << ","
-          << c.instance << "," << c.attempts << "\n";
+          << c.instance << "," << c.attempts << "," << c.registration_ms << "\n";
     }
   }
 }

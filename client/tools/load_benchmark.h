@@ -36,6 +36,7 @@ struct CallRecord {
   CallCode code = CallCode::kOk;
   std::string instance;
   int attempts = 0;
+  double registration_ms = 0;        // the reply's timing_ms.registration (0 without a reply)
 };
 
 struct LevelResult {

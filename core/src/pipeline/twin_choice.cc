@@ -13,6 +13,7 @@
 #include "adpro/pipeline/denoise_job.h"
 #include "adpro/pipeline/inc_registration.h"
 #include "adpro/pipeline/policy.h"
+#include "adpro/usable_cpus.h"
 
 namespace adpro {
 namespace {
@@ -58,6 +59,10 @@ std::optional<RegistrationResult> SearchNearProbe(const PolicyInput& input, cons
   }
   out->switched = true;
   return *second;
+}
+
+double MsSince(std::chrono::steady_clock::time_point begin) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - begin).count();
 }
 
 double RotationDeg(const Pose& a, const Pose& b) { return PoseDistance(a, b).rotation_rad * 180.0 / M_PI; }
@@ -125,7 +130,12 @@ std::vector<ProbeDraw> RunProbe(const PolicyInput& input, const PolicyOptions& o
                                 const PointCloud& scene_input, const PointCloud& gripper_input, int draws,
                                 TwinChoiceReport* out) {
   const auto start = std::chrono::steady_clock::now();
-  auto contexts = predictor.Encode({{&scene_input, &gripper_input, &input.instruction, &input.world_T_gripper_current}});
+  // The registration's thread count (which the server sizes by the registrations in flight)
+  // is what this request may use now: the encode splits over it.
+  const int threads = options.registration.features.threads > 0 ? options.registration.features.threads
+                                                                 : UsableCpuCount();
+  auto contexts =
+      predictor.Encode({{&scene_input, &gripper_input, &input.instruction, &input.world_T_gripper_current}}, threads);
   if (!contexts.ok()) return {};
   out->context = (*contexts)[0];
   const PredictorConfig& config = predictor.config();
@@ -221,8 +231,10 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
       std::optional<FeatureCache> placement_features;
       if (ps.confirm_below_fitness > 0.0) placement_features.emplace(FeatureCacheOptions{/*max_entries=*/2});
       FeatureCache* const cache_for_confirmation = placement_features ? &*placement_features : nullptr;
+      const auto placement_begin = std::chrono::steady_clock::now();
       StatusOr<RegistrationResult> refined = RefineFromProbe(held, crop, *guess, input.world_T_gripper_current,
                                                              registration, ps, cache_for_confirmation);
+      out.placement_ms = MsSince(placement_begin);
       if (refined.ok()) out.probe_start_fitness = refined->fitness;
       if (refined.ok() && refined->fitness >= ps.min_fitness &&
           refined->fitness >= options.inc_min_fitness) {
@@ -239,8 +251,10 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
       }
       if (refined.ok()) keep_best_local(std::move(*refined));
       if (ps.turns > 0 || !other_draws.empty()) {
+        const auto turns_begin = std::chrono::steady_clock::now();
         StatusOr<ProbeTurnsResult> turns = RefineFromProbeTurns(held, input.scene, *guess, input.world_T_gripper_current,
                                                                 registration, ps, other_draws);
+        out.turns_ms = MsSince(turns_begin);
         if (turns.ok()) out.probe_turns_fitness = turns->refined.fitness;
         // The probe's own placement may win here, on the larger crop and at the lower
         // threshold that validation chose for this comparison (docs/registration.md).
@@ -263,7 +277,9 @@ StatusOr<RegistrationResult> RegisterAndChooseTwin(const PolicyInput& input, con
     const PointCloud near = SceneNear(input.scene, guess->position, ps.search_radius_m);
     if (near.size() >= kProbeCropMinPoints) {
       if (best_local && ps.search_crop_refine_min_fitness > 0.0) {
+        const auto search_crop_begin = std::chrono::steady_clock::now();
         StatusOr<RegistrationResult> again = RefineOnSearchCrop(held, near, best_local->target_T_source, registration);
+        out.search_crop_ms = MsSince(search_crop_begin);
         if (again.ok()) out.search_crop_refine_fitness = again->fitness;
         if (again.ok() && again->fitness >= std::max(ps.search_crop_refine_min_fitness, options.inc_min_fitness)) {
           first = std::move(again);

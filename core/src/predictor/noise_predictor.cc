@@ -5,6 +5,7 @@
 #include <set>
 
 #include "layers.h"
+#include "parallel_for.h"
 #include "point_groups.h"
 
 namespace adpro {
@@ -200,7 +201,8 @@ StatusOr<std::shared_ptr<const NoisePredictor>> NoisePredictor::Create(Predictor
   return std::shared_ptr<const NoisePredictor>(new NoisePredictor(std::move(config), std::move(w)));
 }
 
-StatusOr<std::vector<EncodedObservation>> NoisePredictor::Encode(const std::vector<Observation>& batch) const {
+StatusOr<std::vector<EncodedObservation>> NoisePredictor::Encode(const std::vector<Observation>& batch,
+                                                                 int threads) const {
   // Encoding shares no matrix product worth batching across requests, and a large batch's
   // point-MLP activations (groups x points x 64 floats per request) fall out of cache: two
   // requests at a time measured fastest (docs/predictor.md). Results are per request, so
@@ -213,17 +215,17 @@ StatusOr<std::vector<EncodedObservation>> NoisePredictor::Encode(const std::vect
       const std::size_t last = std::min(batch.size(), first + kEncodeChunk);
       auto part = EncodeChunk(std::vector<Observation>(batch.begin() + static_cast<std::ptrdiff_t>(first),
                                                        batch.begin() + static_cast<std::ptrdiff_t>(last)),
-                              first);
+                              first, threads);
       if (!part.ok()) return part.status();
       for (auto& e : *part) out.push_back(std::move(e));
     }
     return out;
   }
-  return EncodeChunk(batch, 0);
+  return EncodeChunk(batch, 0, threads);
 }
 
 StatusOr<std::vector<EncodedObservation>> NoisePredictor::EncodeChunk(const std::vector<Observation>& batch,
-                                                                     std::size_t first_index) const {
+                                                                     std::size_t first_index, int threads) const {
   const PredictorConfig& cfg = config_;
   const pi::Weights& w = *weights_;
   const Eigen::Index c = cfg.dim;
@@ -236,9 +238,12 @@ StatusOr<std::vector<EncodedObservation>> NoisePredictor::EncodeChunk(const std:
   const Eigen::Index tc = cfg.ContextTokens();
   const auto b = static_cast<Eigen::Index>(batch.size());
 
-  // Grouping, per request; the point MLP then runs on every group of the batch at once.
+  // Each request's clouds in workspace coordinates and its group centres; the grouping
+  // itself runs with the point MLP below.
   RowMatrix local(b * rows_per_request, 3);
   RowMatrix centers(b * groups_per_request, 3);
+  std::vector<std::vector<Eigen::Vector3f>> scene_points(static_cast<std::size_t>(b)),
+      gripper_points(static_cast<std::size_t>(b));
   std::vector<std::shared_ptr<pi::ContextData>> contexts;
   for (Eigen::Index r = 0; r < b; ++r) {
     const Observation& o = batch[static_cast<std::size_t>(r)];
@@ -274,32 +279,55 @@ StatusOr<std::vector<EncodedObservation>> NoisePredictor::EncodeChunk(const std:
       if (!o.gripper_pose->Matrix().allFinite()) return InvalidArgument(where + "gripper_pose is not finite");
     }
     auto context = std::make_shared<pi::ContextData>();
-    const auto scale = static_cast<float>(cfg.local_scale);
-    const pi::PointGroups scene =
-        pi::GroupPoints(pi::NormalizeToWorkspace(*o.scene, cfg.workspace), cfg.scene_groups, ks, scale);
-    const pi::PointGroups gripper =
-        pi::GroupPoints(pi::NormalizeToWorkspace(*o.gripper, cfg.workspace), cfg.gripper_groups, kg, scale);
+    std::vector<Eigen::Vector3f>& scene = scene_points[static_cast<std::size_t>(r)];
+    std::vector<Eigen::Vector3f>& gripper = gripper_points[static_cast<std::size_t>(r)];
+    scene = pi::NormalizeToWorkspace(*o.scene, cfg.workspace);
+    gripper = pi::NormalizeToWorkspace(*o.gripper, cfg.workspace);
     const Eigen::Index g0 = r * groups_per_request;
-    centers.middleRows(g0, cfg.scene_groups) = scene.centers;
-    centers.middleRows(g0 + cfg.scene_groups, cfg.gripper_groups) = gripper.centers;
-    local.middleRows(r * rows_per_request, scene.local.rows()) = scene.local;
-    local.middleRows(r * rows_per_request + scene.local.rows(), gripper.local.rows()) = gripper.local;
+    for (int g = 0; g < cfg.scene_groups; ++g) {
+      for (int a = 0; a < 3; ++a) centers(g0 + g, a) = scene[static_cast<std::size_t>(g)][a];
+    }
+    for (int g = 0; g < cfg.gripper_groups; ++g) {
+      for (int a = 0; a < 3; ++a) centers(g0 + cfg.scene_groups + g, a) = gripper[static_cast<std::size_t>(g)][a];
+    }
     contexts.push_back(std::move(context));
   }
 
-  RowMatrix h1, h2, pooled, feature, p1, position;
-  pi::ApplyLinear(w.point1, local, &h1);
-  pi::ReluInPlace(h1);
-  pi::ApplyLinear(w.point2, h1, &h2);
-  pooled.resize(centers.rows(), h2.cols());
-  for (Eigen::Index r = 0; r < b; ++r) {
-    Eigen::Index row = r * rows_per_request;
-    for (Eigen::Index g = 0; g < groups_per_request; ++g) {
-      const int size = g < cfg.scene_groups ? ks : kg;
-      pooled.row(r * groups_per_request + g) = h2.middleRows(row, size).colwise().maxCoeff();
-      row += size;
-    }
+  // The grouping, the point MLP and each group's max pool: most of the encode's work. Each
+  // group is chosen and its rows computed alone (point_groups.h, dense.h), so the groups
+  // are split over `threads` threads, one contiguous range each, with no change to any number.
+  const Eigen::Index groups = b * groups_per_request;
+  std::vector<Eigen::Index> group_row(static_cast<std::size_t>(groups) + 1, 0);
+  for (Eigen::Index g = 0; g < groups; ++g) {
+    const int size = g % groups_per_request < cfg.scene_groups ? ks : kg;
+    group_row[static_cast<std::size_t>(g) + 1] = group_row[static_cast<std::size_t>(g)] + size;
   }
+  RowMatrix pooled(groups, w.point2.out()), feature, p1, position;
+  const auto scale = static_cast<float>(cfg.local_scale);
+  const auto point_mlp = [&](std::size_t first_group, std::size_t end_group) {
+    const Eigen::Index r0 = group_row[first_group], rows = group_row[end_group] - r0;
+    pi::GroupScratch scratch;
+    for (std::size_t g = first_group; g < end_group; ++g) {
+      const auto r = static_cast<std::size_t>(static_cast<Eigen::Index>(g) / groups_per_request);
+      const int in_request = static_cast<int>(static_cast<Eigen::Index>(g) % groups_per_request);
+      float* rows_of_group = local.data() + group_row[g] * local.cols();
+      if (in_request < cfg.scene_groups) pi::GroupOne(scene_points[r], in_request, ks, scale, rows_of_group, &scratch);
+      else pi::GroupOne(gripper_points[r], in_request - cfg.scene_groups, kg, scale, rows_of_group, &scratch);
+    }
+    RowMatrix h1(rows, w.point1.out()), h2(rows, w.point2.out());
+    pi::DenseForward(local.data() + r0 * local.cols(), static_cast<int>(rows), static_cast<int>(w.point1.in()),
+                     w.point1.weight_transposed.data(), w.point1.bias.data(), static_cast<int>(w.point1.out()),
+                     h1.data());
+    pi::ReluInPlace(h1);
+    pi::ApplyLinear(w.point2, h1, &h2);
+    for (std::size_t g = first_group; g < end_group; ++g) {
+      const Eigen::Index size = group_row[g + 1] - group_row[g];
+      pooled.row(static_cast<Eigen::Index>(g)) = h2.middleRows(group_row[g] - r0, size).colwise().maxCoeff();
+    }
+  };
+  const std::size_t parts = static_cast<std::size_t>(std::max(1, threads));
+  internal::ParallelFor(static_cast<std::size_t>(groups), threads, point_mlp,
+                        /*block=*/(static_cast<std::size_t>(groups) + parts - 1) / parts);
   pi::ApplyLinear(w.point3, pooled, &feature);
   pi::ApplyLinear(w.center1, centers, &p1);
   pi::ReluInPlace(p1);

@@ -31,37 +31,44 @@ std::vector<Eigen::Vector3f> NormalizeToWorkspace(const PointCloud& cloud, const
   return out;
 }
 
-PointGroups GroupPoints(const std::vector<Eigen::Vector3f>& points, int groups, int k, float local_scale) {
+void GroupOne(const std::vector<Eigen::Vector3f>& points, int g, int k, float local_scale, float* local_rows,
+              GroupScratch* scratch) {
   const std::size_t n = points.size();
+  std::vector<std::int32_t>& order = scratch->order;
+  std::vector<float>& d = scratch->d;
+  order.resize(n);
+  d.resize(n);
+  const Eigen::Vector3f& c = points[static_cast<std::size_t>(g)];
+  for (std::size_t i = 0; i < n; ++i) d[i] = SquaredDistance(c, points[i]);
+  // (distance, index) is a strict total order, so the k nearest are unique: the points
+  // nearer than the k-th smallest distance, then those at it in index order (the
+  // registration's cut, ties to the earlier entries). They are kept in index order: the
+  // PointNet pools them with a max, which no order changes.
+  if (static_cast<std::size_t>(k) < n) {
+    internal::NearestCutFilter filter(internal::FindNearestCut(d.data(), n, static_cast<std::size_t>(k)));
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (filter.Keeps(d[i])) order[kept++] = static_cast<std::int32_t>(i);
+    }
+  } else {
+    std::iota(order.begin(), order.end(), 0);
+  }
+  for (int j = 0; j < k; ++j) {
+    // Component by component: Eigen's 3-float expressions under AVX-512 trip GCC 12's
+    // -Warray-bounds, and scalar code keeps the arithmetic order explicit.
+    const Eigen::Vector3f& p = points[static_cast<std::size_t>(order[static_cast<std::size_t>(j)])];
+    for (int a = 0; a < 3; ++a) local_rows[3 * j + a] = (p[a] - c[a]) * local_scale;
+  }
+}
+
+PointGroups GroupPoints(const std::vector<Eigen::Vector3f>& points, int groups, int k, float local_scale) {
   PointGroups out;
   out.centers.resize(groups, 3);
   out.local.resize(static_cast<Eigen::Index>(groups) * k, 3);
-  std::vector<std::int32_t> order(n);
-  std::vector<float> d(n);
+  GroupScratch scratch;
   for (int g = 0; g < groups; ++g) {
-    const Eigen::Vector3f& c = points[static_cast<std::size_t>(g)];
-    for (int a = 0; a < 3; ++a) out.centers(g, a) = c[a];
-    for (std::size_t i = 0; i < n; ++i) d[i] = SquaredDistance(c, points[i]);
-    // (distance, index) is a strict total order, so the k nearest are unique: the points
-    // nearer than the k-th smallest distance, then those at it in index order (the
-    // registration's cut, ties to the earlier entries). They are kept in index order: the
-    // PointNet pools them with a max, which no order changes.
-    if (static_cast<std::size_t>(k) < n) {
-      internal::NearestCutFilter filter(internal::FindNearestCut(d.data(), n, static_cast<std::size_t>(k)));
-      std::size_t kept = 0;
-      for (std::size_t i = 0; i < n; ++i) {
-        if (filter.Keeps(d[i])) order[kept++] = static_cast<std::int32_t>(i);
-      }
-    } else {
-      std::iota(order.begin(), order.end(), 0);
-    }
-    for (int j = 0; j < k; ++j) {
-      // Component by component: Eigen's 3-float expressions under AVX-512 trip GCC 12's
-      // -Warray-bounds, and scalar code keeps the arithmetic order explicit.
-      const Eigen::Vector3f& p = points[static_cast<std::size_t>(order[static_cast<std::size_t>(j)])];
-      const Eigen::Index row = static_cast<Eigen::Index>(g) * k + j;
-      for (int a = 0; a < 3; ++a) out.local(row, a) = (p[a] - c[a]) * local_scale;
-    }
+    for (int a = 0; a < 3; ++a) out.centers(g, a) = points[static_cast<std::size_t>(g)][a];
+    GroupOne(points, g, k, local_scale, out.local.data() + static_cast<Eigen::Index>(g) * k * 3, &scratch);
   }
   return out;
 }

@@ -29,4 +29,15 @@ std::vector<Eigen::Vector3f> NormalizeToWorkspace(const PointCloud& cloud, const
 // order changes nothing downstream (model.py's topk gives them nearest first). Requires points.size() >= groups and >= k.
 PointGroups GroupPoints(const std::vector<Eigen::Vector3f>& points, int groups, int k, float local_scale);
 
+// A caller's buffers for GroupOne (reused across groups).
+struct GroupScratch {
+  std::vector<std::int32_t> order;
+  std::vector<float> d;
+};
+
+// Group g of GroupPoints alone: its k rows of `local`, written to local_rows[0, 3k)
+// (row-major). The centre is points[g]. GroupPoints is GroupOne for every g.
+void GroupOne(const std::vector<Eigen::Vector3f>& points, int g, int k, float local_scale, float* local_rows,
+              GroupScratch* scratch);
+
 }  // namespace adpro::predictor_internal

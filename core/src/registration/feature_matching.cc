@@ -257,10 +257,11 @@ std::vector<Correspondence> ExhaustiveMutualMatches(const CompactFeatures& c, in
       }
     }
   };
-  std::vector<std::thread> workers;
-  for (int w = 1; w < workers_count; ++w) workers.emplace_back(work, w);
-  work(0);
-  for (auto& w : workers) w.join();
+  // Each worker's range once, on the caller and the kept helpers (which thread runs a
+  // range changes nothing: each writes its own slots).
+  internal::ParallelFor(static_cast<std::size_t>(workers_count), workers_count, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t w = begin; w < end; ++w) work(static_cast<int>(w));
+  }, /*block=*/1);
   // Merge the per-thread minima; workers scan increasing source ranges, so keeping the
   // earlier worker on ties matches one serial scan.
   std::vector<float> best = thread_best[0];
@@ -460,10 +461,11 @@ std::vector<Correspondence> ScreenedMutualMatches(const CompactFeatures& c, cons
       }
     }
   };
-  std::vector<std::thread> workers;
-  for (int w = 1; w < workers_count; ++w) workers.emplace_back(work, w);
-  work(0);
-  for (auto& w : workers) w.join();
+  // Each worker's range once, on the caller and the kept helpers (which thread runs a
+  // range changes nothing: each writes its own slots).
+  internal::ParallelFor(static_cast<std::size_t>(workers_count), workers_count, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t w = begin; w < end; ++w) work(static_cast<int>(w));
+  }, /*block=*/1);
 
   // Each target that some source chose: its nearest source, exactly, among the candidates
   // that every scan kept (in increasing source order: scans cover increasing ranges).

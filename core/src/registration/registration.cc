@@ -212,14 +212,16 @@ StatusOr<PairFeatures> ComputePairFeatures(const PointCloud& source, const Point
   const std::size_t larger = std::max(source_prepared->size(), target_prepared->size());
   const bool similar_sizes = 2 * smaller >= larger;
   if (!result.source_features_cached && !result.target_features_cached && threads >= 2 && similar_sizes) {
-    FeatureOptions half = feature_options;
-    half.threads = threads / 2;
-    std::thread source_worker([&] {
-      source_features = ComputeAndCache(*source_prepared, source_scale, half, cache, source_key);
-    });
-    half.threads = threads - threads / 2;
-    target_features = ComputeAndCache(*target_prepared, target_scale, half, cache, target_key);
-    source_worker.join();
+    FeatureOptions source_half = feature_options, target_half = feature_options;
+    source_half.threads = threads / 2;
+    target_half.threads = threads - threads / 2;
+    // Side by side on a kept helper thread when one is idle (else one after the other).
+    internal::ParallelFor(2, 2, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t which = begin; which < end; ++which) {
+        if (which == 0) source_features = ComputeAndCache(*source_prepared, source_scale, source_half, cache, source_key);
+        else target_features = ComputeAndCache(*target_prepared, target_scale, target_half, cache, target_key);
+      }
+    }, /*block=*/1);
   } else {
     if (!result.source_features_cached) {
       source_features = ComputeAndCache(*source_prepared, source_scale, feature_options, cache, source_key);
@@ -261,10 +263,14 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
   // The refinement's search structures need only the target's features: with a thread to
   // spare they are built beside the (serial) tuple test, and their time counts as matching.
   std::optional<RefinementTarget> target_search;
-  std::thread target_builder;
-  if (options.refine && threads >= 2) target_builder = std::thread([&] { target_search.emplace(tf); });
-  const std::vector<Correspondence> used = FgrTupleTest(mutual_matches, sf, tf, options.fgr);
-  if (target_builder.joinable()) target_builder.join();
+  std::vector<Correspondence> used;
+  const bool build_beside = options.refine && threads >= 2;
+  internal::ParallelFor(build_beside ? 2 : 1, 2, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t which = begin; which < end; ++which) {
+      if (which == 0) used = FgrTupleTest(mutual_matches, sf, tf, options.fgr);
+      else target_search.emplace(tf);
+    }
+  }, /*block=*/1);
   result.time_ms.matching = MsSince(matching_start);
   const bool fgr_matched = used.size() >= static_cast<std::size_t>(options.fgr.min_correspondences);
   StatusOr<FgrResult> fgr =

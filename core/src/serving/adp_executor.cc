@@ -132,7 +132,8 @@ void AdpExecutor::Start(const std::vector<StepItem*>& items, std::vector<Status>
         contexts = std::move(all);
       }
     } else {
-      contexts = model->predictor->Encode(observations);
+      // One newcomer: its point MLP split over the kept helper threads (noise_predictor.h).
+      contexts = model->predictor->Encode(observations, step_helper_ ? 2 : 1);
     }
     encoded.emplace_back(&indices, std::move(contexts));
   }

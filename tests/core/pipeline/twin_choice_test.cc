@@ -217,6 +217,10 @@ TEST_F(TwinChoiceTest, TheProbeStartTriesTheTurnsBeforeAnySearch) {
   EXPECT_EQ(turns.result->answer_attempt, 1);
   EXPECT_EQ(turns.result->fgr.mutual_matches, 0u) << "no registration ran";
   EXPECT_TRUE(turns.placement.success) << HowFarOff(turns.placement);
+  // The steps that ran are timed, the one that did not is not.
+  EXPECT_GT(turns.report.placement_ms, 0.0);
+  EXPECT_GT(turns.report.turns_ms, 0.0);
+  EXPECT_EQ(turns.report.search_crop_ms, 0.0);
 
   strict.inc_probe_start.turns = 0;
   const Outcome no_turns = Register(2, 1, strict);
@@ -224,6 +228,8 @@ TEST_F(TwinChoiceTest, TheProbeStartTriesTheTurnsBeforeAnySearch) {
   EXPECT_LT(no_turns.report.probe_turns_fitness, 0.0) << "not tried";
   EXPECT_FALSE(no_turns.report.probe_refined);
   EXPECT_GE(no_turns.report.search_crop_refine_fitness, 0.0) << "the placement alone goes on to the search's crop";
+  EXPECT_EQ(no_turns.report.turns_ms, 0.0);
+  EXPECT_GT(no_turns.report.search_crop_ms, 0.0);
 }
 
 // The probe's other noise draws: on validation episode 180 (two twins) the probe stands

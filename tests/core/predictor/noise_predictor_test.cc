@@ -218,6 +218,38 @@ TEST_F(PredictorParityTest, EveryKernelVariantIsBatchIndependent) {
   }
 }
 
+// The encode split over threads (its groups in contiguous ranges on the kept helpers) gives
+// the same bits as on one: alone, in a batch of 3 (its groups split inside a request) and
+// of 8, on every variant, at 2, 3 and 7 threads.
+TEST_F(PredictorParityTest, TheEncodeOverThreadsGivesTheSameBits) {
+  ASSERT_EQ(batch_, 8);
+  const auto tokens = [&](int first, int count, int threads) {
+    std::vector<Observation> batch;
+    for (int r = first; r < first + count; ++r) {
+      batch.push_back({&scenes_[static_cast<std::size_t>(r)], &grippers_[static_cast<std::size_t>(r)],
+                       &instructions_[static_cast<std::size_t>(r)], PoseOf(r)});
+    }
+    auto encoded = model_->Encode(batch, threads);
+    EXPECT_TRUE(encoded.ok());
+    std::vector<std::vector<float>> out;
+    if (encoded.ok()) {
+      for (const auto& e : *encoded) out.push_back(e.Tokens());
+    }
+    return out;
+  };
+  for (const PredictorIsa isa : SupportedIsas()) {
+    SCOPED_TRACE(PredictorIsaName(isa));
+    ScopedIsa scoped(isa);
+    for (const auto& [first, count] : {std::pair{0, 1}, std::pair{5, 1}, std::pair{1, 3}, std::pair{0, 8}}) {
+      const auto one = tokens(first, count, 1);
+      ASSERT_EQ(one.size(), static_cast<std::size_t>(count));
+      for (int threads : {2, 3, 7}) {
+        EXPECT_EQ(tokens(first, count, threads), one) << count << " from " << first << " on " << threads << " threads";
+      }
+    }
+  }
+}
+
 // ---- the dense kernels' variants ----------------------------------------------------------
 
 // The variant the predictor uses is the best this CPU runs: a build or dispatch that fell

@@ -71,6 +71,10 @@ struct TwinChoiceReport {
   Pose probe;                      // the probe's gripper pose (when probed)
   double probe_start_fitness = -1.0;  // the probe's placement refined locally: its fitness, also when not taken (< 0: not refined)
   double probe_turns_fitness = -1.0;  // the best of its turns and other draws (< 0: not tried)
+  // Wall time of each local step of the probe start (0: not run): where a request's time went.
+  double placement_ms = 0.0;     // the probe's placement refined on its crop
+  double turns_ms = 0.0;         // its turns and the other draws screened, the best refined
+  double search_crop_ms = 0.0;   // the better local answer refined on the search's crop
   EncodedObservation context;      // the request's observation, encoded for the probe (reusable)
 
   TwinChoiceOutcome outcome() const {

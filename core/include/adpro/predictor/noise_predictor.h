@@ -78,8 +78,10 @@ class NoisePredictor {
 
   // Batched encode. kInvalidArgument (naming the request index and field) for a cloud
   // with too few points, non-finite values, a wrong instruction length, or no (or a
-  // non-finite) gripper pose for a model with proprioception.
-  StatusOr<std::vector<EncodedObservation>> Encode(const std::vector<Observation>& batch) const;
+  // non-finite) gripper pose for a model with proprioception. `threads` > 1 splits the
+  // point MLP's groups over the process's kept helper threads (those idle): the same
+  // numbers, each group's rows being computed alone (dense.h).
+  StatusOr<std::vector<EncodedObservation>> Encode(const std::vector<Observation>& batch, int threads = 1) const;
 
   // Batched step; `outputs` is resized to the batch. Thread-safe (const, no shared state).
   Status Step(const std::vector<StepInput>& batch, std::vector<StepOutput>* outputs) const;
@@ -92,7 +94,7 @@ class NoisePredictor {
   NoisePredictor(PredictorConfig config, std::unique_ptr<predictor_internal::Weights> weights);
   // `first_index`: the chunk's position in the caller's batch, for error messages.
   StatusOr<std::vector<EncodedObservation>> EncodeChunk(const std::vector<Observation>& batch,
-                                                        std::size_t first_index) const;
+                                                        std::size_t first_index, int threads) const;
   PredictorConfig config_;
   std::unique_ptr<predictor_internal::Weights> weights_;
 };
