@@ -110,7 +110,8 @@ policy:                       # what a request leaves to the server
   #    2400 validation episodes for ~3.5 ms on 10-13% of the requests, which moves the
   #    median; off here);
   # 2. with probe_start_turns > 0 or probe_start_draws > 1: the placement, its turns about
-  #    the vertical (that many, evenly spaced) and the placements of the probe's other
+  #    the vertical (that many, evenly spaced: 1 is the half turn, as many answers on
+  #    validation as 3 or 7, with 5 starts to screen instead of 11) and the placements of the probe's other
   #    probe_start_draws - 1 noise draws (run in one batch with it), refined on one crop
   #    around them all, each first screened on
   #    probe_start_turn_screen_points points for probe_start_turn_screen_iterations outer
@@ -132,7 +133,7 @@ policy:                       # what a request leaves to the server
   probe_start_search_radius_m: 0.1
   probe_start_search_min_fitness: 0.7
   probe_start_search_crop_refine_min_fitness: 0.75
-  probe_start_turns: 7
+  probe_start_turns: 1
   probe_start_turn_min_fitness: 0.75
   probe_start_turn_screen_points: 128
   probe_start_turn_screen_iterations: 4

@@ -62,9 +62,10 @@ struct ProbeStartOptions {
   // each start is screened (turn_screen_points source points, turn_screen_iterations outer
   // iterations), the best fully refined, and taken when it reaches turn_min_fitness (and
   // inc_min_fitness). 0 = no turns (the screening still runs when draws > 1: the placement
-  // and the other draws); at most 35 (10 deg apart: each start costs a screening, and 11
-  // did no better than 7 on validation).
-  int turns = 7;
+  // and the other draws); at most 35 (10 deg apart: each start costs a screening). 1 (the
+  // half turn) since the model reads 80 scene groups: its draws rarely miss by a quarter
+  // turn, and 3 or 7 turns won no more on validation (docs/registration.md, "One turn").
+  int turns = 1;
   double turn_min_fitness = 0.75;
   std::size_t turn_screen_points = 128;
   int turn_screen_iterations = 4;
