@@ -1,6 +1,8 @@
 // adpro-register SOURCE.pcd TARGET.pcd: registers SOURCE onto TARGET with FPFH + FGR +
 // Ceres refinement and prints the 4x4 transform mapping source points onto the target,
 // fitness, inlier RMSE and the time split (file loading excluded).
+#include <malloc.h>
+
 #include <cstdio>
 #include <iostream>
 #include <string>
@@ -81,6 +83,16 @@ void PrintText(const adpro::RegistrationResult& r) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef __GLIBC__
+  // One registration per process: memory freed by one stage is reused by the next instead
+  // of being unmapped and faulted in again (each refinement's Ceres solve allocates a
+  // Jacobian of every correspondence, above glibc's initial 128 KiB mapping threshold for
+  // clouds of a few thousand points). glibc raises both thresholds on its own once it frees
+  // a large mapped block, which the per-pass threads exiting used to do early by chance;
+  // the kept helper threads never exit (docs/registration.md, "eleventh session").
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 64 << 20);
+#endif
   CLI::App app{"Register SOURCE onto TARGET (FPFH + Fast Global Registration + Ceres refinement)"};
   std::string source_path, target_path, log_level = "warn";
   adpro::RegistrationOptions options;
