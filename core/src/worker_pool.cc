@@ -1,6 +1,8 @@
 #include "worker_pool.h"
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <deque>
 #include <mutex>
@@ -12,13 +14,45 @@
 namespace adpro::internal {
 namespace {
 
-// One RunOnHelpers call. Every field is guarded by the pool's mutex.
+// One RunOnHelpers call. `started` is guarded by the pool's mutex; `finished` is written
+// under it too, and read without it by the caller's spin.
 struct Call {
   void (*run)(void*);
   void* context;
   std::size_t started = 0;
-  std::size_t finished = 0;
+  std::atomic<std::size_t> finished{0};
 };
+
+inline void CpuRelax() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#else
+  std::this_thread::yield();
+#endif
+}
+
+// Polls until `done()` or `budget` has passed; returns done()'s last value.
+template <typename Done>
+bool SpinFor(std::chrono::nanoseconds budget, const Done& done) {
+  if (budget.count() <= 0) return done();
+  const auto until = std::chrono::steady_clock::now() + budget;
+  for (;;) {
+    for (int i = 0; i < 32; ++i) {
+      if (done()) return true;
+      CpuRelax();
+    }
+    if (std::chrono::steady_clock::now() >= until) return done();
+  }
+}
+
+// How long a helper polls for the next pass before it sleeps, and a caller for its helpers
+// before it sleeps. A request alone splits some 40 passes over the helpers, a few to a few
+// hundred microseconds apart; sleeping between them cost a futex wake-up each, which on
+// this VM crosses CPUs through the hypervisor (docs/registration.md, twelfth session: 200 us
+// took INC's mean -6% in process and the server's c = 1 registration p50 -6%; 50 us half
+// that, 2 ms no more). Under load a registration runs on one thread and calls no helper,
+// and B6's capacity at c = 16 / 32 did not move.
+constexpr std::chrono::microseconds kSpinBeforeSleep{200};
 
 class WorkerPool {
  public:
@@ -38,29 +72,44 @@ class WorkerPool {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       for (std::size_t i = 0; i < helpers; ++i) queue_.push_back(&call);
+      queued_.store(queue_.size(), std::memory_order_relaxed);
     }
     if (helpers == 1) work_.notify_one();
     else work_.notify_all();
     run(context);
+    std::size_t started = 0;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      // Copies not picked up yet are withdrawn; those that started are waited for. A helper
+      // counts itself as started in the same critical section in which it takes the copy.
+      queue_.erase(std::remove(queue_.begin(), queue_.end(), &call), queue_.end());
+      queued_.store(queue_.size(), std::memory_order_relaxed);
+      started = call.started;
+    }
+    const auto all_finished = [&] { return call.finished.load(std::memory_order_acquire) == started; };
+    if (SpinFor(kSpinBeforeSleep, all_finished)) return;
     std::unique_lock<std::mutex> lock(mutex_);
-    // Copies not picked up yet are withdrawn; those that started are waited for. A helper
-    // counts itself as started in the same critical section in which it takes the copy.
-    queue_.erase(std::remove(queue_.begin(), queue_.end(), &call), queue_.end());
-    done_.wait(lock, [&] { return call.finished == call.started; });
+    done_.wait(lock, all_finished);
   }
 
  private:
   void Loop() {
     std::unique_lock<std::mutex> lock(mutex_);
     for (;;) {
-      work_.wait(lock, [&] { return !queue_.empty(); });
+      if (queue_.empty()) {
+        lock.unlock();
+        SpinFor(kSpinBeforeSleep, [&] { return queued_.load(std::memory_order_relaxed) != 0; });
+        lock.lock();
+        work_.wait(lock, [&] { return !queue_.empty(); });
+      }
       Call* call = queue_.front();
       queue_.pop_front();
+      queued_.store(queue_.size(), std::memory_order_relaxed);
       ++call->started;
       lock.unlock();
       call->run(call->context);
       lock.lock();
-      ++call->finished;
+      call->finished.fetch_add(1, std::memory_order_release);
       done_.notify_all();
     }
   }
@@ -68,6 +117,7 @@ class WorkerPool {
   std::mutex mutex_;
   std::condition_variable work_, done_;
   std::deque<Call*> queue_;
+  std::atomic<std::size_t> queued_{0};  // queue_.size(), for the spinning helpers
   std::vector<std::thread> workers_;
 };
 

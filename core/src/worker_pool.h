@@ -4,7 +4,8 @@
 // times per request (every cloud's features, every outer iteration of a refinement, the
 // encode's point MLP). A thread started for each such pass costs a clone, a fresh stack and
 // fresh thread_local buffers (each of their pages a page fault on first touch), which ate
-// most of what the second core gave: kept threads, woken per pass, keep their buffers warm.
+// most of what the second core gave: kept threads keep their buffers warm, and poll for a
+// moment before they sleep, since the next pass usually follows within microseconds.
 #pragma once
 
 #include <cstddef>

@@ -62,6 +62,29 @@ TEST(ParallelForTest, TheHelpersAreKeptBetweenCalls) {
   EXPECT_GE(seen.size(), 2u) << "no helper ever joined a pass";
 }
 
+// A helper joins passes that follow each other at once (it is still polling) and passes
+// spaced further apart than it polls (it sleeps and is woken): both paths take part.
+TEST(ParallelForTest, HelpersJoinPassesBackToBackAndAfterTheySlept) {
+  ASSERT_GE(HelperThreadCount(), 1u);
+  for (const auto gap : {std::chrono::microseconds(0), std::chrono::microseconds(5000)}) {
+    int passes_with_a_helper = 0;
+    for (int pass = 0; pass < 20; ++pass) {
+      std::atomic<bool> helped{false};
+      std::atomic<int> visited{0};
+      const std::thread::id caller = std::this_thread::get_id();
+      ParallelFor(8, 2, [&](std::size_t begin, std::size_t end) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));  // long enough for a helper to join
+        if (std::this_thread::get_id() != caller) helped = true;
+        visited.fetch_add(static_cast<int>(end - begin));
+      }, /*block=*/1);
+      ASSERT_EQ(visited.load(), 8);
+      passes_with_a_helper += helped.load() ? 1 : 0;
+      std::this_thread::sleep_for(gap);
+    }
+    EXPECT_GE(passes_with_a_helper, 10) << "gap " << gap.count() << " us";
+  }
+}
+
 // A pass whose helpers are all busy in another caller's pass does not wait for them: the
 // caller takes every block itself.
 TEST(ParallelForTest, DoesNotWaitForAHelperBusyElsewhere) {
