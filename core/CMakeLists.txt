@@ -30,7 +30,7 @@ target_include_directories(adpro_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
 # The nearest cut's counting loop vectorizes at -O3 (it only compares: every clone counts alike).
 set_source_files_properties(src/cloud/nearest_cut.cc PROPERTIES COMPILE_OPTIONS -O3)
 # Internal headers shared by the libraries below (cloud/nearest_cut.h, simd_clones.h,
-# parallel_for.h).
+# parallel_for.h, elapsed_ms.h).
 target_include_directories(adpro_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(adpro_core SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_link_libraries(adpro_core
@@ -111,6 +111,7 @@ add_library(adpro_pipeline src/pipeline/denoise_job.cc src/pipeline/inc_registra
   src/pipeline/probe_start.cc src/pipeline/twin_choice.cc)
 add_library(adpro::pipeline ALIAS adpro_pipeline)
 target_include_directories(adpro_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(adpro_pipeline PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)  # elapsed_ms.h
 target_link_libraries(adpro_pipeline PUBLIC adpro::predictor adpro::registration adpro::core PRIVATE yaml-cpp)
 adpro_set_warnings(adpro_pipeline)
 

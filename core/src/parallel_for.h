@@ -47,4 +47,16 @@ void ParallelFor(std::size_t n, int threads, const Body& body, std::size_t block
   }, &shared);
 }
 
+// first() and second(), side by side when a kept helper is idle, else one after the other
+// on this thread. Each must write only what the other does not read.
+template <typename First, typename Second>
+void RunSideBySide(const First& first, const Second& second) {
+  ParallelFor(2, 2, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t which = begin; which < end; ++which) {
+      if (which == 0) first();
+      else second();
+    }
+  }, /*block=*/1);
+}
+
 }  // namespace adpro::internal

@@ -113,6 +113,19 @@ TEST(ParallelForTest, DoesNotWaitForAHelperBusyElsewhere) {
   occupier.join();
 }
 
+// RunSideBySide calls each of its two tasks exactly once, and both have ended when it returns.
+TEST(ParallelForTest, RunSideBySideRunsEachTaskOnce) {
+  for (int round = 0; round < 50; ++round) {
+    std::atomic<int> first{0}, second{0};
+    RunSideBySide([&] {
+      std::this_thread::sleep_for(std::chrono::microseconds(round % 5 * 100));
+      first.fetch_add(1);
+    }, [&] { second.fetch_add(1); });
+    ASSERT_EQ(first.load(), 1) << "round " << round;
+    ASSERT_EQ(second.load(), 1) << "round " << round;
+  }
+}
+
 // A body may itself run a ParallelFor (a pass inside a side-by-side refinement).
 TEST(ParallelForTest, NestedPassesFinish) {
   std::atomic<int> total{0};

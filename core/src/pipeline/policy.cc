@@ -6,6 +6,7 @@
 #include "adpro/cloud/subsample.h"
 #include "adpro/geometry/action_normalization.h"
 #include "adpro/geometry/interpolation.h"
+#include "elapsed_ms.h"
 
 namespace adpro {
 
@@ -109,7 +110,7 @@ StatusOr<PreparedRequest> PrepareValidatedRequest(const PolicyInput& input, cons
         : predictor != nullptr ? RegisterAndChooseTwin(input, options, *predictor, schedule, out.scene_input,
                                                        out.gripper_input, cache, &out.twin_choice)
                                : RegisterForInc(input, options, cache);
-    out.registration_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    out.registration_ms = internal::MsSince(start);
     if (precomputed != nullptr) out.twin_choice = precomputed->twin_choice;
     if (!result.ok()) {
       out.inc_outcome = IncOutcome::kRegistrationFailed;

@@ -10,8 +10,11 @@
 
 #include "adpro/geometry/vertical_turn.h"
 #include "adpro/registration/feature_cache.h"
+#include "elapsed_ms.h"
 
 namespace adpro {
+
+using internal::MsSince;
 
 Status ProbeStartOptions::Validate() const {
   if (!(std::isfinite(crop_margin_m) && crop_margin_m > 0.0 && crop_margin_m <= 1.0)) {
@@ -168,8 +171,7 @@ StatusOr<ProbeTurnsResult> RefineFromProbeTurns(const PointCloud& held, const Po
   const auto screening_begin = std::chrono::steady_clock::now();
   auto screened = RefineRegistration(held, around, ScreeningOptions(registration, options), starts, &features);
   if (!screened.ok()) return screened.status();
-  const double screening_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - screening_begin).count();
+  const double screening_ms = MsSince(screening_begin);
   int best = -1;
   for (std::size_t k = 0; k < screened->size(); ++k) {
     const StatusOr<RegistrationResult>& r = (*screened)[k];
@@ -194,8 +196,7 @@ StatusOr<ProbeTurnsResult> RefineFromProbeTurns(const PointCloud& held, const Po
   // The screening's wall time less its features (its starts may have run side by side): it
   // includes building the crop's search trees, which the per-start times did not.
   out.refined.time_ms.refine += std::max(0.0, screening_ms - winner.time_ms.features);
-  out.refined.time_ms.total =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - begin).count();
+  out.refined.time_ms.total = MsSince(begin);
   return out;
 }
 
@@ -234,8 +235,7 @@ StatusOr<ProbeTurnsResult> ConfirmProbePlacement(const PointCloud& held, const P
   out.refined.coarse_target_T_source = starts[static_cast<std::size_t>(best)];
   out.refined.attempts = static_cast<int>(starts.size());
   out.refined.answer_attempt = best + 1;
-  out.refined.time_ms.total =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - begin).count();
+  out.refined.time_ms.total = MsSince(begin);
   return out;
 }
 

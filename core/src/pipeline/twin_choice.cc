@@ -14,9 +14,12 @@
 #include "adpro/pipeline/inc_registration.h"
 #include "adpro/pipeline/policy.h"
 #include "adpro/usable_cpus.h"
+#include "elapsed_ms.h"
 
 namespace adpro {
 namespace {
+
+using internal::MsSince;
 
 // The scene within crop_radius_m (horizontally) of `center`, less the points within
 // exclusion_m of `placed` (the held object where the first answer put it).
@@ -59,10 +62,6 @@ std::optional<RegistrationResult> SearchNearProbe(const PolicyInput& input, cons
   }
   out->switched = true;
   return *second;
-}
-
-double MsSince(std::chrono::steady_clock::time_point begin) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - begin).count();
 }
 
 double RotationDeg(const Pose& a, const Pose& b) { return PoseDistance(a, b).rotation_rad * 180.0 / M_PI; }
@@ -150,7 +149,7 @@ std::vector<ProbeDraw> RunProbe(const PolicyInput& input, const PolicyOptions& o
   std::vector<DenoiseJob*> batch;
   for (DenoiseJob& job : jobs) batch.push_back(&job);
   const Status ran = RunToCompletion(predictor, std::move(batch));
-  out->probe_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  out->probe_ms = MsSince(start);
   if (!ran.ok()) return {};
   std::vector<ProbeDraw> placed;
   for (std::size_t d = 0; d < jobs.size(); ++d) {

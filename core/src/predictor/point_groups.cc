@@ -61,16 +61,4 @@ void GroupOne(const std::vector<Eigen::Vector3f>& points, int g, int k, float lo
   }
 }
 
-PointGroups GroupPoints(const std::vector<Eigen::Vector3f>& points, int groups, int k, float local_scale) {
-  PointGroups out;
-  out.centers.resize(groups, 3);
-  out.local.resize(static_cast<Eigen::Index>(groups) * k, 3);
-  GroupScratch scratch;
-  for (int g = 0; g < groups; ++g) {
-    for (int a = 0; a < 3; ++a) out.centers(g, a) = points[static_cast<std::size_t>(g)][a];
-    GroupOne(points, g, k, local_scale, out.local.data() + static_cast<Eigen::Index>(g) * k * 3, &scratch);
-  }
-  return out;
-}
-
 }  // namespace adpro::predictor_internal

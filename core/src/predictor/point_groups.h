@@ -16,18 +16,8 @@
 
 namespace adpro::predictor_internal {
 
-struct PointGroups {
-  RowMatrix centers;  // (G, 3) normalized coordinates
-  RowMatrix local;    // (G * k, 3): (neighbour - center) * local_scale, group-major
-};
-
 // 2 (p - min) / (max - min) - 1 per axis, in float, not clamped.
 std::vector<Eigen::Vector3f> NormalizeToWorkspace(const PointCloud& cloud, const WorkspaceBounds& bounds);
-
-// Centers = points[0, groups); then the k nearest points of each center (ties to the lower
-// index), each group's rows in the points' order: the PointNet max-pools a group, so its
-// order changes nothing downstream (model.py's topk gives them nearest first). Requires points.size() >= groups and >= k.
-PointGroups GroupPoints(const std::vector<Eigen::Vector3f>& points, int groups, int k, float local_scale);
 
 // A caller's buffers for GroupOne (reused across groups).
 struct GroupScratch {
@@ -35,8 +25,11 @@ struct GroupScratch {
   std::vector<float> d;
 };
 
-// Group g of GroupPoints alone: its k rows of `local`, written to local_rows[0, 3k)
-// (row-major). The centre is points[g]. GroupPoints is GroupOne for every g.
+// Group g: the centre is points[g]; its k nearest points (ties to the lower index) written
+// to local_rows[0, 3k) as (neighbour - centre) * local_scale, row-major, in the points'
+// order: the PointNet max-pools a group, so its order changes nothing downstream (model.py's
+// topk gives them nearest first). Groups are independent, so the encode splits them over
+// threads. Requires points.size() > g and >= k.
 void GroupOne(const std::vector<Eigen::Vector3f>& points, int g, int k, float local_scale, float* local_rows,
               GroupScratch* scratch);
 

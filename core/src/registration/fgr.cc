@@ -8,12 +8,12 @@
 #include <Eigen/Geometry>
 #include <spdlog/spdlog.h>
 
+#include "elapsed_ms.h"
+
 namespace adpro {
 namespace {
 
-double MsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-}
+using internal::MsSince;
 
 // Rz(gamma) Ry(beta) Rx(alpha) with translation (a, b, c): FGR's update from the 6-vector
 // xi = (alpha, beta, gamma, a, b, c).

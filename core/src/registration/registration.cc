@@ -13,16 +13,14 @@
 
 #include "adpro/cloud/subsample.h"
 #include "adpro/cloud/voxel_grid.h"
+#include "elapsed_ms.h"
 #include "parallel_for.h"
 
 namespace adpro {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double MsSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
+using internal::MsSince;
 
 // Relative size of the second principal axis below which a cloud counts as a line (or a
 // point): FGR and point-to-plane ICP have no unique answer for such input.
@@ -215,13 +213,9 @@ StatusOr<PairFeatures> ComputePairFeatures(const PointCloud& source, const Point
     FeatureOptions source_half = feature_options, target_half = feature_options;
     source_half.threads = threads / 2;
     target_half.threads = threads - threads / 2;
-    // Side by side on a kept helper thread when one is idle (else one after the other).
-    internal::ParallelFor(2, 2, [&](std::size_t begin, std::size_t end) {
-      for (std::size_t which = begin; which < end; ++which) {
-        if (which == 0) source_features = ComputeAndCache(*source_prepared, source_scale, source_half, cache, source_key);
-        else target_features = ComputeAndCache(*target_prepared, target_scale, target_half, cache, target_key);
-      }
-    }, /*block=*/1);
+    internal::RunSideBySide(
+        [&] { source_features = ComputeAndCache(*source_prepared, source_scale, source_half, cache, source_key); },
+        [&] { target_features = ComputeAndCache(*target_prepared, target_scale, target_half, cache, target_key); });
   } else {
     if (!result.source_features_cached) {
       source_features = ComputeAndCache(*source_prepared, source_scale, feature_options, cache, source_key);
@@ -264,13 +258,12 @@ StatusOr<RegistrationResult> RegisterClouds(const PointCloud& source, const Poin
   // spare they are built beside the (serial) tuple test, and their time counts as matching.
   std::optional<RefinementTarget> target_search;
   std::vector<Correspondence> used;
-  const bool build_beside = options.refine && threads >= 2;
-  internal::ParallelFor(build_beside ? 2 : 1, 2, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t which = begin; which < end; ++which) {
-      if (which == 0) used = FgrTupleTest(mutual_matches, sf, tf, options.fgr);
-      else target_search.emplace(tf);
-    }
-  }, /*block=*/1);
+  if (options.refine && threads >= 2) {
+    internal::RunSideBySide([&] { used = FgrTupleTest(mutual_matches, sf, tf, options.fgr); },
+                            [&] { target_search.emplace(tf); });
+  } else {
+    used = FgrTupleTest(mutual_matches, sf, tf, options.fgr);
+  }
   result.time_ms.matching = MsSince(matching_start);
   const bool fgr_matched = used.size() >= static_cast<std::size_t>(options.fgr.min_correspondences);
   StatusOr<FgrResult> fgr =

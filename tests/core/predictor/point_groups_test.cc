@@ -37,9 +37,10 @@ using Row = std::array<float, 3>;
 
 void ExpectDefinition(const std::vector<Eigen::Vector3f>& points, int groups, int k) {
   const float scale = 10.f;
-  const PointGroups got = GroupPoints(points, groups, k, scale);
-  ASSERT_EQ(got.local.rows(), static_cast<Eigen::Index>(groups) * k);
+  GroupScratch scratch;  // shared by the groups, as the encode shares it
   for (int g = 0; g < groups; ++g) {
+    std::vector<float> local(static_cast<std::size_t>(3 * k));
+    GroupOne(points, g, k, scale, local.data(), &scratch);
     const Eigen::Vector3f& c = points[static_cast<std::size_t>(g)];
     std::vector<Row> want, have;
     for (std::int32_t i : NearestByDefinition(points, static_cast<std::size_t>(g), k)) {
@@ -47,8 +48,8 @@ void ExpectDefinition(const std::vector<Eigen::Vector3f>& points, int groups, in
       want.push_back({(p.x() - c.x()) * scale, (p.y() - c.y()) * scale, (p.z() - c.z()) * scale});
     }
     for (int j = 0; j < k; ++j) {
-      const Eigen::Index row = static_cast<Eigen::Index>(g) * k + j;
-      have.push_back({got.local(row, 0), got.local(row, 1), got.local(row, 2)});
+      const auto row = static_cast<std::size_t>(3 * j);
+      have.push_back({local[row], local[row + 1], local[row + 2]});
     }
     std::sort(want.begin(), want.end());
     std::sort(have.begin(), have.end());
