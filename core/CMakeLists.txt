@@ -128,5 +128,6 @@ add_library(adpro_serving
   src/serving/model_manager.cc)
 add_library(adpro::serving ALIAS adpro_serving)
 target_include_directories(adpro_serving PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(adpro_serving PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)  # parallel_for.h
 target_link_libraries(adpro_serving PUBLIC adpro::pipeline Threads::Threads)
 adpro_set_warnings(adpro_serving)

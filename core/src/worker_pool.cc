@@ -1,5 +1,7 @@
 #include "worker_pool.h"
 
+#include <pthread.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -94,6 +96,7 @@ class WorkerPool {
 
  private:
   void Loop() {
+    pthread_setname_np(pthread_self(), "adpro-helper");  // for top -H and gdb
     std::unique_lock<std::mutex> lock(mutex_);
     for (;;) {
       if (queue_.empty()) {

@@ -11,8 +11,7 @@
 #include <spdlog/spdlog.h>
 
 #include "exception_text.h"
-
-#include "helper_thread.h"
+#include "parallel_for.h"
 
 namespace adpro::internal {
 namespace {
@@ -20,10 +19,11 @@ namespace {
 AdpItem& Adp(StepItem& item) { return static_cast<AdpItem&>(item); }  // only the engine creates items
 const AdpItem& Adp(const StepItem& item) { return static_cast<const AdpItem&>(item); }
 
-// Runs `mine` here and `helper` on the helper thread (or both here without one); an
-// exception of either is rethrown here, after both ended, so that none leaves the helper.
-void RunPair(HelperThread* helper_thread, const std::function<void()>& mine, const std::function<void()>& helper) {
-  std::exception_ptr mine_thrown, helper_thrown;
+// Runs `first` and `second` side by side on a kept helper thread when one is idle
+// (parallel_for.h), else one after the other here; an exception of either is rethrown here,
+// after both ended, so that none leaves the helper.
+void RunPair(const std::function<void()>& first, const std::function<void()>& second) {
+  std::exception_ptr first_thrown, second_thrown;
   auto guard = [](const std::function<void()>& f, std::exception_ptr* thrown) {
     try {
       f();
@@ -31,14 +31,9 @@ void RunPair(HelperThread* helper_thread, const std::function<void()>& mine, con
       *thrown = std::current_exception();
     }
   };
-  if (helper_thread != nullptr) {
-    helper_thread->RunBoth([&] { guard(mine, &mine_thrown); }, [&] { guard(helper, &helper_thrown); });
-  } else {
-    guard(mine, &mine_thrown);
-    guard(helper, &helper_thrown);
-  }
-  if (mine_thrown) std::rethrow_exception(mine_thrown);
-  if (helper_thrown) std::rethrow_exception(helper_thrown);
+  internal::RunSideBySide([&] { guard(first, &first_thrown); }, [&] { guard(second, &second_thrown); });
+  if (first_thrown) std::rethrow_exception(first_thrown);
+  if (second_thrown) std::rethrow_exception(second_thrown);
 }
 
 }  // namespace
@@ -48,9 +43,8 @@ AdpExecutor::AdpExecutor(const EngineOptions& options, ModelRegistry* registry)
       max_deadline_ms_(options.max_deadline_ms),
       min_split_batch_(options.min_split_batch),
       threads_(std::max(1, options.threads)),
-      registry_(registry) {
-  if (options.step_threads > 1) step_helper_ = std::make_unique<HelperThread>();
-}
+      split_steps_(options.step_threads > 1),
+      registry_(registry) {}
 
 AdpExecutor::~AdpExecutor() = default;
 
@@ -115,7 +109,7 @@ void AdpExecutor::Start(const std::vector<StepItem*>& items, std::vector<Status>
       observations.push_back({&p.scene_input, &p.gripper_input, &p.instruction, &p.world_T_gripper_current});
     }
     StatusOr<std::vector<EncodedObservation>> contexts = Internal("not encoded");
-    if (step_helper_ && observations.size() >= 2) {
+    if (split_steps_ && observations.size() >= 2) {
       // Encoding is per request (no shared matrix products to gain from), so two threads
       // each take half of the newcomers.
       const auto half = static_cast<std::ptrdiff_t>(observations.size() / 2);
@@ -123,7 +117,7 @@ void AdpExecutor::Start(const std::vector<StepItem*>& items, std::vector<Status>
       const std::vector<Observation> second(observations.begin() + half, observations.end());
       StatusOr<std::vector<EncodedObservation>> a = Internal("not encoded"), b = a;
       const NoisePredictor& predictor = *model->predictor;
-      RunPair(step_helper_.get(), [&] { a = predictor.Encode(first); }, [&] { b = predictor.Encode(second); });
+      RunPair([&] { a = predictor.Encode(first); }, [&] { b = predictor.Encode(second); });
       if (!a.ok()) contexts = a.status();
       else if (!b.ok()) contexts = b.status();
       else {
@@ -133,7 +127,7 @@ void AdpExecutor::Start(const std::vector<StepItem*>& items, std::vector<Status>
       }
     } else {
       // One newcomer: its point MLP split over the kept helper threads (noise_predictor.h).
-      contexts = model->predictor->Encode(observations, step_helper_ ? 2 : 1);
+      contexts = model->predictor->Encode(observations, split_steps_ ? 2 : 1);
     }
     encoded.emplace_back(&indices, std::move(contexts));
   }
@@ -210,15 +204,17 @@ void AdpExecutor::Step(const std::vector<StepItem*>& items, std::vector<Status>*
     const int batch = static_cast<int>(works.size());
     // The kernel gives every request the same numbers whatever its batch (dense.h), so
     // splitting the batch over two threads changes no answer. StepGroup catches everything,
-    // so no exception reaches the helper thread.
-    if (step_helper_ && works.size() >= min_split_batch_) {
+    // so no exception reaches the helper thread. The helper is one of the process's kept
+    // helpers, which the registrations' passes share: when it is busy there, both halves
+    // run here (one thread budget for the engine).
+    if (split_steps_ && works.size() >= min_split_batch_) {
       const std::size_t half = works.size() / 2;
       // Init-captures: a structured binding cannot be captured in C++17 (clang refuses it).
-      step_helper_->RunBoth([&, predictor = predictor] { StepGroup(*predictor, works.data(), half, batch, group.data()); },
-                            [&, predictor = predictor] {
-                              StepGroup(*predictor, works.data() + half, works.size() - half, batch,
-                                        group.data() + half);
-                            });
+      internal::RunSideBySide(
+          [&, predictor = predictor] { StepGroup(*predictor, works.data(), half, batch, group.data()); },
+          [&, predictor = predictor] {
+            StepGroup(*predictor, works.data() + half, works.size() - half, batch, group.data() + half);
+          });
     } else {
       StepGroup(*predictor, works.data(), works.size(), batch, group.data());
     }

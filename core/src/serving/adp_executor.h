@@ -1,8 +1,8 @@
 // internal: the ADP side of the serving engine, the StepExecutor that the StepBatcher drives
 // (DESIGN.md §4). Admit resolves the model and validates the request; Prepare subsamples,
 // registers (INC, with the shared FeatureCache) and builds the guidance tree; Start encodes
-// the newcomers' observations (per model version; halves on two threads); Step runs one
-// batched predictor step per model version (the batch split in halves over two threads from
+// the newcomers' observations (per model version; in halves side by side); Step runs one
+// batched predictor step per model version (the batch split in halves side by side from
 // min_split_batch) and each request's sampler update and guidance; Finish decodes the
 // actions into a ServeResult, and Deliver hands it to the request's callback.
 //
@@ -24,8 +24,6 @@
 #include "adpro/serving/step_batcher.h"
 
 namespace adpro::internal {
-
-class HelperThread;
 
 // One ServeRequest on its way through the batcher.
 struct AdpItem final : StepItem {
@@ -69,10 +67,10 @@ class AdpExecutor final : public StepExecutor {
   const double max_deadline_ms_;
   const std::size_t min_split_batch_;
   const int threads_;                 // EngineOptions::threads, resolved
+  const bool split_steps_;  // step_threads == 2: a batch's step and the newcomers' encode in halves
   std::atomic<int> registering_{0};   // Prepare calls in progress
   ModelRegistry* const registry_;
   FeatureCache feature_cache_;  // the gripper cloud repeats in every request of a robot
-  std::unique_ptr<HelperThread> step_helper_;  // the second step thread (step_threads == 2)
 };
 
 }  // namespace adpro::internal
