@@ -58,7 +58,9 @@ constexpr std::chrono::microseconds kSpinBeforeSleep{200};
 
 class WorkerPool {
  public:
-  explicit WorkerPool(std::size_t threads) {
+  // On one CPU a poller would only keep the thread it waits for off that CPU: no polling.
+  explicit WorkerPool(std::size_t threads, bool poll)
+      : poll_(poll ? kSpinBeforeSleep : std::chrono::microseconds(0)) {
     workers_.reserve(threads);
     for (std::size_t i = 0; i < threads; ++i) workers_.emplace_back([this] { Loop(); });
   }
@@ -89,7 +91,7 @@ class WorkerPool {
       started = call.started;
     }
     const auto all_finished = [&] { return call.finished.load(std::memory_order_acquire) == started; };
-    if (SpinFor(kSpinBeforeSleep, all_finished)) return;
+    if (SpinFor(poll_, all_finished)) return;
     std::unique_lock<std::mutex> lock(mutex_);
     done_.wait(lock, all_finished);
   }
@@ -101,7 +103,7 @@ class WorkerPool {
     for (;;) {
       if (queue_.empty()) {
         lock.unlock();
-        SpinFor(kSpinBeforeSleep, [&] { return queued_.load(std::memory_order_relaxed) != 0; });
+        SpinFor(poll_, [&] { return queued_.load(std::memory_order_relaxed) != 0; });
         lock.lock();
         work_.wait(lock, [&] { return !queue_.empty(); });
       }
@@ -117,6 +119,7 @@ class WorkerPool {
     }
   }
 
+  const std::chrono::microseconds poll_;
   std::mutex mutex_;
   std::condition_variable work_, done_;
   std::deque<Call*> queue_;
@@ -127,7 +130,7 @@ class WorkerPool {
 WorkerPool& Shared() {
   // Leaked on purpose (~WorkerPool is deleted): the helpers live as long as the process.
   static WorkerPool* const pool =
-      new WorkerPool(static_cast<std::size_t>(std::max(1, UsableCpuCount() - 1)));
+      new WorkerPool(static_cast<std::size_t>(std::max(1, UsableCpuCount() - 1)), UsableCpuCount() > 1);
   return *pool;
 }
 
