@@ -36,7 +36,8 @@ metrics:                      # Prometheus /metrics over HTTP (docs/operations.m
 
 engine:
   max_batch_size: 32
-  max_queue_delay_ms: 1.0
+  max_queue_delay_ms: 1.0     # an idle batcher waits this long for requests still registering to join its first step
+  wait_for_arrivals: false    # true: it also waits for requests not yet arrived (a request alone then waits the delay)
   max_queue_size: 64
   threads: 0                  # cores the engine spends (0 = the CPUs this process may run on: taskset counts)
   registration_workers: 0     # requests registering at once (0 = threads); they share the cores

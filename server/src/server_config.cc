@@ -86,6 +86,7 @@ StatusOr<ServerConfig> ParseServerConfigUnchecked(const std::string& yaml_text, 
   YamlSection engine(top.Child("engine"), "engine.");
   ADPRO_TRY(engine.Get("max_batch_size", &c.engine.max_batch_size));
   ADPRO_TRY(engine.Get("max_queue_delay_ms", &c.engine.max_queue_delay_ms));
+  ADPRO_TRY(engine.Get("wait_for_arrivals", &c.engine.wait_for_arrivals));
   ADPRO_TRY(engine.Get("max_queue_size", &c.engine.max_queue_size));
   ADPRO_TRY(engine.Get("threads", &c.engine.threads));
   ADPRO_TRY(engine.Get("registration_workers", &c.engine.registration_workers));

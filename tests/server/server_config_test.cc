@@ -49,6 +49,10 @@ TEST(ServerConfigTest, EngineThreadsDefaultToTheUsableCpus) {
   EXPECT_EQ(e.threads, UsableCpuCount());
   EXPECT_EQ(e.registration_workers, e.threads);
   EXPECT_EQ(e.step_threads, e.threads >= 2 ? 2 : 1);
+  EXPECT_FALSE(e.wait_for_arrivals);  // a request alone starts without the batching delay
+  const auto wait = ParseServerConfig("model:\n  repository: /tmp\nengine:\n  wait_for_arrivals: true\n", "/tmp");
+  ASSERT_TRUE(wait.ok()) << wait.status().ToString();
+  EXPECT_TRUE(wait->engine.wait_for_arrivals);
   const auto bad = ParseServerConfig("model:\n  repository: /tmp\nengine:\n  threads: -1\n", "/tmp");
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.status().message().find("engine.threads"), std::string::npos) << bad.status().message();

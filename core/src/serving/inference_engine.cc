@@ -45,6 +45,7 @@ StatusOr<std::unique_ptr<InferenceEngine>> InferenceEngine::Create(const EngineO
   StepBatcherOptions batching;
   batching.max_batch_size = options.max_batch_size;
   batching.max_queue_delay_ms = options.max_queue_delay_ms;
+  batching.wait_for_arrivals = options.wait_for_arrivals;
   batching.max_queue_size = options.max_queue_size;
   batching.prepare_workers = options.registration_workers;
   batching.clock = options.clock;

@@ -430,7 +430,10 @@ void StepBatcher::BatcherLoop() {
           continue;
         }
         const auto start_at = ready_.front()->prepared_at_ + queue_delay;
-        if (ready_.size() < options_.max_batch_size && !draining_ && now < start_at) {
+        // in_flight_ counts every admitted item not yet ended; none runs (the batcher is idle),
+        // so those not in ready_ are queued for or in Prepare.
+        const bool more_coming = options_.wait_for_arrivals || in_flight_ > ready_.size();
+        if (ready_.size() < options_.max_batch_size && !draining_ && now < start_at && more_coming) {
           clock_->WaitUntil(lock, batcher_cv_, std::min({start_at, EarliestQueuedDeadlineLocked(), next_beat}),
                             [&] { return queue_generation_ != seen || draining_; });
           continue;

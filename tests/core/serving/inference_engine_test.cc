@@ -45,6 +45,7 @@ class InferenceEngineTest : public ::testing::Test {
     options.clock = clock_;
     options.max_batch_size = batch;
     options.max_queue_delay_ms = 1000;
+    options.wait_for_arrivals = true;  // hold for the burst's later items
     return Engine(options);
   }
 
@@ -152,6 +153,7 @@ TEST_F(InferenceEngineTest, AFullQueueAnswersOverloaded) {
   options.clock = clock_;
   options.max_batch_size = 16;  // never reached: the admitted requests stay queued
   options.max_queue_delay_ms = 1000;
+  options.wait_for_arrivals = true;  // hold for the burst's later items
   options.max_queue_size = 2;
   auto engine = Engine(options);
   std::vector<std::future<ServeResult>> results;

@@ -295,6 +295,7 @@ TEST_F(StepBatcherTest, RunsEveryItemToItsOwnEndExactlyOnce) {
 TEST_F(StepBatcherTest, AnIdleBatcherWaitsTheQueueDelayOnTheClock) {
   StepBatcherOptions options;
   options.max_queue_delay_ms = 5;
+  options.wait_for_arrivals = true;  // hold for the burst's later items
   StartBatcher(options);
   const int a = Submit(1);
   clock_->AwaitWaiter(t0_ + Ms(5));  // prepared at t0: waits for others until t0 + 5 ms
@@ -309,9 +310,46 @@ TEST_F(StepBatcherTest, AnIdleBatcherWaitsTheQueueDelayOnTheClock) {
   EXPECT_DOUBLE_EQ(o.timing.total_ms, 5.0);
 }
 
+// By default the delay waits only for items already submitted: a request alone in the
+// batcher starts at once (the fake clock never moves), whatever the delay.
+TEST_F(StepBatcherTest, ARequestAloneStartsWithoutTheDelay) {
+  StepBatcherOptions options;
+  options.max_queue_delay_ms = 1000;
+  StartBatcher(options);
+  const int a = Submit(2);
+  const Outcome o = executor_.Await(a);
+  EXPECT_TRUE(o.status.ok()) << o.status.ToString();
+  ASSERT_EQ(executor_.start_calls().size(), 1u);
+  EXPECT_EQ(executor_.start_calls()[0].second, t0_);
+  EXPECT_DOUBLE_EQ(o.timing.queue_ms, 0.0);
+}
+
+// ... while another submitted item is still in Prepare, a ready one waits for it (up to the
+// delay), and the two start as one batch once it is ready.
+TEST_F(StepBatcherTest, AReadyItemWaitsForOneStillInPrepare) {
+  StepBatcherOptions options;
+  options.max_queue_delay_ms = 1000;
+  options.prepare_workers = 2;
+  StartBatcher(options);
+  auto slow = Item(2);
+  slow->block_prepare = true;
+  const int b = Submit(std::move(slow));
+  executor_.AwaitPrepareEntered(b);
+  const int a = Submit(2);
+  clock_->AwaitWaiter(t0_ + Ms(1000));  // a is ready and waits: b is still in Prepare
+  EXPECT_TRUE(executor_.start_calls().empty());
+  executor_.ReleasePrepare(b);
+  for (int id : {a, b}) EXPECT_TRUE(executor_.Await(id).status.ok());
+  const auto starts = executor_.start_calls();
+  ASSERT_EQ(starts.size(), 1u) << "the two did not start as one batch";
+  EXPECT_EQ(starts[0].second, t0_);  // at once when b was ready, not at the delay's end
+  for (const auto& step : executor_.step_calls()) EXPECT_EQ(step.size(), 2u);
+}
+
 TEST_F(StepBatcherTest, AFullBatchStartsWithoutWaitingForTheDelay) {
   StepBatcherOptions options;
   options.max_queue_delay_ms = 1000;
+  options.wait_for_arrivals = true;  // hold for the burst's later items
   options.max_batch_size = 3;
   StartBatcher(options);
   const int a = Submit(2), b = Submit(2), c = Submit(2);
@@ -326,6 +364,7 @@ TEST_F(StepBatcherTest, AFullBatchStartsWithoutWaitingForTheDelay) {
 TEST_F(StepBatcherTest, ShutdownEndsTheBatchingDelay) {
   StepBatcherOptions options;
   options.max_queue_delay_ms = 1000;
+  options.wait_for_arrivals = true;  // hold for the burst's later items
   StartBatcher(options);
   const int a = Submit(3);
   clock_->AwaitWaiter(t0_ + Ms(1000));
@@ -372,6 +411,7 @@ TEST_F(StepBatcherTest, ARunningItemExpiresAfterTheStepItsDeadlinePassedIn) {
   StepBatcherOptions options;
   options.max_batch_size = 2;
   options.max_queue_delay_ms = 1000;  // both start together
+  options.wait_for_arrivals = true;  // hold for the burst's later items
   StartBatcher(options);
   executor_.Gate();
   auto expiring = Item(100);
@@ -551,6 +591,7 @@ TEST_F(StepBatcherTest, ShutdownPastTheDrainBoundEndsEverythingWithInternal) {
 TEST_F(StepBatcherTest, TheDestructorEndsWhatIsLeft) {
   StepBatcherOptions options;
   options.max_queue_delay_ms = 1000;
+  options.wait_for_arrivals = true;  // hold for the burst's later items
   options.max_batch_size = 8;
   StartBatcher(options);
   const int a = Submit(1);
@@ -588,6 +629,7 @@ TEST_F(StepBatcherTest, AnExceptionInABatchedStepFailsOnlyTheItemThatThrew) {
   StepBatcherOptions options;
   options.max_batch_size = 3;
   options.max_queue_delay_ms = 1000;
+  options.wait_for_arrivals = true;  // hold for the burst's later items
   StartBatcher(options);
   const int a = Submit(3);
   auto thrower = Item(3);
@@ -616,6 +658,7 @@ TEST_F(StepBatcherTest, AnExceptionInABatchedStartFailsOnlyTheItemThatThrew) {
   StepBatcherOptions options;
   options.max_batch_size = 3;
   options.max_queue_delay_ms = 1000;
+  options.wait_for_arrivals = true;  // hold for the burst's later items
   StartBatcher(options);
   const int a = Submit(2);
   auto thrower = Item(2);
@@ -634,6 +677,7 @@ TEST_F(StepBatcherTest, AStepFailureReportedForOneItemEndsOnlyThatItem) {
   StepBatcherOptions options;
   options.max_batch_size = 2;
   options.max_queue_delay_ms = 1000;
+  options.wait_for_arrivals = true;  // hold for the burst's later items
   StartBatcher(options);
   auto failing = Item(4);
   failing->fail_at_step = 2;
@@ -772,6 +816,7 @@ TEST_F(StepBatcherTest, TheStepObserverSeesEveryStepsBatchSize) {
   std::vector<std::size_t> observed;
   StepBatcherOptions options;
   options.max_queue_delay_ms = 1000;
+  options.wait_for_arrivals = true;  // hold for the burst's later items
   options.max_batch_size = 2;
   options.on_step = [&](std::size_t n) {
     std::lock_guard<std::mutex> lock(mutex);

@@ -50,6 +50,8 @@ struct EngineOptions {
   // An idle batcher waits this long after the first ready request for others to join, so a
   // burst starts as one batch. A running batch never waits: newcomers join at the next step.
   double max_queue_delay_ms = 1.0;
+  // As StepBatcherOptions: false waits only for requests already registering or queued.
+  bool wait_for_arrivals = false;
   std::size_t max_queue_size = 64;  // admitted, not yet running; beyond: kOverloaded
   // Cores the engine spends: 0 = the CPUs this process may run on (UsableCpuCount: taskset
   // and cpusets count). Requests register on up to `threads` workers at once, and the

@@ -122,6 +122,11 @@ struct StepBatcherOptions {
   // max_batch_size items are ready or when Shutdown has begun. A running batch never waits:
   // newcomers join at the next step. In [0, 1000].
   double max_queue_delay_ms = 1.0;
+  // false: the delay waits only while other submitted items are not ready yet (queued for
+  // or in Prepare); once every submitted item is ready, they start, since what has not
+  // arrived joins at a step boundary anyway. A request alone starts at once (a controller
+  // at one call in flight gains the whole delay). true: it waits for arrivals too.
+  bool wait_for_arrivals = false;
   std::size_t max_queue_size = 64;  // items waiting for a worker or a batch slot; beyond: kOverloaded
   int prepare_workers = 1;          // threads that run Prepare, in [1, 64]
   // CancelClient's key is remembered this long, on the batcher's clock, so that items of a
