@@ -2,7 +2,7 @@
 # Capacity A/B of two server builds: $1 = a build folder (holding server/adpro-server), $2 = tag.
 # 10 s windows at c = 16 / 32: ADP-3 (the served policy), then DDPM-100 without INC and OG.
 set -euo pipefail
-cd /work/main
+cd "$(dirname "$0")/../../../.."
 build=$1; tag=$2; out=${CAP_OUT:-/tmp/spinab}
 taskset -c 0,1 $build/server/adpro-server --config ${CONFIG:-deploy/server.yaml} --domain 63 --service capab >$out/server_$tag.log 2>&1 &
 srv=$!
