@@ -48,7 +48,8 @@ void ParallelFor(std::size_t n, int threads, const Body& body, std::size_t block
 }
 
 // first() and second(), side by side when a kept helper is idle, else one after the other
-// on this thread. Each must write only what the other does not read.
+// on this thread. Each must write only what the other does not read, and neither may throw
+// (as ParallelFor's body: worker_pool.h).
 template <typename First, typename Second>
 void RunSideBySide(const First& first, const Second& second) {
   ParallelFor(2, 2, [&](std::size_t begin, std::size_t end) {

@@ -47,13 +47,12 @@ bool SpinFor(std::chrono::nanoseconds budget, const Done& done) {
   }
 }
 
-// How long a helper polls for the next pass before it sleeps, and a caller for its helpers
-// before it sleeps. A request alone splits some 40 passes over the helpers, a few to a few
-// hundred microseconds apart; sleeping between them cost a futex wake-up each, which on
-// this VM crosses CPUs through the hypervisor (docs/registration.md, twelfth session: 200 us
-// took INC's mean -6% in process and the server's c = 1 registration p50 -6%; 50 us half
-// that, 2 ms no more). Under load a registration runs on one thread and calls no helper,
-// and B6's capacity at c = 16 / 32 did not move.
+// How long a helper polls for the next pass, and a caller for its helpers, before sleeping.
+// A request alone splits some 40 passes over the helpers, microseconds apart, and a futex
+// wake-up per pass crosses CPUs (on a VM, through the hypervisor). Long enough to span the
+// gaps inside a request, short enough that little is burnt after its last pass; under load
+// a registration runs on one thread and calls no helper. The value was measured, not
+// derived (docs/registration.md, "helpers that poll before they sleep").
 constexpr std::chrono::microseconds kSpinBeforeSleep{200};
 
 class WorkerPool {
