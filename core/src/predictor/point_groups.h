@@ -12,7 +12,6 @@
 
 #include "adpro/cloud/point_cloud.h"
 #include "adpro/geometry/action_normalization.h"
-#include "layers.h"
 
 namespace adpro::predictor_internal {
 

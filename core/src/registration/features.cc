@@ -16,6 +16,7 @@
 #include "nearest_selection.h"
 #include "pair_features.h"
 #include "radius_grid.h"
+#include "elapsed_ms.h"
 #include "parallel_for.h"
 
 namespace adpro {
@@ -234,9 +235,7 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
   }
   const int threads = internal::ResolveThreadCount(options.threads);
   using Clock = std::chrono::steady_clock;
-  const auto ms_since = [](Clock::time_point t) {
-    return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-  };
+  using internal::MsSince;
   auto phase_start = Clock::now();
   const Eigen::Vector3f centroid = Centroid(cloud).cast<float>();
   const float normal_r2 = static_cast<float>(out.normal_radius_m * out.normal_radius_m);
@@ -246,7 +245,7 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
   const double search_radius = options.descriptors ? std::max(out.feature_radius_m, out.normal_radius_m)
                                                    : std::max(out.smoothing_radius_m, out.normal_radius_m);
   const internal::RadiusGrid grid(cloud, search_radius);
-  const double grid_ms = ms_since(phase_start);
+  const double grid_ms = MsSince(phase_start);
   const float smoothing_r2 = static_cast<float>(out.smoothing_radius_m * out.smoothing_radius_m);
 
   // Pass 1: neighbourhoods and normals. Only the descriptors' passes read the neighbour
@@ -287,7 +286,7 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
     }
   });
 
-  const double search_ms = ms_since(phase_start);
+  const double search_ms = MsSince(phase_start);
   if (!options.descriptors) {
     spdlog::debug("features: {} points, surface only, scale+search+normals {:.1f} ms", n, search_ms);
     if (out.ValidCount() == 0) {
@@ -300,7 +299,7 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
   phase_start = Clock::now();
   OrientNormalsConsistently(cloud, centroid, MstEdges(neighbors, n, normal_r2, out.valid, threads), out.valid,
                             &out.normals);
-  const double orient_ms = ms_since(phase_start);
+  const double orient_ms = MsSince(phase_start);
   phase_start = Clock::now();
 
   // Pass 2: SPFH of every valid point against its valid neighbours, whose positions and
@@ -358,7 +357,7 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
   for (std::size_t i = 0; i < n; ++i) {
     if (isolated[i]) out.valid[i] = 0;
   }
-  const double spfh_ms = ms_since(phase_start);
+  const double spfh_ms = MsSince(phase_start);
   phase_start = Clock::now();
   // Pass 3: FPFH = own SPFH + distance-weighted, block-normalized neighbour SPFHs.
   out.fpfh = Eigen::MatrixXf::Zero(kFpfhDimension, static_cast<Eigen::Index>(n));
@@ -387,7 +386,7 @@ StatusOr<CloudFeatures> ComputeFeatures(const PointCloud& cloud, const FeatureOp
 
   spdlog::debug("features: {} points, grid {:.1f} ms, search+normals+smoothing {:.1f} ms, orient {:.1f} ms, "
                 "spfh {:.1f} ms, fpfh {:.1f} ms",
-                n, grid_ms, search_ms - grid_ms, orient_ms, spfh_ms, ms_since(phase_start));
+                n, grid_ms, search_ms - grid_ms, orient_ms, spfh_ms, MsSince(phase_start));
   if (out.ValidCount() == 0) {
     return FailedPrecondition("features: no point has 3 neighbours within the normal radius " +
                               std::to_string(out.normal_radius_m) + " m");
