@@ -163,6 +163,12 @@ void StepBatcher::End(std::unique_ptr<StepItem> item, Status status) {
     std::lock_guard<std::mutex> lock(mutex_);
     --in_flight_;
     drained_cv_.notify_all();
+    // An idle batcher holding ready items may be waiting for this one (it was still queued
+    // or in Prepare): it re-plans now instead of at the batching delay's end.
+    if (!ready_.empty()) {
+      ++queue_generation_;
+      batcher_cv_.notify_one();
+    }
   }
   try {
     executor_->Deliver(std::move(item));

@@ -147,6 +147,11 @@ class FakeExecutor final : public StepExecutor {
     cv_.wait(lock, [&] { return outcomes_.count(id) > 0; });
     return outcomes_.at(id);
   }
+  // Waits in real time (the fake clock does not move): false when it was not delivered.
+  bool DeliveredWithin(int id, std::chrono::milliseconds real_time) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    return cv_.wait_for(lock, real_time, [&] { return outcomes_.count(id) > 0; });
+  }
   bool Delivered(int id) {
     std::lock_guard<std::mutex> lock(mutex_);
     return outcomes_.count(id) > 0;
@@ -344,6 +349,29 @@ TEST_F(StepBatcherTest, AReadyItemWaitsForOneStillInPrepare) {
   ASSERT_EQ(starts.size(), 1u) << "the two did not start as one batch";
   EXPECT_EQ(starts[0].second, t0_);  // at once when b was ready, not at the delay's end
   for (const auto& step : executor_.step_calls()) EXPECT_EQ(step.size(), 2u);
+}
+
+TEST_F(StepBatcherTest, AReadyItemStopsWaitingWhenTheOneInPrepareFails) {
+  StepBatcherOptions options;
+  options.max_queue_delay_ms = 1000;
+  options.prepare_workers = 2;
+  StartBatcher(options);
+  auto failing = Item(2);
+  failing->block_prepare = true;
+  failing->prepare_status = InvalidArgument("gripper: too few points");
+  const int b = Submit(std::move(failing));
+  executor_.AwaitPrepareEntered(b);
+  const int a = Submit(2);
+  clock_->AwaitWaiter(t0_ + Ms(1000));  // a is ready and waits for b
+  executor_.ReleasePrepare(b);
+  EXPECT_EQ(executor_.Await(b).status.code(), StatusCode::kInvalidArgument);
+  // The fake clock never reaches the delay's end: only a re-plan when b ended starts a.
+  ASSERT_TRUE(executor_.DeliveredWithin(a, std::chrono::seconds(10))) << "a waited for the failed b";
+  EXPECT_TRUE(executor_.Await(a).status.ok());
+  const auto starts = executor_.start_calls();
+  ASSERT_EQ(starts.size(), 1u);
+  EXPECT_EQ(starts[0].first, (std::vector<int>{a}));
+  EXPECT_EQ(starts[0].second, t0_);
 }
 
 TEST_F(StepBatcherTest, AFullBatchStartsWithoutWaitingForTheDelay) {
