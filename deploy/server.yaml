@@ -50,7 +50,7 @@ policy:                       # what a request leaves to the server
   inc_start_step: 3           # M: INC starts at timestep M - 1; a request with INC may ask for at most M steps
   inc_min_fitness: 0.3        # below: full-noise start, said in the reply
   guidance_rate: 1.0          # DSG's mix, tuned on validation seeds (docs/policy.md, "Tuned ablations")
-  guidance_points: 512       # gripper points the Chamfer guidance moves (validation: as 1024, half the cost)
+  guidance_points: 256        # gripper points the Chamfer guidance moves (validation: as 512 and 1024, less CPU)
   # Points kept per cloud (the paper's 4096). 3072: the same ADP-10 successes on 400
   # validation episodes (221 against 222 of 400) in 87% of the time (docs/registration.md).
   registration_points: 3072

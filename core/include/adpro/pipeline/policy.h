@@ -37,7 +37,7 @@ struct PolicyOptions {
   // and a test checks that the two and adpro-eval's adp3 agree key by key.
   int inc_start_step = 3;        // M: INC starts from timestep M - 1 (of T); a request asks for at most M steps
   double inc_min_fitness = 0.3;  // below: full-noise start, reported as a fallback
-  std::size_t guidance_points = 512;  // gripper points the Chamfer guidance moves (seeded subsample)
+  std::size_t guidance_points = 256;  // gripper points the Chamfer guidance moves (seeded subsample)
   std::uint64_t seed = 1;        // drives subsampling, noise and sampling
   RegistrationOptions registration = TabletopIncRegistration();
   GripperSelfFilter inc_self_filter{/*enabled=*/true};  // drop the gripper's own points before registering
