@@ -3,7 +3,7 @@
 # 10 s windows at c = 16 / 32: ADP-3 (the served policy), then DDPM-100 without INC and OG.
 # CONFIG names a copy of deploy/server.yaml (kept in deploy/) to A/B a setting on one build.
 set -euo pipefail
-cd "$(dirname "$0")/../../../.."
+cd "$(dirname "$0")/../../../../.."
 build=$1; tag=$2; out=${CAP_OUT:-/tmp/spinab}
 taskset -c 0,1 $build/server/adpro-server --config ${CONFIG:-deploy/server.yaml} --domain 63 --service capab >$out/server_$tag.log 2>&1 &
 srv=$!
