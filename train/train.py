@@ -6,7 +6,8 @@
 
 Writes model.safetensors (F32, the EMA weights), config.json (architecture, sizes,
 workspace, schedule, provenance) and training_curve.png into --out. Debian's python3-torch
-on CPU; not part of the server or of CI.
+on CPU, or `--device cuda` on an accelerator (train/device/README.md); not part of the
+server or of CI.
 """
 import argparse
 import json
@@ -26,14 +27,21 @@ from adp import safetensors_io  # noqa: E402
 from adp.schedule import DdpmSchedule  # noqa: E402
 
 
-def precompute_groups(model, points, count, k, chunk=256):
-    """kNN grouping of every episode, once (no augmentation, so it never changes).
+# The sizes a from-scratch network may be given (--arch); the C++ forward pass reads each
+# from config.json.
+SIZE_KEYS = ("dim", "heads", "ffn_dim", "context_layers", "step_layers", "point_hidden", "point_dim",
+             "scene_groups", "scene_group_size", "gripper_groups", "gripper_group_size")
+
+
+def precompute_groups(model, points, count, k, device, chunk=256):
+    """kNN grouping of every episode, once (no augmentation, so it never changes), on `device`.
     torch.topk instead of the reference's stable argsort: the same set barring exact ties."""
     centers, local = [], []
     with torch.no_grad():
         for start in range(0, points.shape[0], chunk):
-            p = model_lib.normalize_points(points[start:start + chunk], model.workspace_min, model.workspace_max)
-            batch = torch.arange(p.shape[0]).unsqueeze(1)
+            p = model_lib.normalize_points(points[start:start + chunk].to(device), model.workspace_min,
+                                           model.workspace_max)
+            batch = torch.arange(p.shape[0], device=device).unsqueeze(1)
             c = p[:, :count]
             d = p.unsqueeze(1) - c.unsqueeze(2)
             d = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2]
@@ -46,21 +54,23 @@ def precompute_groups(model, points, count, k, chunk=256):
 def sample_ddpm(model, schedule, groups, instruction, current, generator):
     """Vanilla DDPM with all T steps from pure noise; returns (E,n,9) and widths."""
     n, e = model.config["horizon"], instruction.shape[0]
+    device = instruction.device
     with torch.no_grad():
         context = model.encode_groups(groups[0], groups[1], instruction, current)
-        x = torch.randn((e, n, model.config["action_dim"]), generator=generator)
+        x = torch.randn((e, n, model.config["action_dim"]), generator=generator, device=device)
         for t in reversed(range(schedule.steps)):
-            eps, width = model.step(context, x, torch.full((e,), t, dtype=torch.long))
+            eps, width = model.step(context, x, torch.full((e,), t, dtype=torch.long, device=device))
             x = schedule.step(eps, t, x, generator)
     return x, width
 
 
-def evaluate(model, schedule, val, val_groups, workspace, count):
-    g = torch.Generator().manual_seed(1234)
+def evaluate(model, schedule, val, val_groups, workspace, count, device):
+    g = torch.Generator(device=device).manual_seed(1234)
     sl = slice(0, count)
     groups = ((val_groups[0][0][sl], val_groups[0][1][sl]), (val_groups[1][0][sl], val_groups[1][1][sl]))
-    current = data_lib.current_action(val, workspace["min"], workspace["max"])[sl]
-    action, _ = sample_ddpm(model, schedule, groups, val["instruction"][sl], current, g)
+    current = data_lib.current_action(val, workspace["min"], workspace["max"])[sl].to(device)
+    action, _ = sample_ddpm(model, schedule, groups, val["instruction"][sl].to(device), current, g)
+    action = action.cpu()
     subset = {k: v[sl] for k, v in val.items()}
     pos, rot = data_lib.pose_errors(action, subset, workspace["min"], workspace["max"])
     out = {}
@@ -77,7 +87,7 @@ def evaluate(model, schedule, val, val_groups, workspace, count):
 
 def export(model, ema_state, config, workspace, out_dir, provenance, history):
     os.makedirs(out_dir, exist_ok=True)
-    tensors = {k: v.detach().float().numpy() for k, v in ema_state.items()
+    tensors = {k: v.detach().float().cpu().numpy() for k, v in ema_state.items()
                if not k.startswith("workspace_")}
     safetensors_io.write(os.path.join(out_dir, "model.safetensors"), tensors,
                          {"format": "pt", "architecture": config["architecture"]})
@@ -131,7 +141,11 @@ def main():
     ap.add_argument("--warmup", type=int, default=300, help="learning-rate warm-up iterations")
     ap.add_argument("--min-snr-gamma", type=float, default=5.0, help="loss weighting; inf = plain MSE")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--threads", type=int, default=2, help="CPU threads (with --device cpu)")
+    ap.add_argument("--device", default="cpu", help="cpu, or cuda on an accelerator (TF32 matrix products there)")
+    ap.add_argument("--arch", action="append", default=[], metavar="KEY=INT",
+                    help="a from-scratch network's size, e.g. --arch dim=256 --arch step_layers=6 "
+                         "(keys: " + ", ".join(SIZE_KEYS) + "); a continued stage keeps its model's")
     ap.add_argument("--step-layers", type=int, default=None,
                     help="with --init-from: grow the step network to this many layers; the new "
                          "layers are appended as identities (their residual projections zero), so "
@@ -145,10 +159,23 @@ def main():
     torch.manual_seed(args.seed)
     np.random.seed(args.seed)
     torch.set_num_threads(args.threads)
+    device = torch.device(args.device)
+    if device.type == "cuda":
+        torch.backends.cuda.matmul.allow_tf32 = True
+        torch.backends.cudnn.allow_tf32 = True
     started = time.time()
     train, workspace = data_lib.load_shards(args.train, args.train_limit)
     val, _ = data_lib.load_shards(args.validation)
     config = model_lib.default_config()
+    if args.arch and args.init_from:
+        sys.exit("--arch sizes a network trained from scratch; --init-from keeps the loaded one's (see --step-layers)")
+    for item in args.arch:
+        key, _, value = item.partition("=")
+        if key not in SIZE_KEYS or not value.isdigit() or int(value) < 1:
+            sys.exit(f"--arch {item}: expected KEY=positive integer, KEY one of {', '.join(SIZE_KEYS)}")
+        config[key] = int(value)
+    if config["dim"] % config["heads"] != 0:
+        sys.exit(f"--arch: dim {config['dim']} must be a multiple of heads {config['heads']}")
     if args.init_from:
         # The architecture is the loaded model's (grown where --step-layers says so).
         with open(os.path.join(args.init_from, "config.json")) as f:
@@ -162,18 +189,19 @@ def main():
             sys.exit("--step-layers grows a loaded model: needs --init-from and at least its step_layers")
         grown_from = config["step_layers"]
         config["step_layers"] = args.step_layers
-    model = model_lib.NoisePredictor(config, workspace["min"], workspace["max"])
+    model = model_lib.NoisePredictor(config, workspace["min"], workspace["max"]).to(device)
     print(f"parameters: {sum(p.numel() for p in model.parameters())}", flush=True)
     groups = lambda data: (
-        precompute_groups(model, data["scene"], config["scene_groups"], config["scene_group_size"]),
-        precompute_groups(model, data["gripper"], config["gripper_groups"], config["gripper_group_size"]))
+        precompute_groups(model, data["scene"], config["scene_groups"], config["scene_group_size"], device),
+        precompute_groups(model, data["gripper"], config["gripper_groups"], config["gripper_group_size"], device))
     train_groups = groups(train)
     val_groups = groups(val)
     print(f"loaded {train['scene'].shape[0]} train / {val['scene'].shape[0]} validation episodes "
           f"and grouped them in {time.time() - started:.0f} s", flush=True)
-    train_action = data_lib.target_action(train, workspace["min"], workspace["max"])
-    train_current = data_lib.current_action(train, workspace["min"], workspace["max"])
-    width_target = train["target_width"] / config["width_scale_m"]
+    train_action = data_lib.target_action(train, workspace["min"], workspace["max"]).to(device)
+    train_current = data_lib.current_action(train, workspace["min"], workspace["max"]).to(device)
+    train_instruction = train["instruction"].to(device)
+    width_target = (train["target_width"] / config["width_scale_m"]).to(device)
 
     schedule = DdpmSchedule(100)
     optimizer = torch.optim.AdamW(model.parameters(), lr=args.lr, betas=(0.95, 0.999), weight_decay=1e-4)
@@ -184,7 +212,8 @@ def main():
         # Continue a finished run: its exported EMA weights start both the model and the EMA.
         start = model_lib.load(args.init_from)
         grown = args.step_layers is not None or grown_proprioception
-        missing, unexpected = model.load_state_dict(start.state_dict(), strict=not grown)
+        missing, unexpected = model.load_state_dict({k: v.to(device) for k, v in start.state_dict().items()},
+                                                    strict=not grown)
         if grown:
             new_tensors = tuple(f"step_layers.{i}." for i in range(grown_from, args.step_layers)) \
                 if args.step_layers is not None else ()
@@ -206,6 +235,7 @@ def main():
     ema = {k: v.detach().clone() for k, v in model.state_dict().items()}
     budget_s = args.minutes * 60
     episodes = train["scene"].shape[0]
+    abar = schedule.abar.to(device)
     warmup = args.warmup
     train_started = time.time()
     iteration = 0
@@ -216,14 +246,14 @@ def main():
         lr = args.lr * min(1.0, (iteration + 1) / warmup) * 0.5 * (1 + math.cos(math.pi * progress))
         for group in optimizer.param_groups:
             group["lr"] = lr
-        idx = torch.randint(0, episodes, (args.batch,))
+        idx = torch.randint(0, episodes, (args.batch,), device=device)
         context = model.encode_groups((train_groups[0][0][idx], train_groups[0][1][idx]),
                                       (train_groups[1][0][idx], train_groups[1][1][idx]),
-                                      train["instruction"][idx], train_current[idx])
+                                      train_instruction[idx], train_current[idx])
         draws = args.noise_draws
         x0 = train_action[idx].unsqueeze(1).expand(-1, draws, -1, -1)  # (B,D,n,9)
         noise = torch.randn_like(x0)
-        t = torch.randint(0, schedule.steps, (args.batch, draws))
+        t = torch.randint(0, schedule.steps, (args.batch, draws), device=device)
         x_t = schedule.add_noise(x0.reshape(-1, *x0.shape[2:]), noise.reshape(-1, *x0.shape[2:]),
                                  t.reshape(-1)).view_as(x0)
         eps, width = model.step_draws(context, x_t, t)
@@ -231,7 +261,7 @@ def main():
         # At small t the epsilon target hinges on millimetres of x0 and its gradients drown
         # the mid-t signal that decides which object is the target; unweighted, three runs
         # sat at the prior's loss for 1000+ iterations.
-        snr = schedule.abar[t].float() / (1 - schedule.abar[t].float())
+        snr = abar[t].float() / (1 - abar[t].float())
         weight = torch.clamp(snr, max=args.min_snr_gamma) / snr
         loss_eps = (weight.unsqueeze(-1).unsqueeze(-1) * (eps - noise) ** 2).mean()
         loss_width = F.mse_loss(width[..., 0], width_target[idx].unsqueeze(1).expand(-1, draws))
@@ -257,14 +287,14 @@ def main():
         if iteration % args.eval_every == 0:
             current = {k: v.clone() for k, v in model.state_dict().items()}
             model.load_state_dict(ema)
-            metrics = evaluate(model, schedule, val, val_groups, workspace, args.eval_episodes)
+            metrics = evaluate(model, schedule, val, val_groups, workspace, args.eval_episodes, device)
             model.load_state_dict(current)
             metrics["iteration"] = first_iteration + iteration
             history["validation"].append(metrics)
             print("validation", json.dumps(metrics), flush=True)
 
     model.load_state_dict(ema)
-    final = evaluate(model, schedule, val, val_groups, workspace, val["scene"].shape[0])
+    final = evaluate(model, schedule, val, val_groups, workspace, val["scene"].shape[0], device)
     final["iteration"] = first_iteration + iteration
     history["validation"].append(final)
     print("final validation", json.dumps(final), flush=True)
@@ -277,6 +307,7 @@ def main():
         **({"step_layers_grown_from": grown_from} if args.step_layers is not None else {}),
         **({"proprioception_added": True} if grown_proprioception else {}),
         "minutes": round((time.time() - started) / 60, 1), "torch": torch.__version__,
+        "device": torch.cuda.get_device_name(device) if device.type == "cuda" else "cpu",
         "final_validation": final}
     if previous is not None:
         provenance["first_iteration"] = first_iteration

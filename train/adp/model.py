@@ -38,7 +38,7 @@ def group_points(points, centers_idx, k):
     """k nearest points of each center (ties to the lower index). Returns centers (B,G,3) and
     neighbours (B,G,k,3)."""
     b = points.shape[0]
-    batch = torch.arange(b).unsqueeze(1)
+    batch = torch.arange(b, device=points.device).unsqueeze(1)
     centers = points[batch, centers_idx]
     d = points.unsqueeze(1) - centers.unsqueeze(2)  # (B,G,N,3)
     d = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2]
@@ -50,7 +50,7 @@ def group_points(points, centers_idx, k):
 def sinusoidal_embedding(t, dim):
     """Diffusion Policy's SinusoidalPosEmb: [sin(t f_i), cos(t f_i)], f_i = 10000^(-i/(half-1))."""
     half = dim // 2
-    freq = torch.exp(torch.arange(half, dtype=torch.float32) * (-math.log(10000.0) / (half - 1)))
+    freq = torch.exp(torch.arange(half, dtype=torch.float32, device=t.device) * (-math.log(10000.0) / (half - 1)))
     angle = t.float().unsqueeze(1) * freq.unsqueeze(0)
     return torch.cat([torch.sin(angle), torch.cos(angle)], dim=1)
 
@@ -173,7 +173,7 @@ class NoisePredictor(nn.Module):
         precomputes it once."""
         cfg = self.config
         p = normalize_points(points, self.workspace_min, self.workspace_max)
-        centers_idx = torch.arange(count).unsqueeze(0).expand(p.shape[0], -1)
+        centers_idx = torch.arange(count, device=p.device).unsqueeze(0).expand(p.shape[0], -1)
         centers, neighbours = group_points(p, centers_idx, size)
         return centers, (neighbours - centers.unsqueeze(2)) * cfg["local_scale"]
 

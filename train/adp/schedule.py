@@ -19,7 +19,7 @@ class DdpmSchedule:
         self.abar = torch.cumprod(self.alphas, 0)
 
     def add_noise(self, x0, noise, t):
-        a = self.abar[t].float().view(-1, *([1] * (x0.dim() - 1)))
+        a = self.abar.to(t.device)[t].float().view(-1, *([1] * (x0.dim() - 1)))
         return a.sqrt() * x0 + (1 - a).sqrt() * noise
 
     def step(self, eps, t, x, generator=None):
@@ -33,4 +33,4 @@ class DdpmSchedule:
         if t == 0:
             return mean
         var = max((1 - abar_prev) / (1 - abar_t) * beta_t, 1e-20)
-        return mean + math.sqrt(var) * torch.randn(x.shape, generator=generator)
+        return mean + math.sqrt(var) * torch.randn(x.shape, generator=generator, device=x.device)
