@@ -161,8 +161,7 @@ def main():
     torch.set_num_threads(args.threads)
     device = torch.device(args.device)
     if device.type == "cuda":
-        torch.backends.cuda.matmul.allow_tf32 = True
-        torch.backends.cudnn.allow_tf32 = True
+        torch.set_float32_matmul_precision("high")  # TF32 matrix products; the export stays F32
     started = time.time()
     train, workspace = data_lib.load_shards(args.train, args.train_limit)
     val, _ = data_lib.load_shards(args.validation)
