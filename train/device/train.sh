@@ -33,7 +33,9 @@ if [[ "$device" == cuda* ]] && ! "$python" -c 'import sys, torch; sys.exit(0 if 
   echo "train.sh: $python's torch sees no GPU (DEVICE=$device)" >&2; exit 1
 fi
 rm -rf "$work/bundle" "$work/train" "$work/validation" "$work"/part-*
-tar -xJf "$kit" -C "$work"
+# Python's tarfile where tar has no xz (its lzma module is part of CPython).
+tar -xJf "$kit" -C "$work" 2>/dev/null ||
+  "$python" -c 'import sys, tarfile; tarfile.open(sys.argv[1]).extractall(sys.argv[2])' "$kit" "$work"
 loader="$work/bundle/lib/$(cat "$work/bundle/loader")"
 task() { "$loader" --library-path "$work/bundle/lib" "$work/bundle/adpro-task" "$@"; }
 stamp "adpro-task of $(cat .device-kit/commit 2>/dev/null || echo '?'); $("$python" -c 'import torch; print("torch", torch.__version__, "cuda", torch.cuda.is_available(), torch.cuda.get_device_name(0) if torch.cuda.is_available() else "")')"
