@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Soak (issue #14): adpro-server with its shipped configuration (deploy/server.yaml, the
-# default ADP-10 policy, same-host profile) for SOAK_MINUTES (20) at half its capacity,
+# default policy (ADP-3: INC, OG, SGC), same-host profile) for SOAK_MINUTES (20) at half its capacity,
 # with a mix of
 #   valid requests     `adpro load`, open loop (Poisson) at half the capacity measured first,
 #                      one 60 s window per minute, so p99 comes per minute;
@@ -154,7 +154,7 @@ def slope(v):  # ms per minute, least squares
 lines = [
     f"# Soak: {minutes} min at {rate:g} req/s (half of the measured {capacity:.1f} req/s)",
     "",
-    f"Command: `ADPRO_BUILD={build} SOAK_MINUTES={minutes} bash bench/soak.sh` (deploy/server.yaml: ADP-10 with INC, OG, SGC; same-host profile).",
+    f"Command: `ADPRO_BUILD={build} SOAK_MINUTES={minutes} bash bench/soak.sh` (deploy/server.yaml: the served policy, ADP-3 with INC, OG, SGC; same-host profile).",
     f"Mix: valid requests (open loop), 2 req/s invalid (num_steps 5000), {kills} clients killed mid-run (SIGKILL / SIGINT alternately, 2 calls in flight each).",
     "",
     "| check | target | measured | |",
