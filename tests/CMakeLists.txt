@@ -216,6 +216,12 @@ add_test(NAME deploy_installed_package_test
     ${adpro_controller_args})
 set_tests_properties(deploy_installed_package_test PROPERTIES TIMEOUT 600 ENVIRONMENT CMAKE=${CMAKE_COMMAND})
 
+# The generator packed for an accelerator run (train/device/) runs on its bundled libraries
+# alone and writes what the build's own does.
+add_test(NAME train_device_pack_test
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/train/device/pack_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+set_tests_properties(train_device_pack_test PROPERTIES TIMEOUT 300)
+
 # Our libraries instantiate every Eigen template they call (tests/core/no_external_eigen_test.sh).
 add_test(NAME core_no_external_eigen_test
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/core/no_external_eigen_test.sh

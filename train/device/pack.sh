@@ -4,12 +4,13 @@
 # loads, its own glibc loader included, as .device-kit/adpro-task.tar.xz (~14 MB; ignored
 # by git, carried by the device tool). The training code and the models travel with the tree.
 #   bash train/device/pack.sh [BUILD]        (BUILD: a release build folder, default build/release)
+# DEVICE_KIT names another folder for the kit (tests/train/device/pack_test.sh).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 build="${1:-build/release}"
 task="$build/tools/adpro-task"
 [[ -x "$task" ]] || { echo "pack: no $task; build it first: cmake --preset release && cmake --build --preset release --target adpro-task" >&2; exit 1; }
-kit=.device-kit
+kit="${DEVICE_KIT:-.device-kit}"
 stage=$(mktemp -d)
 trap 'rm -rf "$stage"' EXIT
 mkdir -p "$stage/bundle/lib" "$kit"
@@ -31,6 +32,6 @@ if grep 'calling init:' "$probe/ld.log" | grep -v "$stage/bundle/lib/" | grep -q
   rm -rf "$probe"; exit 1
 fi
 rm -rf "$probe"
-tar -cJf "$kit/adpro-task.tar.xz" -C "$stage" bundle
+XZ_OPT="${XZ_OPT:--T0}" tar -cJf "$kit/adpro-task.tar.xz" -C "$stage" bundle
 git rev-parse HEAD > "$kit/commit"
 echo "pack: $kit/adpro-task.tar.xz $(du -h "$kit/adpro-task.tar.xz" | cut -f1) (adpro-task of $(cat "$kit/commit"))"
