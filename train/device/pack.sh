@@ -33,5 +33,5 @@ if grep 'calling init:' "$probe/ld.log" | grep -v "$stage/bundle/lib/" | grep -q
 fi
 rm -rf "$probe"
 XZ_OPT="${XZ_OPT:--T0}" tar -cJf "$kit/adpro-task.tar.xz" -C "$stage" bundle
-git rev-parse HEAD > "$kit/commit"
+{ git rev-parse HEAD 2>/dev/null || echo "not a git checkout"; } > "$kit/commit"
 echo "pack: $kit/adpro-task.tar.xz $(du -h "$kit/adpro-task.tar.xz" | cut -f1) (adpro-task of $(cat "$kit/commit"))"
