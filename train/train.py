@@ -202,7 +202,7 @@ def main():
     train_instruction = train["instruction"].to(device)
     width_target = (train["target_width"] / config["width_scale_m"]).to(device)
 
-    schedule = DdpmSchedule(100)
+    schedule = DdpmSchedule(100, device)
     optimizer = torch.optim.AdamW(model.parameters(), lr=args.lr, betas=(0.95, 0.999), weight_decay=1e-4)
     history = {"loss": [], "validation": []}
     previous = None
@@ -234,7 +234,6 @@ def main():
     ema = {k: v.detach().clone() for k, v in model.state_dict().items()}
     budget_s = args.minutes * 60
     episodes = train["scene"].shape[0]
-    abar = schedule.abar.to(device)
     warmup = args.warmup
     train_started = time.time()
     iteration = 0
@@ -260,7 +259,8 @@ def main():
         # At small t the epsilon target hinges on millimetres of x0 and its gradients drown
         # the mid-t signal that decides which object is the target; unweighted, three runs
         # sat at the prior's loss for 1000+ iterations.
-        snr = abar[t].float() / (1 - abar[t].float())
+        abar = schedule.abar_on_device[t].float()
+        snr = abar / (1 - abar)
         weight = torch.clamp(snr, max=args.min_snr_gamma) / snr
         loss_eps = (weight.unsqueeze(-1).unsqueeze(-1) * (eps - noise) ** 2).mean()
         loss_width = F.mse_loss(width[..., 0], width_target[idx].unsqueeze(1).expand(-1, draws))

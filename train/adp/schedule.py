@@ -12,14 +12,16 @@ def squaredcos_cap_v2_betas(steps, max_beta=0.999):
 
 
 class DdpmSchedule:
-    def __init__(self, steps=100):
+    def __init__(self, steps=100, device="cpu"):
         self.steps = steps
         self.betas = squaredcos_cap_v2_betas(steps)
         self.alphas = 1 - self.betas
-        self.abar = torch.cumprod(self.alphas, 0)
+        self.abar = torch.cumprod(self.alphas, 0)  # on the CPU: step() reads scalars of it
+        # The training loop indexes abar by timesteps on the device: a copy kept there.
+        self.abar_on_device = self.abar.to(device)
 
     def add_noise(self, x0, noise, t):
-        a = self.abar.to(t.device)[t].float().view(-1, *([1] * (x0.dim() - 1)))
+        a = self.abar_on_device[t].float().view(-1, *([1] * (x0.dim() - 1)))
         return a.sqrt() * x0 + (1 - a).sqrt() * noise
 
     def step(self, eps, t, x, generator=None):

@@ -16,10 +16,11 @@ trap 'rm -rf "$stage"' EXIT
 mkdir -p "$stage/bundle/lib" "$kit"
 cp "$task" "$stage/bundle/"
 # Every library the loader resolves, and the loader itself; libraries are copied, not linked.
-ldd "$task" | awk '/=> \// { print $3 } $1 ~ /ld-linux/ { print $1 }' | sort -u | while read -r lib; do
+deps=$(ldd "$task")
+awk '/=> \// { print $3 } $1 ~ /ld-linux/ { print $1 }' <<<"$deps" | sort -u | while read -r lib; do
   cp -L "$lib" "$stage/bundle/lib/"
 done
-loader=$(basename "$(ldd "$task" | awk '/ld-linux/ { print $1 }' | tail -1)")
+loader=$(basename "$(awk '$1 ~ /ld-linux/ { print $1 }' <<<"$deps" | tail -1)")
 echo "$loader" > "$stage/bundle/loader"
 # The bundle must run on its own libraries alone: any library the loader took from the
 # system instead would be missing on the device machine.

@@ -11,13 +11,13 @@
 #include <Eigen/Eigenvalues>
 #include <spdlog/spdlog.h>
 
+#include "elapsed_ms.h"
 #include "kept_scratch.h"
 #include "local_surface.h"
 #include "nearest_selection.h"
 #include "pair_features.h"
-#include "radius_grid.h"
-#include "elapsed_ms.h"
 #include "parallel_for.h"
+#include "radius_grid.h"
 
 namespace adpro {
 namespace {

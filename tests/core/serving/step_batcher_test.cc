@@ -225,6 +225,22 @@ class StepBatcherTest : public ::testing::Test {
     ASSERT_TRUE(batcher.ok()) << batcher.status().ToString();
     batcher_ = std::move(*batcher);
   }
+  // The batcher with a 1000-ms delay and two workers; `blocked` enters Prepare and stays there
+  // until released, and then a second item is submitted, prepared and left waiting for it
+  // (the fake clock never reaches the delay's end). Returns {blocked's id, the waiting one's}.
+  std::pair<int, int> OneReadyWaitingForOneInPrepare(std::unique_ptr<FakeItem> blocked) {
+    StepBatcherOptions options;
+    options.max_queue_delay_ms = 1000;
+    options.prepare_workers = 2;
+    StartBatcher(options);
+    blocked->block_prepare = true;
+    const int b = Submit(std::move(blocked));
+    executor_.AwaitPrepareEntered(b);
+    const int a = Submit(2);
+    clock_->AwaitWaiter(t0_ + Ms(1000));
+    return {b, a};
+  }
+
   static StepBatcherOptions NoDelay() {
     StepBatcherOptions options;
     options.max_queue_delay_ms = 0;
@@ -332,16 +348,7 @@ TEST_F(StepBatcherTest, ARequestAloneStartsWithoutTheDelay) {
 // ... while another submitted item is still in Prepare, a ready one waits for it (up to the
 // delay), and the two start as one batch once it is ready.
 TEST_F(StepBatcherTest, AReadyItemWaitsForOneStillInPrepare) {
-  StepBatcherOptions options;
-  options.max_queue_delay_ms = 1000;
-  options.prepare_workers = 2;
-  StartBatcher(options);
-  auto slow = Item(2);
-  slow->block_prepare = true;
-  const int b = Submit(std::move(slow));
-  executor_.AwaitPrepareEntered(b);
-  const int a = Submit(2);
-  clock_->AwaitWaiter(t0_ + Ms(1000));  // a is ready and waits: b is still in Prepare
+  const auto [b, a] = OneReadyWaitingForOneInPrepare(Item(2));
   EXPECT_TRUE(executor_.start_calls().empty());
   executor_.ReleasePrepare(b);
   for (int id : {a, b}) EXPECT_TRUE(executor_.Await(id).status.ok());
@@ -352,17 +359,9 @@ TEST_F(StepBatcherTest, AReadyItemWaitsForOneStillInPrepare) {
 }
 
 TEST_F(StepBatcherTest, AReadyItemStopsWaitingWhenTheOneInPrepareFails) {
-  StepBatcherOptions options;
-  options.max_queue_delay_ms = 1000;
-  options.prepare_workers = 2;
-  StartBatcher(options);
   auto failing = Item(2);
-  failing->block_prepare = true;
   failing->prepare_status = InvalidArgument("gripper: too few points");
-  const int b = Submit(std::move(failing));
-  executor_.AwaitPrepareEntered(b);
-  const int a = Submit(2);
-  clock_->AwaitWaiter(t0_ + Ms(1000));  // a is ready and waits for b
+  const auto [b, a] = OneReadyWaitingForOneInPrepare(std::move(failing));
   executor_.ReleasePrepare(b);
   EXPECT_EQ(executor_.Await(b).status.code(), StatusCode::kInvalidArgument);
   // The fake clock never reaches the delay's end: only a re-plan when b ended starts a.

@@ -216,7 +216,9 @@ class StepBatcher {
   std::deque<std::unique_ptr<StepItem>> ready_;    // prepared, waiting for a batch slot
   std::size_t in_flight_ = 0;
   std::size_t running_ = 0;
-  std::uint64_t queue_generation_ = 0;  // bumped when a queue gains an item: the batcher re-plans
+  // Bumped when what an idle batcher plans on changes (a queue gains an item, or an admitted
+  // item ends while others are ready): it re-plans.
+  std::uint64_t queue_generation_ = 0;
   bool admitting_ = true;
   bool draining_ = false;  // Shutdown has begun
   bool aborting_ = false;  // the drain bound ran out: end everything now
