@@ -7,7 +7,8 @@
 Takes the first --batch validation episodes, random noisy actions and timesteps (seeded),
 and records encode's context tokens and step's eps and width, computed with the reference
 (stable-sort) grouping. For a model with proprioception the gripper's pose (as an action,
-"current") is an input too, and is written.
+"current") is an input too, and is written; for one that reads the gripper cloud in the
+gripper's frame, that pose as gripper_position (B,3) and gripper_rotation (B,3,3).
 """
 import argparse
 import os
@@ -39,14 +40,17 @@ def main():
     a_t = torch.randn(args.batch, cfg["horizon"], cfg["action_dim"])
     t = torch.randint(0, 100, (args.batch,))
     with torch.no_grad():
-        context = model.encode(scene, gripper, instruction, current)
+        pose = data_lib.current_pose(data)
+        context = model.encode(scene, gripper, instruction, current, pose)
         eps, width = model.step(context, a_t, t)
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     safetensors_io.write(args.out, {
         "scene": scene.numpy(), "gripper": gripper.numpy(), "instruction": instruction.numpy(),
         "action": a_t.numpy(), "timestep": t.numpy().astype(np.int64),
         "tokens": context["tokens"].numpy(), "eps": eps.numpy(), "width": width.numpy(),
-        **({"current": current.numpy()} if cfg.get("proprioception", False) else {})},
+        **({"current": current.numpy()} if cfg.get("proprioception", False) else {}),
+        **({"gripper_position": pose[0].numpy(), "gripper_rotation": pose[1].numpy()}
+           if cfg.get("gripper_frame_origin_m") is not None else {})},
         {"model": args.model, "seed": args.seed})
     print(f"wrote {args.out}: batch {args.batch}, eps[0] = {eps[0, 0].tolist()}")
 

@@ -51,6 +51,14 @@ def precompute_groups(model, points, count, k, device, chunk=256):
     return torch.cat(centers), torch.cat(local)
 
 
+def gripper_cloud(config, data):
+    """The gripper clouds as the network reads them (model.encode): as given, or in the
+    gripper's frame when the config says so."""
+    if config.get("gripper_frame_origin_m") is None:
+        return data["gripper"]
+    return model_lib.in_gripper_frame(data["gripper"], *data_lib.current_pose(data), config["gripper_frame_origin_m"])
+
+
 def sample_ddpm(model, schedule, groups, instruction, current, generator):
     """Vanilla DDPM with all T steps from pure noise; returns (E,n,9) and widths."""
     n, e = model.config["horizon"], instruction.shape[0]
@@ -91,7 +99,7 @@ def export(model, ema_state, config, workspace, out_dir, provenance, history):
                if not k.startswith("workspace_")}
     safetensors_io.write(os.path.join(out_dir, "model.safetensors"), tensors,
                          {"format": "pt", "architecture": config["architecture"]})
-    full = dict(config)
+    full = {k: v for k, v in config.items() if v is not None}  # an absent key is the default
     full["workspace"] = {"min": workspace["min"], "max": workspace["max"]}
     full["schedule"] = {"num_train_timesteps": 100, "beta_schedule": "squaredcos_cap_v2",
                         "beta_start": 1e-4, "beta_end": 0.02, "variance_type": "fixed_small",
@@ -150,6 +158,10 @@ def main():
                     help="with --init-from: grow the step network to this many layers; the new "
                          "layers are appended as identities (their residual projections zero), so "
                          "training starts from exactly the loaded model's predictions")
+    ap.add_argument("--gripper-frame-origin", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
+                    help="the network reads the gripper cloud in the gripper's own frame, placed at this "
+                         "world position (model.in_gripper_frame); with --init-from a model that reads it "
+                         "as given, training continues from its weights")
     ap.add_argument("--proprioception", action="store_true",
                     help="the network reads the gripper's pose now (added to the instruction token); "
                          "with --init-from a model without it, the new input starts at zero, so "
@@ -179,7 +191,13 @@ def main():
         # The architecture is the loaded model's (grown where --step-layers says so).
         with open(os.path.join(args.init_from, "config.json")) as f:
             loaded_config = json.load(f)
-        config = {k: loaded_config.get(k, False) if k == "proprioception" else loaded_config[k] for k in config}
+        optional = {"proprioception": False, "gripper_frame_origin_m": None}
+        config = {k: loaded_config.get(k, optional[k]) if k in optional else loaded_config[k] for k in config}
+    gripper_frame_added = args.gripper_frame_origin is not None and config["gripper_frame_origin_m"] is None
+    if args.gripper_frame_origin is not None:
+        if config["gripper_frame_origin_m"] not in (None, args.gripper_frame_origin):
+            sys.exit(f"--gripper-frame-origin: the loaded model reads the gripper at {config['gripper_frame_origin_m']}")
+        config["gripper_frame_origin_m"] = list(args.gripper_frame_origin)
     grown_proprioception = args.proprioception and not config["proprioception"]
     if args.proprioception:
         config["proprioception"] = True
@@ -192,7 +210,8 @@ def main():
     print(f"parameters: {sum(p.numel() for p in model.parameters())}", flush=True)
     groups = lambda data: (
         precompute_groups(model, data["scene"], config["scene_groups"], config["scene_group_size"], device),
-        precompute_groups(model, data["gripper"], config["gripper_groups"], config["gripper_group_size"], device))
+        precompute_groups(model, gripper_cloud(config, data), config["gripper_groups"], config["gripper_group_size"],
+                          device))
     train_groups = groups(train)
     val_groups = groups(val)
     print(f"loaded {train['scene'].shape[0]} train / {val['scene'].shape[0]} validation episodes "
@@ -305,6 +324,7 @@ def main():
         "min_snr_gamma": args.min_snr_gamma,
         **({"step_layers_grown_from": grown_from} if args.step_layers is not None else {}),
         **({"proprioception_added": True} if grown_proprioception else {}),
+        **({"gripper_frame_added": True} if gripper_frame_added else {}),
         "minutes": round((time.time() - started) / 60, 1), "torch": torch.__version__,
         "device": torch.cuda.get_device_name(device) if device.type == "cuda" else "cpu",
         "final_validation": final}

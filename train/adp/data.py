@@ -36,6 +36,12 @@ def current_action(data, workspace_min, workspace_max):
     return pose_action(data["current_position"], data["current_rotation6d"], workspace_min, workspace_max)
 
 
+def current_pose(data):
+    """The gripper's pose when the observation was taken: position (E,3) and world_R_gripper
+    (E,3,3), float32 (model.in_gripper_frame's arguments)."""
+    return data["current_position"], rotation_from_6d(data["current_rotation6d"].double()).float()
+
+
 def pose_action(position_m, rotation6d, workspace_min, workspace_max):
     lo = torch.tensor(workspace_min, dtype=torch.float32)
     hi = torch.tensor(workspace_max, dtype=torch.float32)

@@ -26,12 +26,27 @@ def default_config():
         "dim": 128, "heads": 4, "ffn_dim": 256, "context_layers": 2, "step_layers": 3,
         "point_hidden": 32, "point_dim": 64, "instruction_dim": 512, "horizon": 1, "action_dim": 9,
         "width_scale_m": 0.2, "proprioception": False,
+        # None: the gripper cloud is read as given (world frame). [x, y, z]: it is first moved
+        # so that the gripper's pose when it was taken becomes this position with the world's
+        # axes (in_gripper_frame), so that the tokens see the held object against fingers that
+        # never move. encode then needs that pose.
+        "gripper_frame_origin_m": None,
     }
 
 
 def normalize_points(points, lo, hi):
     """World meters -> the workspace's [-1, 1] box (not clamped: observations may lie outside)."""
     return 2.0 * (points - lo) / (hi - lo) - 1.0
+
+
+def in_gripper_frame(points, position, rotation, origin):
+    """World points (B,N,3) -> the gripper's frame (world_R_gripper `rotation` (B,3,3), its
+    position (B,3)), moved to `origin` (3,): R^T (p - t) + origin. Elementwise, in core's
+    order (InGripperFrame), so that both sides group the same points."""
+    d = points - position.unsqueeze(1)
+    out = d[..., 0:1] * rotation[:, None, 0, :] + d[..., 1:2] * rotation[:, None, 1, :]
+    out = out + d[..., 2:3] * rotation[:, None, 2, :]
+    return out + torch.as_tensor(origin, dtype=points.dtype)
 
 
 def group_points(points, centers_idx, k):
@@ -183,13 +198,18 @@ class NoisePredictor(nn.Module):
         position = self.center2(F.relu(self.center1(centers)))
         return feature + position + self.token_type[type_index]
 
-    def encode(self, scene, gripper, instruction, current=None):
+    def encode(self, scene, gripper, instruction, current=None, gripper_pose=None):
         """scene (B,Ns,3), gripper (B,Ng,3) world meters; instruction (B,512); current (B,9):
         the gripper's pose now as a normalized action (data.current_action), read only by a
-        model with proprioception.
+        model with proprioception; gripper_pose: (position (B,3), world_R_gripper (B,3,3)),
+        data.current_pose, read only by a model with gripper_frame_origin_m.
         Returns dict: tokens (B,T_c,C) after the final norm, instruction_cond (B,C), and the
         per-step-layer keys/values."""
         cfg = self.config
+        if cfg.get("gripper_frame_origin_m") is not None:
+            if gripper_pose is None:
+                raise ValueError("this model reads the gripper cloud in the gripper's frame: pass gripper_pose")
+            gripper = in_gripper_frame(gripper, *gripper_pose, cfg["gripper_frame_origin_m"])
         return self.encode_groups(self.groups(scene, cfg["scene_groups"], cfg["scene_group_size"]),
                                   self.groups(gripper, cfg["gripper_groups"], cfg["gripper_group_size"]), instruction,
                                   current)

@@ -272,9 +272,10 @@ StatusOr<std::vector<EncodedObservation>> NoisePredictor::EncodeChunk(const std:
     for (const float v : *o.instruction) {
       if (!std::isfinite(v)) return InvalidArgument(where + "instruction holds a non-finite value");
     }
-    if (cfg.proprioception) {
+    if (cfg.proprioception || cfg.gripper_frame_origin_m) {
       if (o.gripper_pose == nullptr) {
-        return InvalidArgument(where + "gripper_pose is missing: the model reads the gripper's pose (proprioception)");
+        return InvalidArgument(where + "gripper_pose is missing: the model reads the gripper's pose (" +
+                               (cfg.proprioception ? "proprioception" : "gripper_frame_origin_m") + ")");
       }
       if (!o.gripper_pose->Matrix().allFinite()) return InvalidArgument(where + "gripper_pose is not finite");
     }
@@ -282,7 +283,10 @@ StatusOr<std::vector<EncodedObservation>> NoisePredictor::EncodeChunk(const std:
     std::vector<Eigen::Vector3f>& scene = scene_points[static_cast<std::size_t>(r)];
     std::vector<Eigen::Vector3f>& gripper = gripper_points[static_cast<std::size_t>(r)];
     scene = pi::NormalizeToWorkspace(*o.scene, cfg.workspace);
-    gripper = pi::NormalizeToWorkspace(*o.gripper, cfg.workspace);
+    gripper = cfg.gripper_frame_origin_m
+                  ? pi::NormalizeToWorkspace(pi::InGripperFrame(*o.gripper, *o.gripper_pose, *cfg.gripper_frame_origin_m),
+                                             cfg.workspace)
+                  : pi::NormalizeToWorkspace(*o.gripper, cfg.workspace);
     const Eigen::Index g0 = r * groups_per_request;
     for (int g = 0; g < cfg.scene_groups; ++g) {
       for (int a = 0; a < 3; ++a) centers(g0 + g, a) = scene[static_cast<std::size_t>(g)][a];

@@ -154,6 +154,11 @@ StatusOr<PredictorConfig> ParsePredictorConfig(const std::string& json_text, con
     if (!j.at("proprioception").is_boolean()) return FieldError(label, "proprioception", "must be a boolean");
     c.proprioception = j.at("proprioception").get<bool>();
   }
+  if (j.contains("gripper_frame_origin_m") && !j.at("gripper_frame_origin_m").is_null()) {
+    Vector3 origin;
+    if (Status s = ReadVector3(j, label, "gripper_frame_origin_m", &origin); !s.ok()) return s;
+    c.gripper_frame_origin_m = origin;
+  }
 
   if (!j.contains("workspace") || !j.at("workspace").is_object()) return FieldError(label, "workspace", "is missing");
   if (Status s = ReadVector3(j.at("workspace"), label + " workspace", "min", &c.workspace.min_m); !s.ok()) return s;

@@ -62,8 +62,19 @@ class PredictorParityTest : public ::testing::Test {
       instructions_.emplace_back(instruction.begin() + static_cast<std::ptrdiff_t>(r * dim),
                                  instruction.begin() + static_cast<std::ptrdiff_t>((r + 1) * dim));
     }
-    // The gripper's pose (as an action), which golden data of a model with proprioception hold.
-    if (info.count("current") != 0) {
+    // The gripper's pose, which golden data of a model that reads it hold: as a position and
+    // rotation (a model that reads the gripper cloud in the gripper's frame), else as an action
+    // (proprioception).
+    if (info.count("gripper_position") != 0) {
+      const auto position = *golden->Floats("gripper_position");
+      const auto rotation = *golden->Floats("gripper_rotation");  // row-major 3 x 3 per request
+      for (int r = 0; r < batch_; ++r) {
+        Eigen::Matrix3d m;
+        for (int i = 0; i < 9; ++i) m(i / 3, i % 3) = rotation[static_cast<std::size_t>(r * 9 + i)];
+        const float* t = position.data() + r * 3;
+        poses_.push_back(Pose::FromRotationTranslation(m, Vector3(t[0], t[1], t[2])));
+      }
+    } else if (info.count("current") != 0) {
       const auto current = *golden->Floats("current");
       for (int r = 0; r < batch_; ++r) {
         auto pose = PoseFromAction(model_->config().workspace, current.data() + r * kActionDim);
@@ -719,6 +730,97 @@ TEST_F(ProprioceptionTest, ThePoseMovesTheInstructionTokenThroughItsLayer) {
   EXPECT_NE(proprioceptive->Encode({{&scene, &gripper, &instruction, &broken}}).status().message().find(
                 "gripper_pose is not finite"),
             std::string::npos);
+}
+
+// ---- the gripper cloud in the gripper's frame ------------------------------------------------
+
+// The default model's weights with gripper_frame_origin_m in its config: it must read a
+// gripper cloud as the default model reads that cloud moved into the gripper's frame by
+// hand, and so see no difference when the gripper and its pose move together.
+class GripperFrameTest : public ProprioceptionTest {
+ protected:
+  static constexpr double kOrigin[3] = {0.5, 0.0, 0.26};
+  std::shared_ptr<const NoisePredictor> WriteFramed(const std::string& name) {
+    const nlohmann::json plain = config_;
+    config_["gripper_frame_origin_m"] = {kOrigin[0], kOrigin[1], kOrigin[2]};
+    auto model = Write(name);
+    config_ = plain;
+    return model;
+  }
+  static PointCloud Moved(const PointCloud& cloud, const Pose& motion) {
+    PointCloud out;
+    for (const auto& p : cloud.points) out.points.push_back(motion.Apply(p.cast<double>()).cast<float>());
+    return out;
+  }
+};
+
+TEST_F(GripperFrameTest, TheGripperCloudIsReadInTheGrippersFrame) {
+  const auto world = Write("world");
+  const auto framed = WriteFramed("framed");
+  ASSERT_TRUE(world && framed);
+  ASSERT_TRUE(framed->config().gripper_frame_origin_m.has_value());
+  std::mt19937 rng(5);
+  const PointCloud scene = Box(1024, 0.02f, rng), gripper = Box(256, 0.25f, rng);
+  const std::vector<float> instruction(static_cast<std::size_t>(config_["instruction_dim"].get<int>()), 0.04f);
+  Pose pose;
+  pose.position = Vector3(0.42, 0.08, 0.27);
+  pose.orientation = Quaternion(Eigen::AngleAxisd(0.3, Eigen::Vector3d(0.6, 0.8, 0.0)) *
+                                Eigen::AngleAxisd(1.1, Eigen::Vector3d::UnitZ()));
+
+  // By hand: R^T (p - t) + origin.
+  PointCloud by_hand;
+  const Eigen::Matrix3d r = pose.orientation.toRotationMatrix();
+  for (const auto& p : gripper.points) {
+    const Eigen::Vector3d g = r.transpose() * (p.cast<double>() - Eigen::Vector3d(pose.position)) +
+                              Eigen::Vector3d(kOrigin[0], kOrigin[1], kOrigin[2]);
+    by_hand.points.push_back(g.cast<float>());
+  }
+  auto read = framed->Encode({{&scene, &gripper, &instruction, &pose}});
+  auto expected = world->Encode({{&scene, &by_hand, &instruction}});
+  ASSERT_TRUE(read.ok() && expected.ok()) << read.status().ToString();
+  const std::vector<float> tokens = (*read)[0].Tokens();
+  EXPECT_LE(MaxAbsDiff(tokens, (*expected)[0].Tokens().data()), 1e-4f);
+
+  // The gripper turned and moved with the cloud it holds: the same tokens for the framed
+  // model, other tokens for the one that reads the cloud as given.
+  Pose motion;
+  motion.position = Vector3(0.03, -0.05, 0.01);
+  motion.orientation = Quaternion(Eigen::AngleAxisd(2.0, Eigen::Vector3d::UnitZ()));
+  const PointCloud moved = Moved(gripper, motion);
+  const Pose moved_pose = motion * pose;
+  auto framed_moved = framed->Encode({{&scene, &moved, &instruction, &moved_pose}});
+  auto world_moved = world->Encode({{&scene, &moved, &instruction}});
+  auto world_still = world->Encode({{&scene, &gripper, &instruction}});
+  ASSERT_TRUE(framed_moved.ok() && world_moved.ok() && world_still.ok());
+  EXPECT_LE(MaxAbsDiff(tokens, (*framed_moved)[0].Tokens().data()), 1e-4f);
+  EXPECT_GT(MaxAbsDiff((*world_still)[0].Tokens(), (*world_moved)[0].Tokens().data()), 1e-2f);
+
+  const Status missing = framed->Encode({{&scene, &gripper, &instruction}}).status();
+  EXPECT_EQ(missing.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(missing.message().find("request 0: gripper_pose is missing: the model reads the gripper's pose "
+                                   "(gripper_frame_origin_m)"),
+            std::string::npos)
+      << missing.message();
+}
+
+TEST_F(GripperFrameTest, TheOriginIsThreeFiniteNumbersOrNull) {
+  config_["gripper_frame_origin_m"] = "up";
+  EXPECT_NE(LoadError().find("field 'gripper_frame_origin_m' must be an array of 3 numbers"), std::string::npos);
+  SetUp();
+  config_["gripper_frame_origin_m"] = {0.5, 0.0};
+  EXPECT_NE(LoadError().find("field 'gripper_frame_origin_m' must be an array of 3 numbers"), std::string::npos);
+  SetUp();
+  config_["gripper_frame_origin_m"] = {0.5, 0.0, "high"};
+  EXPECT_NE(LoadError().find("field 'gripper_frame_origin_m' must hold 3 finite numbers"), std::string::npos);
+  SetUp();
+  config_["gripper_frame_origin_m"] = nullptr;  // as absent: the cloud as given, no pose needed
+  const auto model = Write("null_origin");
+  ASSERT_TRUE(model);
+  EXPECT_FALSE(model->config().gripper_frame_origin_m.has_value());
+  std::mt19937 rng(6);
+  const PointCloud scene = Box(1024, 0.02f, rng), gripper = Box(256, 0.25f, rng);
+  const std::vector<float> instruction(static_cast<std::size_t>(config_["instruction_dim"].get<int>()), 0.04f);
+  EXPECT_TRUE(model->Encode({{&scene, &gripper, &instruction}}).ok());
 }
 
 }  // namespace

@@ -36,8 +36,9 @@ struct Observation {
   const PointCloud* scene = nullptr;
   const PointCloud* gripper = nullptr;
   const std::vector<float>* instruction = nullptr;  // instruction_dim floats
-  // world_T_gripper when the clouds were taken: read by a model with proprioception (its
-  // config says so), which refuses an observation without it; others ignore it.
+  // world_T_gripper when the clouds were taken: read by a model with proprioception or
+  // gripper_frame_origin_m (its config says so), which refuses an observation without it;
+  // others ignore it.
   const Pose* gripper_pose = nullptr;
 };
 
@@ -78,7 +79,7 @@ class NoisePredictor {
 
   // Batched encode. kInvalidArgument (naming the request index and field) for a cloud
   // with too few points, non-finite values, a wrong instruction length, or no (or a
-  // non-finite) gripper pose for a model with proprioception. `threads` > 1 splits the
+  // non-finite) gripper pose for a model that reads it. `threads` > 1 splits the
   // point MLP's groups over the process's kept helper threads (those idle): the same
   // numbers, each group's rows being computed alone (dense.h).
   StatusOr<std::vector<EncodedObservation>> Encode(const std::vector<Observation>& batch, int threads = 1) const;

@@ -4,10 +4,12 @@
 #pragma once
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "adpro/geometry/action_normalization.h"
+#include "adpro/geometry/pose.h"
 #include "adpro/status.h"
 
 namespace adpro {
@@ -46,6 +48,12 @@ struct PredictorConfig {
   // added to the instruction token: tensor proprio_token (dim x action_dim). Optional in
   // config.json (absent: false).
   bool proprioception = false;
+  // Absent (the default): the network reads the gripper cloud as given, in the world frame.
+  // Set: it reads it in the gripper's own frame (Observation::gripper_pose), moved to this
+  // world position with the world's axes (InGripperFrame), so that the fingers never move
+  // and the held object's turn in them is the only turn that cloud shows. Optional in
+  // config.json (absent or null: world frame).
+  std::optional<Vector3> gripper_frame_origin_m;
   WorkspaceBounds workspace;
   ScheduleConfig schedule;
   std::string json;          // the file's text, as loaded (for replies and logs)
