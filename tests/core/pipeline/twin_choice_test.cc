@@ -264,30 +264,33 @@ TEST_F(TwinChoiceTest, TheProbesOtherDrawsJoinItsTurns) {
   EXPECT_EQ(drawn.report.probe.orientation.coeffs(), alone.report.probe.orientation.coeffs());
 }
 
-// A placement that only just fits is confirmed: on validation episode 1439 (two twins) the
-// probe's placement fits at ~0.80 half a turn off, and without the confirmation (the served
-// default, threshold 0) that is the start; with it (0.815), its half turn fits better on the
-// same crop and replaces it, still with no registration.
-TEST_F(TwinChoiceTest, ThePlacementThatJustFitsIsConfirmedAgainstItsHalfTurn) {
+// The confirmation as the twin choice runs it: a placement taken below its threshold is
+// screened against its half turn and the other draws on the same crop, and kept unless one
+// of them fits better, with no registration. On validation episode 1 (two twins) the
+// probe's placement is right, so the confirmation (threshold 1: every placement) keeps it or
+// a draw that fits it better. That a placement half a turn off is replaced by its half turn
+// is ProbeStartTest.TheConfirmationReplacesAPlacementOnlyWithOneThatFitsBetter: with the
+// served model no validation episode's probe is taken half a turn off any more (none in
+// 4000 two-twin episodes, docs/predictor.md, "Stage 21f").
+TEST_F(TwinChoiceTest, AConfirmedPlacementKeepsItsPlaceWithNoRegistration) {
   const PolicyOptions unconfirmed;
   ASSERT_EQ(unconfirmed.inc_probe_start.confirm_below_fitness, 0.0);
-  const Outcome taken = Register(2, 1439, unconfirmed);
+  const Outcome taken = Register(2, 1, unconfirmed);
   ASSERT_TRUE(taken.result.ok()) << taken.result.status().ToString();
   EXPECT_TRUE(taken.report.probe_refined);
   EXPECT_FALSE(taken.report.probe_confirmed);
+  ASSERT_TRUE(taken.placement.success) << HowFarOff(taken.placement);
   PolicyOptions confirming;
-  confirming.inc_probe_start.confirm_below_fitness = 0.815;
+  confirming.inc_probe_start.confirm_below_fitness = 1.0;
   ASSERT_LT(taken.result->fitness, confirming.inc_probe_start.confirm_below_fitness);
-  EXPECT_GT(taken.placement.rotation_error_rad, M_PI / 2) << "the placement is half a turn off";
 
-  const Outcome confirmed = Register(2, 1439, confirming);
+  const Outcome confirmed = Register(2, 1, confirming);
   ASSERT_TRUE(confirmed.result.ok()) << confirmed.result.status().ToString();
   EXPECT_TRUE(confirmed.report.probe_refined);
   EXPECT_TRUE(confirmed.report.probe_confirmed);
-  EXPECT_TRUE(confirmed.report.probe_turned);
-  EXPECT_EQ(confirmed.report.probe_draw, 0);
+  EXPECT_FALSE(confirmed.report.probe_turned) << "the half turn of a right placement fits worse";
   EXPECT_EQ(confirmed.report.probe_start_fitness, taken.report.probe_start_fitness);
-  EXPECT_GT(confirmed.result->fitness, taken.result->fitness);
+  EXPECT_GE(confirmed.result->fitness, taken.result->fitness);
   EXPECT_EQ(confirmed.result->fgr.mutual_matches, 0u) << "no registration ran";
   EXPECT_TRUE(confirmed.placement.success) << HowFarOff(confirmed.placement);
 }

@@ -652,11 +652,16 @@ TEST_F(MalformedModelTest, ProprioceptionIsABooleanAndNeedsItsTensors) {
   EXPECT_NE(LoadError().find("unexpected tensor 'proprio_token."), std::string::npos) << "without the config's word";
 }
 
-// A model with proprioception: the default model plus a proprio_token layer of seeded
+// A model with proprioception: the default model's weights plus a proprio_token layer of seeded
 // random weights. Its encode must equal the default model's with the instruction token's
 // bias moved by that layer's output for the pose, and must read the pose.
 class ProprioceptionTest : public MalformedModelTest {
  protected:
+  // These models read the gripper cloud as given, whichever frame the default model reads it in.
+  void SetUp() override {
+    MalformedModelTest::SetUp();
+    config_.erase("gripper_frame_origin_m");
+  }
   std::shared_ptr<const NoisePredictor> Write(const std::string& name) {
     const fs::path dir = dir_ / name;
     fs::create_directories(dir);
@@ -734,8 +739,8 @@ TEST_F(ProprioceptionTest, ThePoseMovesTheInstructionTokenThroughItsLayer) {
 
 // ---- the gripper cloud in the gripper's frame ------------------------------------------------
 
-// The default model's weights with gripper_frame_origin_m in its config: it must read a
-// gripper cloud as the default model reads that cloud moved into the gripper's frame by
+// The default model's weights with and without gripper_frame_origin_m. With it, the model must
+// read a gripper cloud as the one without it reads that cloud moved into the gripper's frame by
 // hand, and so see no difference when the gripper and its pose move together.
 class GripperFrameTest : public ProprioceptionTest {
  protected:

@@ -21,7 +21,7 @@ model = model_lib.load(model_dir).eval()
 val, ws = data_lib.load_shards(sys.argv[3], count)
 c = model.config
 groups = (tr.precompute_groups(model, val["scene"], c["scene_groups"], c["scene_group_size"], "cpu"),
-          tr.precompute_groups(model, val["gripper"], c["gripper_groups"], c["gripper_group_size"], "cpu"))
+          tr.precompute_groups(model, tr.gripper_cloud(c, val), c["gripper_groups"], c["gripper_group_size"], "cpu"))
 schedule = DdpmSchedule(100, "cpu")
 g = torch.Generator().manual_seed(1234)
 current = data_lib.current_action(val, ws["min"], ws["max"])
