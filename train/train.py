@@ -51,14 +51,6 @@ def precompute_groups(model, points, count, k, device, chunk=256):
     return torch.cat(centers), torch.cat(local)
 
 
-def gripper_cloud(config, data):
-    """The gripper clouds as the network reads them (model.encode): as given, or in the
-    gripper's frame when the config says so."""
-    if config.get("gripper_frame_origin_m") is None:
-        return data["gripper"]
-    return model_lib.in_gripper_frame(data["gripper"], *data_lib.current_pose(data), config["gripper_frame_origin_m"])
-
-
 def sample_ddpm(model, schedule, groups, instruction, current, generator):
     """Vanilla DDPM with all T steps from pure noise; returns (E,n,9) and widths."""
     n, e = model.config["horizon"], instruction.shape[0]
@@ -210,8 +202,8 @@ def main():
     print(f"parameters: {sum(p.numel() for p in model.parameters())}", flush=True)
     groups = lambda data: (
         precompute_groups(model, data["scene"], config["scene_groups"], config["scene_group_size"], device),
-        precompute_groups(model, gripper_cloud(config, data), config["gripper_groups"], config["gripper_group_size"],
-                          device))
+        precompute_groups(model, model.gripper_as_read(data["gripper"], data_lib.current_pose(data)),
+                          config["gripper_groups"], config["gripper_group_size"], device))
     train_groups = groups(train)
     val_groups = groups(val)
     print(f"loaded {train['scene'].shape[0]} train / {val['scene'].shape[0]} validation episodes "

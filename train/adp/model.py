@@ -41,12 +41,9 @@ def normalize_points(points, lo, hi):
 
 def in_gripper_frame(points, position, rotation, origin):
     """World points (B,N,3) -> the gripper's frame (world_R_gripper `rotation` (B,3,3), its
-    position (B,3)), moved to `origin` (3,): R^T (p - t) + origin. Elementwise, in core's
-    order (InGripperFrame), so that both sides group the same points."""
-    d = points - position.unsqueeze(1)
-    out = d[..., 0:1] * rotation[:, None, 0, :] + d[..., 1:2] * rotation[:, None, 1, :]
-    out = out + d[..., 2:3] * rotation[:, None, 2, :]
-    return out + torch.as_tensor(origin, dtype=points.dtype)
+    position (B,3)), moved to `origin` (3,): R^T (p - t) + origin (core: the encode's
+    TransformedCloud; the same to float rounding)."""
+    return torch.matmul(points - position.unsqueeze(1), rotation) + torch.as_tensor(origin, dtype=points.dtype)
 
 
 def group_points(points, centers_idx, k):
@@ -192,6 +189,16 @@ class NoisePredictor(nn.Module):
         centers, neighbours = group_points(p, centers_idx, size)
         return centers, (neighbours - centers.unsqueeze(2)) * cfg["local_scale"]
 
+    def gripper_as_read(self, gripper, gripper_pose=None):
+        """The gripper cloud (B,N,3) as the network reads it: as given, or in the gripper's
+        frame (gripper_pose: data.current_pose) when the config has gripper_frame_origin_m."""
+        origin = self.config.get("gripper_frame_origin_m")
+        if origin is None:
+            return gripper
+        if gripper_pose is None:
+            raise ValueError("this model reads the gripper cloud in the gripper's frame: pass gripper_pose")
+        return in_gripper_frame(gripper, *gripper_pose, origin)
+
     def group_tokens(self, centers, local, type_index):
         # PointNet: per-point MLP, max over the group, then a projection to the token width.
         feature = self.point3(self.point2(F.relu(self.point1(local))).amax(dim=2))
@@ -206,12 +213,9 @@ class NoisePredictor(nn.Module):
         Returns dict: tokens (B,T_c,C) after the final norm, instruction_cond (B,C), and the
         per-step-layer keys/values."""
         cfg = self.config
-        if cfg.get("gripper_frame_origin_m") is not None:
-            if gripper_pose is None:
-                raise ValueError("this model reads the gripper cloud in the gripper's frame: pass gripper_pose")
-            gripper = in_gripper_frame(gripper, *gripper_pose, cfg["gripper_frame_origin_m"])
         return self.encode_groups(self.groups(scene, cfg["scene_groups"], cfg["scene_group_size"]),
-                                  self.groups(gripper, cfg["gripper_groups"], cfg["gripper_group_size"]), instruction,
+                                  self.groups(self.gripper_as_read(gripper, gripper_pose), cfg["gripper_groups"],
+                                              cfg["gripper_group_size"]), instruction,
                                   current)
 
     def encode_groups(self, scene_groups, gripper_groups, instruction, current=None):

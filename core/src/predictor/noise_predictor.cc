@@ -283,10 +283,14 @@ StatusOr<std::vector<EncodedObservation>> NoisePredictor::EncodeChunk(const std:
     std::vector<Eigen::Vector3f>& scene = scene_points[static_cast<std::size_t>(r)];
     std::vector<Eigen::Vector3f>& gripper = gripper_points[static_cast<std::size_t>(r)];
     scene = pi::NormalizeToWorkspace(*o.scene, cfg.workspace);
-    gripper = cfg.gripper_frame_origin_m
-                  ? pi::NormalizeToWorkspace(pi::InGripperFrame(*o.gripper, *o.gripper_pose, *cfg.gripper_frame_origin_m),
-                                             cfg.workspace)
-                  : pi::NormalizeToWorkspace(*o.gripper, cfg.workspace);
+    if (cfg.gripper_frame_origin_m) {
+      // R^T (p - t) + origin for world_T_gripper = (R, t): the gripper at the origin, unturned.
+      const Pose origin_T_gripper{*cfg.gripper_frame_origin_m, Quaternion::Identity()};
+      gripper = pi::NormalizeToWorkspace(
+          TransformedCloud(*o.gripper, (origin_T_gripper * o.gripper_pose->Inverse()).Matrix()), cfg.workspace);
+    } else {
+      gripper = pi::NormalizeToWorkspace(*o.gripper, cfg.workspace);
+    }
     const Eigen::Index g0 = r * groups_per_request;
     for (int g = 0; g < cfg.scene_groups; ++g) {
       for (int a = 0; a < 3; ++a) centers(g0 + g, a) = scene[static_cast<std::size_t>(g)][a];

@@ -18,19 +18,6 @@ inline float SquaredDistance(const Eigen::Vector3f& a, const Eigen::Vector3f& b)
 
 }  // namespace
 
-PointCloud InGripperFrame(const PointCloud& cloud, const Pose& world_T_gripper, const Vector3& origin) {
-  const Eigen::Matrix3f r = world_T_gripper.orientation.toRotationMatrix().cast<float>();
-  const Eigen::Vector3f t = world_T_gripper.position.cast<float>();
-  const Eigen::Vector3f o = origin.cast<float>();
-  PointCloud out;
-  out.points.resize(cloud.size());
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    const Eigen::Vector3f d = cloud.points[i] - t;
-    for (int j = 0; j < 3; ++j) out.points[i][j] = ((d[0] * r(0, j) + d[1] * r(1, j)) + d[2] * r(2, j)) + o[j];
-  }
-  return out;
-}
-
 std::vector<Eigen::Vector3f> NormalizeToWorkspace(const PointCloud& cloud, const WorkspaceBounds& bounds) {
   Eigen::Vector3f lo, span;
   for (int k = 0; k < 3; ++k) {

@@ -12,16 +12,11 @@
 
 #include "adpro/cloud/point_cloud.h"
 #include "adpro/geometry/action_normalization.h"
-#include "adpro/geometry/pose.h"
 
 namespace adpro::predictor_internal {
 
 // 2 (p - min) / (max - min) - 1 per axis, in float, not clamped.
 std::vector<Eigen::Vector3f> NormalizeToWorkspace(const PointCloud& cloud, const WorkspaceBounds& bounds);
-
-// The cloud in the gripper's frame, moved to `origin`: R^T (p - t) + origin per point, with
-// world_T_gripper = (R, t), in float and in model.in_gripper_frame's order.
-PointCloud InGripperFrame(const PointCloud& cloud, const Pose& world_T_gripper, const Vector3& origin);
 
 // A caller's buffers for GroupOne (reused across groups).
 struct GroupScratch {

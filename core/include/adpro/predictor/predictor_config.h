@@ -50,7 +50,7 @@ struct PredictorConfig {
   bool proprioception = false;
   // Absent (the default): the network reads the gripper cloud as given, in the world frame.
   // Set: it reads it in the gripper's own frame (Observation::gripper_pose), moved to this
-  // world position with the world's axes (InGripperFrame), so that the fingers never move
+  // world position with the world's axes, so that the fingers never move
   // and the held object's turn in them is the only turn that cloud shows. Optional in
   // config.json (absent or null: world frame).
   std::optional<Vector3> gripper_frame_origin_m;
